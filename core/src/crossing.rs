@@ -1,0 +1,757 @@
+//! One vehicle crossing one harvester (MODEL.md §5–6): the coupled vehicle/harvester system,
+//! its guards and events, and the per-crossing results.
+
+use crate::design::{HarvesterDesign, G};
+use crate::error::{CoreError, Result};
+use crate::harvester::{HarvesterMode, HarvesterState};
+use crate::profile::CoverShape;
+use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step};
+use crate::tyre::{Feature, Tyre, TyreContact};
+use crate::vehicle::{Vehicle, MAX_AXLES};
+use nalgebra::SVector;
+use serde::Serialize;
+
+/// Length of the state vector: cover (s, v, u), body (z, θ, ż, θ̇), axles (w, ẇ), and three
+/// running integrals (damping work on the generator side, tyre work on the cover, guide losses).
+pub const DIM: usize = 7 + 2 * MAX_AXLES + 3;
+type State = SVector<f64, DIM>;
+
+const S: usize = 0;
+const V: usize = 1;
+const U: usize = 2;
+const Z: usize = 3;
+const TH: usize = 4;
+const ZD: usize = 5;
+const THD: usize = 6;
+const W: usize = 7;
+const WD: usize = 7 + MAX_AXLES;
+const Q_DAMP: usize = 7 + 2 * MAX_AXLES;
+const Q_TYRE: usize = Q_DAMP + 1;
+const Q_GUIDE: usize = Q_DAMP + 2;
+
+/// A rebound slower than this (m/s) pins the cover at the stop (MODEL.md §2.1).
+const PIN_SPEED: f64 = 1e-6;
+/// A generator slower than this (m/s) counts as at rest, so a moving cover engages at once.
+const GENERATOR_AT_REST: f64 = 1e-12;
+/// Oscillation amplitude about s_eq below which a cover without preload is at rest (m, MODEL.md §5).
+const REST_AMPLITUDE: f64 = 1e-6;
+/// Road margin before and after the cover (m, MODEL.md §3 and §5).
+const MARGIN: f64 = 0.05;
+/// Time the body is watched after the last axle has left (s, MODEL.md §5).
+const WATCH_AFTER: f64 = 1.0;
+/// How long a cover may take to settle once the vehicle has gone (s).
+const SETTLE_LIMIT: f64 = 300.0;
+
+/// Accuracy and safety settings of one crossing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CrossingOptions {
+    /// Relative tolerance of the Runge–Kutta pair.
+    pub rtol: f64,
+    /// Most mode switches in one crossing before it is an error.
+    pub max_switches: usize,
+}
+
+impl Default for CrossingOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-9,
+            max_switches: 5_000,
+        }
+    }
+}
+
+/// The results of MODEL.md §6 for one crossing.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CrossingResult {
+    /// Electrical energy generated (J): during the crossing, plus the generator's analytic tail
+    /// to rest, minus the tail the crossing inherited from an earlier one (so a site's crossings
+    /// add up to its total).
+    pub energy_gen_j: f64,
+    /// Energy delivered to the external load (J), on the same basis.
+    pub energy_load_j: f64,
+    pub peak_power_gen_w: f64,
+    pub peak_power_load_w: f64,
+    pub max_stroke_m: f64,
+    pub bottomed_out: bool,
+    /// Kinetic energy lost in stop impacts (J).
+    pub impact_loss_j: f64,
+    /// Work of the tyres on the cover, ∫F_cov·v dt (J).
+    pub tyre_work_j: f64,
+    /// Work of gravity on the cover mass, m_b·g·Δs (J).
+    pub gravity_work_j: f64,
+    pub peak_body_accel_g: f64,
+    /// Largest tyre force per axle, front first (N).
+    pub peak_tyre_force_n: Vec<f64>,
+    pub liftoff: bool,
+    /// Simulated time from the front axle at x_0 to the end of the crossing (s).
+    pub duration_s: f64,
+    /// Time from the front axle at x_0 until the harvester was clear: the last axle gone and the
+    /// cover at rest (s). Another vehicle may arrive from then on.
+    pub clear_s: f64,
+    /// Energy balance of MODEL.md §6 over the simulated time; ideally 0 (J).
+    pub balance_residual_j: f64,
+    /// Generator energy of the analytic tail after the crossing (J), included in energy_gen_j.
+    pub tail_gen_j: f64,
+    /// Generator energy the crossing started with and that an earlier crossing already counted (J).
+    pub inherited_gen_j: f64,
+    /// The harvester at the end of the crossing (s = duration_s).
+    pub end_state: HarvesterState,
+    pub solver: SolverStats,
+}
+
+/// One sample of a crossing's time history (for `--series`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CrossingSample {
+    pub t_s: f64,
+    pub front_axle_x_m: f64,
+    pub stroke_m: f64,
+    pub cover_speed_mps: f64,
+    pub generator_speed_mps: f64,
+    pub mode: &'static str,
+    pub power_gen_w: f64,
+    pub power_load_w: f64,
+    pub cover_force_n: f64,
+    pub body_accel_g: f64,
+}
+
+/// Watches a crossing as it is integrated, e.g. to record its time history.
+pub trait CrossingObserver {
+    fn on_sample(&mut self, sample: &CrossingSample);
+}
+
+/// Simulates one crossing at constant speed (m/s) from the given harvester state.
+pub fn simulate_crossing(
+    design: &HarvesterDesign,
+    vehicle: &Vehicle,
+    speed_mps: f64,
+    tyre: Tyre,
+    start: &HarvesterState,
+    options: &CrossingOptions,
+) -> Result<CrossingResult> {
+    run(design, vehicle, speed_mps, tyre, start, options, None)
+}
+
+/// As [`simulate_crossing`], reporting every accepted step to `observer`.
+pub fn simulate_crossing_observed(
+    design: &HarvesterDesign,
+    vehicle: &Vehicle,
+    speed_mps: f64,
+    tyre: Tyre,
+    start: &HarvesterState,
+    options: &CrossingOptions,
+    observer: &mut dyn CrossingObserver,
+) -> Result<CrossingResult> {
+    run(design, vehicle, speed_mps, tyre, start, options, Some(observer))
+}
+
+fn run(
+    design: &HarvesterDesign,
+    vehicle: &Vehicle,
+    speed_mps: f64,
+    tyre: Tyre,
+    start: &HarvesterState,
+    options: &CrossingOptions,
+    observer: Option<&mut dyn CrossingObserver>,
+) -> Result<CrossingResult> {
+    design.validate()?;
+    vehicle.validate()?;
+    start.validate(design)?;
+    if !(speed_mps > 0.0 && speed_mps.is_finite()) {
+        return Err(CoreError::InvalidSpeed(speed_mps));
+    }
+    let mut sys = CrossingSystem::new(design, vehicle, speed_mps, tyre, start, observer);
+    let mut y = State::zeros();
+    y[S] = start.s;
+    y[V] = start.v;
+    y[U] = start.u;
+    let settings = SolverSettings {
+        rtol: options.rtol,
+        scale: state_scale(),
+        initial_step: 1e-4,
+        max_switches: options.max_switches,
+    };
+    let mut stats = SolverStats::default();
+    let (t_end, y_end) = integrate(&mut sys, &settings, 0.0, y, &mut stats)?;
+    if sys.settle_timeout {
+        return Err(CoreError::CoverNeverSettles { limit_s: SETTLE_LIMIT });
+    }
+    Ok(sys.result(start, t_end, &y_end, stats))
+}
+
+/// Typical magnitudes of the state components: the absolute tolerance is rtol times these.
+fn state_scale() -> State {
+    let mut scale = State::repeat(0.0);
+    scale[S] = 0.05;
+    scale[V] = 1.0;
+    scale[U] = 1.0;
+    scale[Z] = 0.05;
+    scale[TH] = 0.02;
+    scale[ZD] = 0.5;
+    scale[THD] = 0.5;
+    for i in 0..MAX_AXLES {
+        scale[W + i] = 0.02;
+        scale[WD + i] = 1.0;
+    }
+    scale[Q_DAMP] = 100.0;
+    scale[Q_TYRE] = 100.0;
+    scale[Q_GUIDE] = 100.0;
+    scale
+}
+
+/// Which physical condition a guard watches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Watch {
+    /// Clutch 1 (down-stroke) or 2 (up-stroke) catching up with the generator.
+    ClutchEngage { down: bool },
+    ClutchRelease,
+    TopStop,
+    BottomStop,
+    PinRelease,
+    /// Tyre lift-off or touch-down, or the contact moving to another feature, of one axle.
+    Axle(usize),
+}
+
+/// Fixed per-design quantities, seen at the rack (MODEL.md §2).
+struct Rack {
+    m_c: f64,
+    m_e: f64,
+    c_e: f64,
+    c_g: f64,
+    c_c: f64,
+    k_b: f64,
+    f_p: f64,
+    m_b: f64,
+    s_max: f64,
+    e: f64,
+    mmr: bool,
+    load_share: f64,
+    preload_holds: bool,
+    s_eq: f64,
+}
+
+impl Rack {
+    fn new(d: &HarvesterDesign) -> Self {
+        Self {
+            m_c: d.cover_mass(),
+            m_e: d.generator_mass(),
+            c_e: d.electrical_damping(),
+            c_g: d.c_g,
+            c_c: d.c_c,
+            k_b: d.k_b,
+            f_p: d.f_p,
+            m_b: d.m_b,
+            s_max: d.s_max,
+            e: d.e,
+            mmr: d.mmr,
+            load_share: d.load_share(),
+            preload_holds: d.preload_holds_cover(),
+            s_eq: d.rest_stroke(),
+        }
+    }
+
+    /// Share of the generator side's damping work that is electrical, C_e/(C_e + c_g).
+    fn electrical_share(&self) -> f64 {
+        let total = self.c_e + self.c_g;
+        if total > 0.0 {
+            self.c_e / total
+        } else {
+            0.0
+        }
+    }
+
+    /// Generator energy still to come from speed u with nothing else happening (MODEL.md §2.3, T → ∞).
+    fn tail_energy(&self, u: f64) -> f64 {
+        0.5 * self.m_e * u * u * self.electrical_share()
+    }
+
+    /// Oscillation amplitude about s_eq (MODEL.md §5).
+    fn amplitude(&self, s: f64, v: f64) -> f64 {
+        ((s - self.s_eq).powi(2) + self.m_c * v * v / self.k_b).sqrt()
+    }
+}
+
+/// Vehicle quantities per axle, and where each axle starts.
+struct Body {
+    n: usize,
+    m_s: f64,
+    i_y: f64,
+    a: [f64; MAX_AXLES],
+    m_u: [f64; MAX_AXLES],
+    k_s: [f64; MAX_AXLES],
+    c_s: [f64; MAX_AXLES],
+    k_t: [f64; MAX_AXLES],
+    c_t: [f64; MAX_AXLES],
+    w_static: [f64; MAX_AXLES],
+    x_start: [f64; MAX_AXLES],
+}
+
+impl Body {
+    fn new(v: &Vehicle) -> Self {
+        let mut b = Body {
+            n: v.axles.len(),
+            m_s: v.m_s,
+            i_y: v.i_y,
+            a: [0.0; MAX_AXLES],
+            m_u: [1.0; MAX_AXLES],
+            k_s: [0.0; MAX_AXLES],
+            c_s: [0.0; MAX_AXLES],
+            k_t: [0.0; MAX_AXLES],
+            c_t: [0.0; MAX_AXLES],
+            w_static: [0.0; MAX_AXLES],
+            x_start: [0.0; MAX_AXLES],
+        };
+        let loads = v.static_tyre_loads();
+        let x0 = -(v.r_w + MARGIN);
+        for (i, ax) in v.axles.iter().enumerate() {
+            b.a[i] = ax.a;
+            b.m_u[i] = ax.m_u;
+            b.k_s[i] = ax.k_s;
+            b.c_s[i] = ax.c_s;
+            b.k_t[i] = ax.k_t;
+            b.c_t[i] = ax.c_t;
+            b.w_static[i] = loads[i];
+            b.x_start[i] = x0 + ax.a - v.axles[0].a;
+        }
+        b
+    }
+
+    /// Suspension force on the body at axle i, up + (MODEL.md §3).
+    fn suspension_force(&self, y: &State, i: usize) -> f64 {
+        let a = self.a[i];
+        -self.k_s[i] * (y[Z] + a * y[TH] - y[W + i]) - self.c_s[i] * (y[ZD] + a * y[THD] - y[WD + i])
+    }
+
+    fn heave_accel(&self, y: &State) -> f64 {
+        (0..self.n).map(|i| self.suspension_force(y, i)).sum::<f64>() / self.m_s
+    }
+}
+
+/// Forces at one instant.
+struct Forces {
+    tyre: [f64; MAX_AXLES],
+    /// Tyre force before the lift-off clamp (negative: the tyre would pull on the ground).
+    tyre_raw: [f64; MAX_AXLES],
+    cover: f64,
+    /// Net force on the cover excluding clutch and stops, down + (MODEL.md §2).
+    net: f64,
+}
+
+struct CrossingSystem<'o> {
+    rack: Rack,
+    body: Body,
+    speed: f64,
+    contact: TyreContact,
+    mode: HarvesterMode,
+    feature: [Feature; MAX_AXLES],
+    airborne: [bool; MAX_AXLES],
+    breakpoints: Vec<f64>,
+    /// The last axle has left the cover by R_w + 0.05 m.
+    t_gone: f64,
+    rest_since: Option<f64>,
+    settle_timeout: bool,
+    observer: Option<&'o mut dyn CrossingObserver>,
+    // What the crossing did so far.
+    peak_p_gen: f64,
+    peak_accel: f64,
+    peak_tyre: [f64; MAX_AXLES],
+    max_stroke: f64,
+    bottomed: bool,
+    liftoff: bool,
+    impact_loss: f64,
+}
+
+impl<'o> CrossingSystem<'o> {
+    fn new(
+        design: &HarvesterDesign,
+        vehicle: &Vehicle,
+        speed: f64,
+        tyre: Tyre,
+        start: &HarvesterState,
+        observer: Option<&'o mut dyn CrossingObserver>,
+    ) -> Self {
+        let shape = CoverShape::new(&design.profile);
+        let contact = TyreContact::new(tyre, shape, vehicle.r_w);
+        let body = Body::new(vehicle);
+        let length = shape.length();
+        let t_gone = (length + vehicle.r_w + MARGIN - body.x_start[body.n - 1]) / speed;
+        let mut breakpoints = vec![t_gone, t_gone + WATCH_AFTER];
+        for &x_start in &body.x_start[..body.n] {
+            breakpoints.push((-contact.reach() - x_start) / speed);
+            if let (Tyre::Point, CoverShape::Polyline { vertices, n }) = (tyre, shape) {
+                breakpoints.extend(vertices[..n].iter().map(|(xi, _)| (xi - x_start) / speed));
+            }
+        }
+        breakpoints.retain(|&t| t > 0.0);
+        breakpoints.sort_by(f64::total_cmp);
+        let mut sys = Self {
+            rack: Rack::new(design),
+            body,
+            speed,
+            contact,
+            mode: start.mode,
+            feature: [Feature::Road; MAX_AXLES],
+            airborne: [false; MAX_AXLES],
+            breakpoints,
+            t_gone,
+            rest_since: None,
+            settle_timeout: false,
+            observer,
+            peak_p_gen: 0.0,
+            peak_accel: 0.0,
+            peak_tyre: [0.0; MAX_AXLES],
+            max_stroke: start.s,
+            bottomed: false,
+            liftoff: false,
+            impact_loss: 0.0,
+        };
+        for i in 0..sys.body.n {
+            sys.feature[i] = sys.contact.locate(sys.axle_x(0.0, i), start.s);
+            sys.peak_tyre[i] = sys.body.w_static[i];
+        }
+        sys
+    }
+
+    fn axle_x(&self, t: f64, i: usize) -> f64 {
+        self.body.x_start[i] + self.speed * t
+    }
+
+    fn forces(&self, t: f64, y: &State) -> Forces {
+        let b = &self.body;
+        let mut f = Forces {
+            tyre: [0.0; MAX_AXLES],
+            tyre_raw: [0.0; MAX_AXLES],
+            cover: 0.0,
+            net: 0.0,
+        };
+        for i in 0..b.n {
+            let ground = self.contact.eval(self.feature[i], self.axle_x(t, i), y[S]);
+            // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (MODEL.md §4).
+            let g_rate = ground.dg_dx * self.speed - if ground.on_cover { y[V] } else { 0.0 };
+            let raw = b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
+            f.tyre_raw[i] = raw;
+            f.tyre[i] = if self.airborne[i] { 0.0 } else { raw };
+            if ground.on_cover {
+                f.cover += f.tyre[i];
+            }
+        }
+        let r = &self.rack;
+        f.net = f.cover + r.m_b * G - r.f_p - r.k_b * y[S] - r.c_c * y[V];
+        f
+    }
+
+    /// Clutch force of an engaged clutch (MODEL.md §2.1).
+    fn clutch_force(&self, net: f64, u: f64, down: bool) -> f64 {
+        let r = &self.rack;
+        let sigma = if down { 1.0 } else { -1.0 };
+        (r.m_e * sigma * net + r.m_c * (r.c_e + r.c_g) * u) / (r.m_c + r.m_e)
+    }
+
+    /// Visits every guard of the current mode with what it watches, in a fixed order.
+    fn each_guard(&self, t: f64, y: &State, visit: &mut dyn FnMut(Watch, f64)) {
+        let f = self.forces(t, y);
+        let (s, v, u) = (y[S], y[V], y[U]);
+        let s_max = self.rack.s_max;
+        match self.mode {
+            HarvesterMode::Free => {
+                if self.rack.mmr {
+                    visit(Watch::ClutchEngage { down: true }, u - v);
+                    visit(Watch::ClutchEngage { down: false }, u + v);
+                }
+                visit(Watch::TopStop, s);
+                visit(Watch::BottomStop, s_max - s);
+            }
+            HarvesterMode::Engaged { down } => {
+                visit(Watch::ClutchRelease, self.clutch_force(f.net, u, down));
+                visit(Watch::TopStop, s);
+                visit(Watch::BottomStop, s_max - s);
+            }
+            HarvesterMode::PinnedTop => visit(Watch::PinRelease, -f.net),
+            HarvesterMode::PinnedBottom => visit(Watch::PinRelease, f.net),
+        }
+        for i in 0..self.body.n {
+            let raw = f.tyre_raw[i];
+            visit(Watch::Axle(i), if self.airborne[i] { -raw } else { raw });
+            let x = self.axle_x(t, i);
+            self.contact.guards(self.feature[i], x, s, &mut |g| visit(Watch::Axle(i), g));
+        }
+    }
+
+    fn watch_of(&self, t: f64, y: &State, index: usize) -> Option<Watch> {
+        let mut found = None;
+        let mut k = 0;
+        self.each_guard(t, y, &mut |watch, _| {
+            if k == index {
+                found = Some(watch);
+            }
+            k += 1;
+        });
+        found
+    }
+
+    /// The cover hits a stop with speed v (MODEL.md §2.1 impact; §2.2 for direct drive).
+    fn impact(&mut self, y: &mut State, bottom: bool) {
+        let r = &self.rack;
+        let v = y[V];
+        let moving_mass = if r.mmr { r.m_c } else { r.m_c + r.m_e };
+        self.impact_loss += 0.5 * moving_mass * v * v * (1.0 - r.e * r.e);
+        y[S] = if bottom { r.s_max } else { 0.0 };
+        let rebound = -r.e * v;
+        if r.e == 0.0 || rebound.abs() < PIN_SPEED {
+            y[V] = 0.0;
+            self.mode = if bottom {
+                HarvesterMode::PinnedBottom
+            } else {
+                HarvesterMode::PinnedTop
+            };
+        } else {
+            y[V] = rebound;
+            self.mode = HarvesterMode::Free;
+        }
+        if !r.mmr {
+            y[U] = y[V]; // the whole train stops or rebounds with the cover
+        }
+        if bottom {
+            self.bottomed = true;
+        }
+    }
+
+    /// The net force has turned against the pin: the cover leaves the stop. A generator at rest
+    /// is caught by the clutch at once, in the direction the force pushes (MODEL.md §2.1).
+    fn release_pin(&mut self, t: f64, y: &State) {
+        self.mode = HarvesterMode::Free;
+        if self.rack.mmr && y[U] <= GENERATOR_AT_REST {
+            let net = self.forces(t, y).net;
+            self.mode = HarvesterMode::Engaged { down: net > 0.0 };
+        }
+    }
+
+    fn relocate_axle(&mut self, t: f64, y: &State, i: usize) -> bool {
+        let before = (self.feature[i], self.airborne[i]);
+        self.feature[i] = self.contact.locate(self.axle_x(t, i), y[S]);
+        let raw = self.forces(t, y).tyre_raw[i];
+        self.airborne[i] = raw < 0.0;
+        if self.airborne[i] {
+            self.liftoff = true;
+        }
+        before != (self.feature[i], self.airborne[i])
+    }
+
+    fn cover_at_rest(&self, y: &State) -> bool {
+        if self.rack.preload_holds {
+            self.mode == HarvesterMode::PinnedTop
+        } else {
+            !self.mode.is_pinned() && self.rack.amplitude(y[S], y[V]) < REST_AMPLITUDE
+        }
+    }
+
+    fn sample(&self, t: f64, y: &State) -> CrossingSample {
+        let p_gen = self.rack.c_e * y[U] * y[U];
+        CrossingSample {
+            t_s: t,
+            front_axle_x_m: self.axle_x(t, 0),
+            stroke_m: y[S],
+            cover_speed_mps: y[V],
+            generator_speed_mps: y[U],
+            mode: self.mode.label(),
+            power_gen_w: p_gen,
+            power_load_w: p_gen * self.rack.load_share,
+            cover_force_n: self.forces(t, y).cover,
+            body_accel_g: self.body.heave_accel(y) / G,
+        }
+    }
+
+    fn result(&self, start: &HarvesterState, t_end: f64, y: &State, solver: SolverStats) -> CrossingResult {
+        let r = &self.rack;
+        let mut end_state = HarvesterState {
+            s: y[S],
+            v: y[V],
+            u: y[U],
+            mode: self.mode,
+        };
+        if !r.preload_holds && !self.mode.is_pinned() {
+            // At rest by MODEL.md §5's amplitude test: carry it as exactly at rest.
+            end_state.s = r.s_eq;
+            end_state.v = 0.0;
+            if !r.mmr {
+                end_state.u = 0.0;
+            }
+        }
+        let stored = |s: f64, v: f64, u: f64| {
+            0.5 * r.m_c * v * v + 0.5 * r.m_e * u * u + r.f_p * s + 0.5 * r.k_b * s * s
+        };
+        let gravity_work = r.m_b * G * (y[S] - start.s);
+        let residual = y[Q_TYRE] + gravity_work
+            - (stored(y[S], y[V], y[U]) - stored(start.s, start.v, start.u))
+            - y[Q_DAMP]
+            - y[Q_GUIDE]
+            - self.impact_loss;
+        let tail = r.tail_energy(end_state.u);
+        let inherited = r.tail_energy(start.u);
+        let energy_gen = y[Q_DAMP] * r.electrical_share() + tail - inherited;
+        let clear = self.rest_since.unwrap_or(t_end).max(self.t_gone);
+        CrossingResult {
+            energy_gen_j: energy_gen,
+            energy_load_j: energy_gen * r.load_share,
+            peak_power_gen_w: self.peak_p_gen,
+            peak_power_load_w: self.peak_p_gen * r.load_share,
+            max_stroke_m: self.max_stroke,
+            bottomed_out: self.bottomed,
+            impact_loss_j: self.impact_loss,
+            tyre_work_j: y[Q_TYRE],
+            gravity_work_j: gravity_work,
+            peak_body_accel_g: self.peak_accel / G,
+            peak_tyre_force_n: self.peak_tyre[..self.body.n].to_vec(),
+            liftoff: self.liftoff,
+            duration_s: t_end,
+            clear_s: clear.min(t_end),
+            balance_residual_j: residual,
+            tail_gen_j: tail,
+            inherited_gen_j: inherited,
+            end_state,
+            solver,
+        }
+    }
+}
+
+impl HybridSystem<DIM> for CrossingSystem<'_> {
+    fn rhs(&self, t: f64, y: &State) -> State {
+        let b = &self.body;
+        let r = &self.rack;
+        let f = self.forces(t, y);
+        let mut dy = State::zeros();
+        let (mut heave, mut pitch) = (0.0, 0.0);
+        for i in 0..b.n {
+            let fs = b.suspension_force(y, i);
+            heave += fs;
+            pitch += b.a[i] * fs;
+            dy[W + i] = y[WD + i];
+            dy[WD + i] = (f.tyre[i] - b.w_static[i] - fs) / b.m_u[i];
+        }
+        dy[Z] = y[ZD];
+        dy[ZD] = heave / b.m_s;
+        if b.n > 1 {
+            dy[TH] = y[THD];
+            dy[THD] = pitch / b.i_y;
+        }
+        let damping = r.c_e + r.c_g;
+        let generator_decay = -damping * y[U] / r.m_e;
+        match self.mode {
+            HarvesterMode::Free if r.mmr => {
+                dy[S] = y[V];
+                dy[V] = f.net / r.m_c;
+                dy[U] = generator_decay;
+            }
+            HarvesterMode::Free => {
+                // Direct drive: one rigid train, u mirrors v (MODEL.md §2.2).
+                dy[S] = y[V];
+                dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
+                dy[U] = dy[V];
+            }
+            HarvesterMode::Engaged { down } => {
+                dy[S] = y[V];
+                dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
+                dy[U] = if down { dy[V] } else { -dy[V] };
+            }
+            HarvesterMode::PinnedTop | HarvesterMode::PinnedBottom => {
+                dy[U] = if r.mmr { generator_decay } else { 0.0 };
+            }
+        }
+        dy[Q_DAMP] = damping * y[U] * y[U];
+        dy[Q_TYRE] = f.cover * y[V];
+        dy[Q_GUIDE] = r.c_c * y[V] * y[V];
+        dy
+    }
+
+    fn guards(&self, t: f64, y: &State, out: &mut Guards) {
+        out.clear();
+        self.each_guard(t, y, &mut |_, g| out.push(g));
+    }
+
+    fn on_event(&mut self, t: f64, y: &mut State, index: usize) -> Result<bool> {
+        let Some(watch) = self.watch_of(t, y, index) else {
+            return Ok(false);
+        };
+        let before = self.mode;
+        match watch {
+            Watch::ClutchEngage { down } => {
+                self.mode = HarvesterMode::Engaged { down };
+                y[U] = if down { y[V] } else { -y[V] };
+            }
+            Watch::ClutchRelease => self.mode = HarvesterMode::Free,
+            Watch::TopStop if y[V] < 0.0 => self.impact(y, false),
+            Watch::BottomStop if y[V] > 0.0 => self.impact(y, true),
+            Watch::TopStop | Watch::BottomStop => return Ok(false),
+            Watch::PinRelease => self.release_pin(t, y),
+            Watch::Axle(i) => return Ok(self.relocate_axle(t, y, i)),
+        }
+        if before == HarvesterMode::PinnedTop || self.mode == HarvesterMode::PinnedTop {
+            self.rest_since = (self.mode == HarvesterMode::PinnedTop).then_some(t);
+        }
+        Ok(true)
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.breakpoints.iter().copied().find(|&b| b > t + 1e-12)
+    }
+
+    fn on_breakpoint(&mut self, t: f64, y: &mut State) -> Result<()> {
+        for i in 0..self.body.n {
+            self.relocate_axle(t, y, i);
+        }
+        Ok(())
+    }
+
+    fn max_step(&self, t: f64) -> f64 {
+        let length = self.contact.shape.length();
+        let reach = self.contact.reach();
+        let near_cover = (0..self.body.n).any(|i| {
+            let x = self.axle_x(t, i);
+            x > -reach - MARGIN && x < length + reach
+        });
+        if near_cover {
+            (0.25 * length / self.speed).min(0.05)
+        } else {
+            0.1
+        }
+    }
+
+    fn on_step(&mut self, step: &Step<'_, DIM>) {
+        let c_e = self.rack.c_e;
+        for k in 1..=4 {
+            let t = step.t0 + step.h * k as f64 / 4.0;
+            let y = step.state_at(t);
+            self.peak_p_gen = self.peak_p_gen.max(c_e * y[U] * y[U]);
+            self.peak_accel = self.peak_accel.max(self.body.heave_accel(&y).abs());
+            // Dense output may run a hair past a stop before the event is handled.
+            self.max_stroke = self.max_stroke.max(y[S].min(self.rack.s_max));
+            if k % 2 == 0 {
+                let f = self.forces(t, &y);
+                for i in 0..self.body.n {
+                    self.peak_tyre[i] = self.peak_tyre[i].max(f.tyre[i]);
+                }
+                if self.observer.is_some() {
+                    let sample = self.sample(t, &y);
+                    if let Some(observer) = self.observer.as_deref_mut() {
+                        observer.on_sample(&sample);
+                    }
+                }
+            }
+        }
+        let t1 = step.t1();
+        if !self.rack.preload_holds {
+            let y1 = step.state_at(t1);
+            if t1 >= self.t_gone && self.cover_at_rest(&y1) {
+                self.rest_since.get_or_insert(t1);
+            } else {
+                self.rest_since = None;
+            }
+        }
+        if t1 > self.t_gone + WATCH_AFTER + SETTLE_LIMIT {
+            self.settle_timeout = true;
+        }
+    }
+
+    fn finished(&self, t: f64, y: &State) -> bool {
+        self.settle_timeout || (t >= self.t_gone + WATCH_AFTER - 1e-12 && self.cover_at_rest(y))
+    }
+}

@@ -1,0 +1,54 @@
+//! Errors of the physics crate.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `bumpyield-core`: bad parameters (named after the
+/// MODEL.md key that is wrong) or a crossing the solver could not finish.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A parameter is out of its physical range. `key` is the MODEL.md name (lower case).
+    #[error("invalid {what} parameter `{key}` = {value}: expected {expected}")]
+    InvalidParameter {
+        what: &'static str,
+        key: String,
+        value: f64,
+        expected: &'static str,
+    },
+    /// A named design or vehicle that is not in the library.
+    #[error("unknown {what} `{name}`: expected one of {known}")]
+    UnknownName {
+        what: &'static str,
+        name: String,
+        known: String,
+    },
+    /// The vehicle has no axles, or more than the solver's fixed state holds.
+    #[error("vehicle `{name}` has {count} axles: expected 1 to {max}")]
+    AxleCount {
+        name: String,
+        count: usize,
+        max: usize,
+    },
+    /// Crossing speed must be positive and finite.
+    #[error("crossing speed {0} m/s: expected a finite speed above 0")]
+    InvalidSpeed(f64),
+    /// The harvester state handed to a crossing is not one the harvester can be in.
+    #[error("invalid harvester state: {0}")]
+    InvalidHarvesterState(String),
+    /// The hybrid solver switched modes more often than its cap allows (a chattering model).
+    #[error("more than {cap} mode switches in one crossing (at t = {t:.6} s): the model chatters")]
+    TooManySwitches { cap: usize, t: f64 },
+    /// The step size collapsed below the smallest step the solver accepts.
+    #[error("step size underflow at t = {t:.9} s (h = {h:e} s)")]
+    StepSizeUnderflow { t: f64, h: f64 },
+    /// The cover did not come to rest after the vehicle left (e.g. no damping at all).
+    #[error("the cover did not settle within {limit_s} s after the vehicle left")]
+    CoverNeverSettles { limit_s: f64 },
+    /// A site's next vehicle reaches the harvester before the previous one has cleared it.
+    #[error(
+        "vehicle arrives at t = {arrival_s:.3} s, before the previous crossing cleared the harvester at t = {clear_s:.3} s"
+    )]
+    HarvesterBusy { arrival_s: f64, clear_s: f64 },
+}
+
+pub type Result<T> = std::result::Result<T, CoreError>;

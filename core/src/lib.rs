@@ -1,0 +1,30 @@
+//! bumpyield-core: the physics of a speed-bump energy harvester crossed by vehicles, as
+//! specified in MODEL.md, and the hybrid ODE solver it runs on. No I/O.
+//!
+//! - [`HarvesterDesign`]: the rack, pinions, MMR, gearbox and generator (MODEL.md §2).
+//! - [`Vehicle`]: pitch-plane vehicles on N axles and the vehicle library (§3).
+//! - [`Tyre`]: point or disc ground input (§4).
+//! - [`simulate_crossing`]: one crossing (§5) with the results of §6.
+//! - [`SiteState`]: a harvester carried from one crossing to the next.
+
+pub mod crossing;
+pub mod design;
+pub mod error;
+pub mod harvester;
+pub mod profile;
+pub mod site;
+pub mod solver;
+pub mod tyre;
+pub mod vehicle;
+
+pub use crossing::{
+    simulate_crossing, simulate_crossing_observed, CrossingObserver, CrossingOptions, CrossingResult,
+    CrossingSample,
+};
+pub use design::{HarvesterDesign, DESIGN_NAMES, G};
+pub use error::{CoreError, Result};
+pub use harvester::{HarvesterMode, HarvesterState};
+pub use profile::Profile;
+pub use site::SiteState;
+pub use tyre::Tyre;
+pub use vehicle::{Axle, Vehicle, MAX_AXLES, VEHICLE_NAMES};

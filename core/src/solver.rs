@@ -1,0 +1,513 @@
+//! A hybrid ODE solver: Dormand–Prince 5(4) with dense output on fixed-size vectors, event
+//! functions located on the dense output, known breakpoints, and state resets at events.
+//!
+//! The numerics know nothing of harvesters: a [`HybridSystem`] gives the right-hand side of its
+//! current mode, its guard functions and its breakpoints, and handles its own events. Observers
+//! (peak tracking, time series) see every accepted step through [`HybridSystem::on_step`].
+
+use crate::error::{CoreError, Result};
+use nalgebra::SVector;
+use serde::Serialize;
+
+/// Most guard functions a system may have at once.
+pub const MAX_GUARDS: usize = 32;
+
+/// Events are located to this width in time (s).
+pub const EVENT_TIME_TOLERANCE: f64 = 1e-10;
+
+/// The guard values of a mode. Each guard is positive while the mode holds: an event is a guard
+/// falling through zero (write `−h` for an event where `h` rises through zero).
+#[derive(Debug, Clone)]
+pub struct Guards {
+    values: [f64; MAX_GUARDS],
+    len: usize,
+}
+
+impl Default for Guards {
+    fn default() -> Self {
+        Self {
+            values: [0.0; MAX_GUARDS],
+            len: 0,
+        }
+    }
+}
+
+impl Guards {
+    pub fn push(&mut self, value: f64) {
+        if self.len < MAX_GUARDS {
+            self.values[self.len] = value;
+            self.len += 1;
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
+/// A system whose right-hand side depends on a discrete mode that changes at events.
+pub trait HybridSystem<const D: usize> {
+    /// dy/dt in the current mode.
+    fn rhs(&self, t: f64, y: &SVector<f64, D>) -> SVector<f64, D>;
+    /// Guard functions of the current mode, in a fixed order for a given mode.
+    fn guards(&self, t: f64, y: &SVector<f64, D>, out: &mut Guards);
+    /// Guard `index` has fallen through zero at (t, y): switch the mode and reset y as the
+    /// physics says. Returns whether anything changed.
+    fn on_event(&mut self, t: f64, y: &mut SVector<f64, D>, index: usize) -> Result<bool>;
+    /// The next time after `t` at which the right-hand side has a known kink, if any.
+    fn next_breakpoint(&self, t: f64) -> Option<f64>;
+    /// Called when a breakpoint is reached, before integration restarts there.
+    fn on_breakpoint(&mut self, t: f64, y: &mut SVector<f64, D>) -> Result<()>;
+    /// The largest step allowed from `t`.
+    fn max_step(&self, t: f64) -> f64;
+    /// Observes each accepted step.
+    fn on_step(&mut self, step: &Step<'_, D>);
+    /// Whether the integration is over at (t, y).
+    fn finished(&self, t: f64, y: &SVector<f64, D>) -> bool;
+}
+
+/// Solver settings. The error on component i is held below rtol·(scale_i + |y_i|).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings<const D: usize> {
+    pub rtol: f64,
+    pub scale: SVector<f64, D>,
+    pub initial_step: f64,
+    /// Most events (mode switches) in one integration.
+    pub max_switches: usize,
+}
+
+/// What an integration did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct SolverStats {
+    pub accepted_steps: usize,
+    pub rejected_steps: usize,
+    pub rhs_evaluations: usize,
+    pub events: usize,
+}
+
+/// One accepted step [t0, t0 + h] and its continuous extension.
+pub struct Step<'a, const D: usize> {
+    pub t0: f64,
+    pub h: f64,
+    dense: &'a DenseOutput<D>,
+}
+
+impl<const D: usize> Step<'_, D> {
+    pub fn t1(&self) -> f64 {
+        self.t0 + self.h
+    }
+    /// The state at t in [t0, t0 + h] (4th-order interpolant).
+    pub fn state_at(&self, t: f64) -> SVector<f64, D> {
+        self.dense.eval((t - self.t0) / self.h)
+    }
+}
+
+/// Hairer's continuous extension of DOPRI5.
+struct DenseOutput<const D: usize> {
+    r: [SVector<f64, D>; 5],
+}
+
+impl<const D: usize> DenseOutput<D> {
+    fn eval(&self, theta: f64) -> SVector<f64, D> {
+        let th1 = 1.0 - theta;
+        let r = &self.r;
+        r[0] + (r[1] + (r[2] + (r[3] + r[4] * th1) * theta) * th1) * theta
+    }
+}
+
+// Dormand–Prince 5(4) tableau.
+const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+const DENSE: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+struct Attempt<const D: usize> {
+    y1: SVector<f64, D>,
+    k7: SVector<f64, D>,
+    error: f64,
+    dense: DenseOutput<D>,
+}
+
+fn attempt<const D: usize, S: HybridSystem<D>>(
+    sys: &S,
+    settings: &SolverSettings<D>,
+    t: f64,
+    y: &SVector<f64, D>,
+    k1: &SVector<f64, D>,
+    h: f64,
+) -> Attempt<D> {
+    let mut k = [*k1; 7];
+    for i in 1..7 {
+        let mut yi = *y;
+        for (j, kj) in k.iter().enumerate().take(i) {
+            if A[i][j] != 0.0 {
+                yi += kj * (h * A[i][j]);
+            }
+        }
+        k[i] = sys.rhs(t + C[i] * h, &yi);
+    }
+    let mut y1 = *y;
+    let mut err_vec = SVector::<f64, D>::zeros();
+    let mut dense4 = SVector::<f64, D>::zeros();
+    for i in 0..7 {
+        if A[6].get(i).is_some_and(|&a| a != 0.0) {
+            y1 += k[i] * (h * A[6][i]);
+        }
+        err_vec += k[i] * (h * E[i]);
+        if DENSE[i] != 0.0 {
+            dense4 += k[i] * (h * DENSE[i]);
+        }
+    }
+    let mut error: f64 = 0.0;
+    for i in 0..D {
+        let tol = settings.rtol * (settings.scale[i] + y[i].abs().max(y1[i].abs()));
+        error = error.max(err_vec[i].abs() / tol);
+    }
+    let r1 = y1 - y;
+    let r2 = k[0] * h - r1;
+    let r3 = r1 - k[6] * h - r2;
+    Attempt {
+        y1,
+        k7: k[6],
+        error,
+        dense: DenseOutput {
+            r: [*y, r1, r2, r3, dense4],
+        },
+    }
+}
+
+/// Integrates `sys` from (t0, y0) until `sys.finished`. Returns the final time and state.
+pub fn integrate<const D: usize, S: HybridSystem<D>>(
+    sys: &mut S,
+    settings: &SolverSettings<D>,
+    t0: f64,
+    y0: SVector<f64, D>,
+    stats: &mut SolverStats,
+) -> Result<(f64, SVector<f64, D>)> {
+    let (mut t, mut y) = (t0, y0);
+    resolve(sys, t, &mut y, stats, settings)?;
+    let mut k1 = sys.rhs(t, &y);
+    stats.rhs_evaluations += 1;
+    let mut h = settings.initial_step;
+    let (mut g0, mut g_probe) = (Guards::default(), Guards::default());
+    while !sys.finished(t, &y) {
+        let breakpoint = sys.next_breakpoint(t);
+        h = h.min(sys.max_step(t));
+        let hits_breakpoint = breakpoint.is_some_and(|b| t + h * (1.0 + 1e-9) >= b);
+        if let Some(b) = breakpoint.filter(|_| hits_breakpoint) {
+            h = b - t;
+        }
+        let step = attempt(sys, settings, t, &y, &k1, h);
+        stats.rhs_evaluations += 6;
+        if step.error > 1.0 {
+            stats.rejected_steps += 1;
+            h *= (0.9 * step.error.powf(-0.2)).max(0.2);
+            if h < 1e-14 * t.abs().max(1.0) {
+                return Err(CoreError::StepSizeUnderflow { t, h });
+            }
+            continue;
+        }
+        stats.accepted_steps += 1;
+        let h_next = h * (0.9 * step.error.max(1e-10).powf(-0.2)).min(5.0);
+        sys.guards(t, &y, &mut g0);
+        if let Some((t_event, index)) = first_event(sys, &step, t, h, &g0, &mut g_probe) {
+            // Integrate exactly up to the event, so the state there is a true RK step.
+            let to_event = attempt(sys, settings, t, &y, &k1, t_event - t);
+            stats.rhs_evaluations += 6;
+            sys.on_step(&Step {
+                t0: t,
+                h: t_event - t,
+                dense: &to_event.dense,
+            });
+            t = t_event;
+            y = to_event.y1;
+            stats.events += 1;
+            sys.on_event(t, &mut y, index)?;
+            resolve(sys, t, &mut y, stats, settings)?;
+            k1 = sys.rhs(t, &y);
+            stats.rhs_evaluations += 1;
+            h = h_next.min(h);
+            continue;
+        }
+        sys.on_step(&Step {
+            t0: t,
+            h,
+            dense: &step.dense,
+        });
+        t += h;
+        y = step.y1;
+        k1 = step.k7;
+        if hits_breakpoint {
+            if let Some(b) = breakpoint {
+                t = b;
+            }
+            sys.on_breakpoint(t, &mut y)?;
+            resolve(sys, t, &mut y, stats, settings)?;
+            k1 = sys.rhs(t, &y);
+            stats.rhs_evaluations += 1;
+        }
+        h = h_next;
+    }
+    Ok((t, y))
+}
+
+/// Brings the mode in line with the state: handles every guard that is already negative
+/// (a force that jumped at an event, two events at one instant) until none is left that
+/// changes anything.
+fn resolve<const D: usize, S: HybridSystem<D>>(
+    sys: &mut S,
+    t: f64,
+    y: &mut SVector<f64, D>,
+    stats: &mut SolverStats,
+    settings: &SolverSettings<D>,
+) -> Result<()> {
+    let mut guards = Guards::default();
+    let mut ignored: u64 = 0;
+    loop {
+        if stats.events > settings.max_switches {
+            return Err(CoreError::TooManySwitches {
+                cap: settings.max_switches,
+                t,
+            });
+        }
+        sys.guards(t, y, &mut guards);
+        let negative = guards
+            .as_slice()
+            .iter()
+            .enumerate()
+            .position(|(i, &g)| g < 0.0 && ignored & (1 << i) == 0);
+        let Some(index) = negative else {
+            return Ok(());
+        };
+        if sys.on_event(t, y, index)? {
+            stats.events += 1;
+            ignored = 0;
+        } else {
+            ignored |= 1 << index;
+        }
+    }
+}
+
+/// The earliest guard that falls through zero within the step, located on the dense output.
+fn first_event<const D: usize, S: HybridSystem<D>>(
+    sys: &S,
+    step: &Attempt<D>,
+    t: f64,
+    h: f64,
+    g0: &Guards,
+    probe: &mut Guards,
+) -> Option<(f64, usize)> {
+    let active = |i: usize| g0.as_slice()[i] >= 0.0;
+    // Probe the middle and the end of the step, so a guard that dips and recovers within one
+    // step is caught too.
+    let mut bracket_lo = t;
+    for theta in [0.5, 1.0] {
+        let ts = t + theta * h;
+        let ys = if theta == 1.0 { step.y1 } else { step.dense.eval(theta) };
+        sys.guards(ts, &ys, probe);
+        let crossed: Vec<usize> = (0..probe.as_slice().len().min(g0.as_slice().len()))
+            .filter(|&i| active(i) && probe.as_slice()[i] < 0.0)
+            .collect();
+        if !crossed.is_empty() {
+            return crossed
+                .into_iter()
+                .map(|i| (locate_root(sys, step, t, h, i, bracket_lo, ts), i))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        bracket_lo = ts;
+    }
+    None
+}
+
+/// Illinois root finding for guard `index` on [lo, hi] (guard ≥ 0 at lo, < 0 at hi); returns
+/// a time on the negative side within EVENT_TIME_TOLERANCE of the root.
+fn locate_root<const D: usize, S: HybridSystem<D>>(
+    sys: &S,
+    step: &Attempt<D>,
+    t: f64,
+    h: f64,
+    index: usize,
+    lo: f64,
+    hi: f64,
+) -> f64 {
+    let mut guards = Guards::default();
+    let mut value = |ts: f64| {
+        sys.guards(ts, &step.dense.eval((ts - t) / h), &mut guards);
+        guards.as_slice().get(index).copied().unwrap_or(0.0)
+    };
+    let (mut a, mut b) = (lo, hi);
+    let (mut fa, mut fb) = (value(a), value(b));
+    if fa < 0.0 {
+        // The guard was already below zero at the probe's start: search from the step start.
+        a = t;
+        fa = value(a).max(0.0);
+    }
+    let mut side = 0;
+    for _ in 0..200 {
+        if b - a <= EVENT_TIME_TOLERANCE {
+            break;
+        }
+        let secant = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+        let c = if secant > a && secant < b { secant } else { 0.5 * (a + b) };
+        let c = c.clamp(a + 0.25 * EVENT_TIME_TOLERANCE, b - 0.25 * EVENT_TIME_TOLERANCE);
+        let fc = value(c);
+        if fc < 0.0 {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ball dropped from 1 m bouncing with restitution 0.5: state (height, velocity, time).
+    struct Ball {
+        bounces: Vec<f64>,
+        end: f64,
+    }
+
+    impl HybridSystem<2> for Ball {
+        fn rhs(&self, _t: f64, y: &SVector<f64, 2>) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new(y[1], -9.81)
+        }
+        fn guards(&self, _t: f64, y: &SVector<f64, 2>, out: &mut Guards) {
+            out.clear();
+            out.push(y[0]);
+        }
+        fn on_event(&mut self, t: f64, y: &mut SVector<f64, 2>, _index: usize) -> Result<bool> {
+            if y[1] >= 0.0 {
+                return Ok(false);
+            }
+            self.bounces.push(t);
+            y[0] = 0.0;
+            y[1] *= -0.5;
+            Ok(true)
+        }
+        fn next_breakpoint(&self, _t: f64) -> Option<f64> {
+            None
+        }
+        fn on_breakpoint(&mut self, _t: f64, _y: &mut SVector<f64, 2>) -> Result<()> {
+            Ok(())
+        }
+        fn max_step(&self, _t: f64) -> f64 {
+            0.5
+        }
+        fn on_step(&mut self, _step: &Step<'_, 2>) {}
+        fn finished(&self, t: f64, _y: &SVector<f64, 2>) -> bool {
+            t >= self.end
+        }
+    }
+
+    #[test]
+    fn bouncing_ball_impacts_are_located_to_the_event_tolerance() {
+        let mut ball = Ball {
+            bounces: vec![],
+            end: 1.5,
+        };
+        let settings = SolverSettings {
+            rtol: 1e-10,
+            scale: SVector::<f64, 2>::new(1.0, 1.0),
+            initial_step: 1e-3,
+            max_switches: 100,
+        };
+        let mut stats = SolverStats::default();
+        integrate(&mut ball, &settings, 0.0, SVector::<f64, 2>::new(1.0, 0.0), &mut stats).expect("integrates");
+        let t1 = (2.0 / 9.81f64).sqrt();
+        let v1 = 9.81 * t1;
+        let t2 = t1 + 2.0 * 0.5 * v1 / 9.81;
+        assert!((ball.bounces[0] - t1).abs() < 1e-9, "{} vs {t1}", ball.bounces[0]);
+        assert!((ball.bounces[1] - t2).abs() < 1e-9, "{} vs {t2}", ball.bounces[1]);
+    }
+
+    /// Harmonic oscillator: the dense output must be accurate between steps, not only at them.
+    struct Oscillator {
+        worst: f64,
+    }
+
+    impl HybridSystem<2> for Oscillator {
+        fn rhs(&self, _t: f64, y: &SVector<f64, 2>) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new(y[1], -y[0])
+        }
+        fn guards(&self, _t: f64, _y: &SVector<f64, 2>, out: &mut Guards) {
+            out.clear();
+        }
+        fn on_event(&mut self, _t: f64, _y: &mut SVector<f64, 2>, _index: usize) -> Result<bool> {
+            Ok(false)
+        }
+        fn next_breakpoint(&self, t: f64) -> Option<f64> {
+            (t < 3.3).then_some(3.3)
+        }
+        fn on_breakpoint(&mut self, _t: f64, _y: &mut SVector<f64, 2>) -> Result<()> {
+            Ok(())
+        }
+        fn max_step(&self, _t: f64) -> f64 {
+            1.0
+        }
+        fn on_step(&mut self, step: &Step<'_, 2>) {
+            for i in 1..10 {
+                let t = step.t0 + step.h * i as f64 / 10.0;
+                self.worst = self.worst.max((step.state_at(t)[0] - t.cos()).abs());
+            }
+        }
+        fn finished(&self, t: f64, _y: &SVector<f64, 2>) -> bool {
+            t >= 10.0
+        }
+    }
+
+    #[test]
+    fn dense_output_follows_the_solution_between_steps() {
+        let mut osc = Oscillator { worst: 0.0 };
+        let settings = SolverSettings {
+            rtol: 1e-8,
+            scale: SVector::<f64, 2>::new(1.0, 1.0),
+            initial_step: 1e-3,
+            max_switches: 10,
+        };
+        let mut stats = SolverStats::default();
+        let (t, y) = integrate(&mut osc, &settings, 0.0, SVector::<f64, 2>::new(1.0, 0.0), &mut stats).expect("integrates");
+        assert!((y[0] - t.cos()).abs() < 1e-6);
+        assert!(osc.worst < 1e-6, "dense output error {}", osc.worst);
+    }
+}

@@ -1,0 +1,365 @@
+//! The tyre's ground input (MODEL.md §4): a point follower or a rigid disc on G(x, s).
+//!
+//! The solver keeps, for every axle, the feature of the ground its contact is on (road,
+//! a cover segment, a convex cover corner, a smooth cover curve). Between events the
+//! right-hand side evaluates that feature's formula alone, so it is smooth; guard functions
+//! (positive while the feature holds) tell the solver where the contact moves on.
+
+use crate::profile::{CoverShape, Curve};
+use serde::{Deserialize, Serialize};
+
+/// Tyre model (MODEL.md §4). `Disc` is the default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tyre {
+    /// The thesis' point follower, g = G(x, s).
+    Point,
+    /// A rigid disc of radius R_w rolling on G.
+    #[default]
+    Disc,
+}
+
+impl Tyre {
+    pub fn name(self) -> &'static str {
+        match self {
+            Tyre::Point => "point",
+            Tyre::Disc => "disc",
+        }
+    }
+}
+
+/// Where an axle's contact is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// The road or the frame around a pressed cover: g = 0, the force goes to the road.
+    Road,
+    /// Polyline segment k of the cover (tangent contact for the disc).
+    Segment(usize),
+    /// Interior, convex corner k of the cover polyline (disc only).
+    Corner(usize),
+    /// The smooth cover curve.
+    Curve,
+}
+
+impl Feature {
+    pub fn on_cover(self) -> bool {
+        self != Feature::Road
+    }
+}
+
+/// Ground input of one axle: height g (m, up +), ∂g/∂x, and whether the force goes to the cover
+/// (then ∂g/∂s = −1, the whole cover moving down).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundInput {
+    pub g: f64,
+    pub dg_dx: f64,
+    pub on_cover: bool,
+}
+
+const ROAD: GroundInput = GroundInput {
+    g: 0.0,
+    dg_dx: 0.0,
+    on_cover: false,
+};
+
+/// The tyre model on one cover shape, for a wheel of radius `r_w`.
+#[derive(Debug, Clone, Copy)]
+pub struct TyreContact {
+    pub tyre: Tyre,
+    pub shape: CoverShape,
+    pub r_w: f64,
+}
+
+impl TyreContact {
+    pub fn new(tyre: Tyre, shape: CoverShape, r_w: f64) -> Self {
+        Self { tyre, shape, r_w }
+    }
+
+    /// Ground input of the given feature at road position x and stroke s (the feature's formula,
+    /// continued smoothly a little past where it stops being the real contact).
+    pub fn eval(&self, feature: Feature, x: f64, s: f64) -> GroundInput {
+        match (self.tyre, feature) {
+            (_, Feature::Road) => ROAD,
+            (Tyre::Point, Feature::Segment(k)) => {
+                let (m, x0, y0) = self.shape.segment_line(k);
+                cover(y0 + m * (x - x0) - s, m)
+            }
+            (Tyre::Point, _) => match self.shape {
+                CoverShape::Curve(c) => cover(c.p(x) - s, c.slope_and_curvature(x).0),
+                CoverShape::Polyline { .. } => ROAD,
+            },
+            (Tyre::Disc, Feature::Segment(k)) => {
+                let (m, x0, y0) = self.shape.segment_line(k);
+                // Tangent to the line: the centre rides R_w·sqrt(1+m²) above it.
+                cover(y0 + m * (x - x0) - s + self.r_w * ((1.0 + m * m).sqrt() - 1.0), m)
+            }
+            (Tyre::Disc, Feature::Corner(k)) => {
+                let (xc, yc) = self.vertex(k);
+                let (rise, slope) = circle(self.r_w, x - xc);
+                cover(yc - s + rise, slope)
+            }
+            (Tyre::Disc, Feature::Curve) => match self.shape {
+                CoverShape::Curve(c) => {
+                    let xi = disc_tangent_point(&c, self.r_w, x);
+                    let (rise, _) = circle(self.r_w, x - xi);
+                    cover(c.p(xi) - s + rise, c.slope_and_curvature(xi).0)
+                }
+                CoverShape::Polyline { .. } => ROAD,
+            },
+        }
+    }
+
+    /// The feature that really carries the tyre at (x, s).
+    pub fn locate(&self, x: f64, s: f64) -> Feature {
+        match self.tyre {
+            Tyre::Point => self.locate_point(x, s),
+            Tyre::Disc => match self.best_cover_contact(x, s) {
+                Some((g, feature)) if g > self.road_envelope(x, s) => feature,
+                _ => Feature::Road,
+            },
+        }
+    }
+
+    /// Appends the guards of `feature` (each positive while the contact stays on it).
+    pub fn guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+        match self.tyre {
+            Tyre::Point => self.point_guards(feature, x, s, out),
+            Tyre::Disc => self.disc_guards(feature, x, s, out),
+        }
+    }
+
+    /// Road position from which this tyre can first touch the cover (a breakpoint for the solver).
+    pub fn reach(&self) -> f64 {
+        match self.tyre {
+            Tyre::Point => 0.0,
+            Tyre::Disc => self.r_w,
+        }
+    }
+
+    fn vertex(&self, k: usize) -> (f64, f64) {
+        match self.shape {
+            CoverShape::Polyline { vertices, .. } => vertices[k],
+            CoverShape::Curve(_) => (0.0, 0.0),
+        }
+    }
+
+    fn locate_point(&self, x: f64, s: f64) -> Feature {
+        if x <= 0.0 || x >= self.shape.length() || self.shape.p_ext(x) <= s {
+            return Feature::Road;
+        }
+        match self.shape {
+            CoverShape::Polyline { .. } => Feature::Segment(self.shape.segment_at(x)),
+            CoverShape::Curve(_) => Feature::Curve,
+        }
+    }
+
+    fn point_guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+        match feature {
+            Feature::Road => out(s - self.shape.p_ext(x)),
+            Feature::Segment(k) => {
+                out(self.eval(feature, x, s).g);
+                if let CoverShape::Polyline { vertices, n } = self.shape {
+                    if k + 2 < n {
+                        out(vertices[k + 1].0 - x); // the next corner of the profile
+                    }
+                }
+            }
+            _ => out(self.eval(feature, x, s).g),
+        }
+    }
+
+    fn disc_guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+        let road = self.road_envelope(x, s);
+        if feature == Feature::Road {
+            // The two-point contact at the concave road/cover edge (MODEL.md §4).
+            let cover = self.best_cover_contact(x, s).map_or(-self.r_w, |(g, _)| g);
+            out(road - cover);
+            return;
+        }
+        out(self.eval(feature, x, s).g - road);
+        let (xa, xb) = self.shape.visible_range(s);
+        match (feature, self.shape) {
+            (Feature::Segment(k), CoverShape::Polyline { vertices, n }) => {
+                let (m, _, _) = self.shape.segment_line(k);
+                let xi = x + tangent_offset(m, self.r_w);
+                out(xi - if k == 0 { xa } else { vertices[k].0 });
+                out(if k + 2 == n { xb } else { vertices[k + 1].0 } - xi);
+            }
+            (Feature::Corner(k), CoverShape::Polyline { vertices, .. }) => {
+                let (m_in, _, _) = self.shape.segment_line(k - 1);
+                let (m_out, _, _) = self.shape.segment_line(k);
+                out(x - (vertices[k].0 - tangent_offset(m_in, self.r_w)));
+                out(vertices[k].0 - tangent_offset(m_out, self.r_w) - x);
+            }
+            (Feature::Curve, CoverShape::Curve(c)) => {
+                let xi = disc_tangent_point(&c, self.r_w, x);
+                out(xi - xa);
+                out(xb - xi);
+            }
+            _ => {}
+        }
+    }
+
+    /// Best contact of the disc with the visible cover: (g, feature), or None when the best
+    /// is only the cover's edge (a point at road level, which the road carries).
+    fn best_cover_contact(&self, x: f64, s: f64) -> Option<(f64, Feature)> {
+        let (xa, xb) = self.shape.visible_range(s);
+        if x < xa - self.r_w || x > xb + self.r_w || xa >= xb {
+            return None;
+        }
+        let r = self.r_w;
+        match self.shape {
+            CoverShape::Curve(c) => {
+                let xi = disc_tangent_point(&c, r, x);
+                (xa..=xb)
+                    .contains(&xi)
+                    .then(|| (self.eval(Feature::Curve, x, s).g, Feature::Curve))
+            }
+            CoverShape::Polyline { vertices, n } => {
+                let mut best: Option<(f64, Feature)> = None;
+                let mut offer = |g: f64, f: Feature| {
+                    if best.is_none_or(|(b, _)| g > b) {
+                        best = Some((g, f));
+                    }
+                };
+                for k in 0..n - 1 {
+                    let (m, _, _) = self.shape.segment_line(k);
+                    let lo = if k == 0 { xa } else { vertices[k].0 };
+                    let hi = if k + 2 == n { xb } else { vertices[k + 1].0 };
+                    let xi = x + tangent_offset(m, r);
+                    if (lo..=hi).contains(&xi) {
+                        offer(self.eval(Feature::Segment(k), x, s).g, Feature::Segment(k));
+                    }
+                }
+                for k in 1..n - 1 {
+                    let (m_in, _, _) = self.shape.segment_line(k - 1);
+                    let (m_out, _, _) = self.shape.segment_line(k);
+                    let from = vertices[k].0 - tangent_offset(m_in, r);
+                    let to = vertices[k].0 - tangent_offset(m_out, r);
+                    if (from..=to).contains(&x) {
+                        offer(self.eval(Feature::Corner(k), x, s).g, Feature::Corner(k));
+                    }
+                }
+                best
+            }
+        }
+    }
+
+    /// Upper envelope of the disc on the road and frame alone: 0 where the wheel centre is over
+    /// the road, less where it is over the visible cover (then only the cover's edges reach it).
+    fn road_envelope(&self, x: f64, s: f64) -> f64 {
+        let (xa, xb) = self.shape.visible_range(s);
+        if x <= xa || x >= xb {
+            return 0.0;
+        }
+        let nearest = (x - xa).min(xb - x);
+        circle(self.r_w, nearest).0
+    }
+}
+
+fn cover(g: f64, dg_dx: f64) -> GroundInput {
+    GroundInput {
+        g,
+        dg_dx,
+        on_cover: true,
+    }
+}
+
+/// Horizontal offset from the wheel centre to its tangent point on a line of slope m.
+fn tangent_offset(m: f64, r: f64) -> f64 {
+    m * r / (1.0 + m * m).sqrt()
+}
+
+/// A disc of radius r resting on a point at horizontal distance dx: (rise of the centre above
+/// the point, minus R), and its slope d/dx. Clamped at −r beyond the disc's reach.
+fn circle(r: f64, dx: f64) -> (f64, f64) {
+    let q = r * r - dx * dx;
+    if q <= 0.0 {
+        return (-r, 0.0);
+    }
+    let root = q.sqrt();
+    (root - r, -dx / root)
+}
+
+/// Tangent point ξ of a disc of radius r whose centre is above x on a cap-shaped curve: solves
+/// ξ − r·p'(ξ)/sqrt(1 + p'(ξ)²) = x by Newton's method (the left side grows monotonically).
+fn disc_tangent_point(c: &Curve, r: f64, x: f64) -> f64 {
+    let mut xi = x;
+    for _ in 0..60 {
+        let (m, m2) = c.slope_and_curvature(xi);
+        let q = (1.0 + m * m).sqrt();
+        let residual = xi - r * m / q - x;
+        let derivative = 1.0 - r * m2 / (q * q * q);
+        let step = residual / derivative;
+        xi -= step;
+        if step.abs() < 1e-14 {
+            break;
+        }
+    }
+    xi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::Profile;
+
+    fn brute_force_disc(shape: &CoverShape, r: f64, x: f64, s: f64) -> f64 {
+        let n = 200_000;
+        (0..=n)
+            .map(|i| {
+                let xi = x - r + 2.0 * r * i as f64 / n as f64;
+                let ground = if xi > 0.0 && xi < shape.length() {
+                    (shape.p_ext(xi) - s).max(0.0)
+                } else {
+                    0.0
+                };
+                ground + (r * r - (x - xi) * (x - xi)).max(0.0).sqrt() - r
+            })
+            .fold(f64::MIN, f64::max)
+    }
+
+    #[test]
+    fn disc_envelope_matches_brute_force_on_every_profile() {
+        let profiles = [
+            Profile::thesis(),
+            Profile::Circular { h: 0.07, l: 0.6 },
+            Profile::Parabolic { h: 0.07, l: 0.6 },
+        ];
+        for profile in profiles {
+            let contact = TyreContact::new(Tyre::Disc, CoverShape::new(&profile), 0.32);
+            for s in [0.0, 0.02, 0.05] {
+                for i in 0..200 {
+                    let x = -0.4 + 1.4 * i as f64 / 200.0;
+                    let feature = contact.locate(x, s);
+                    let g = contact.eval(feature, x, s).g;
+                    let expected = brute_force_disc(&contact.shape, 0.32, x, s);
+                    assert!((g - expected).abs() < 2e-6, "{profile:?} x={x} s={s}: {g} vs {expected} ({feature:?})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn point_follower_rides_the_pressed_cover() {
+        let contact = TyreContact::new(Tyre::Point, CoverShape::new(&Profile::thesis()), 0.32);
+        assert_eq!(contact.locate(-0.01, 0.0), Feature::Road);
+        assert_eq!(contact.locate(0.05, 0.01), Feature::Segment(0));
+        assert_eq!(contact.locate(0.05, 0.04), Feature::Road);
+        assert_eq!(contact.locate(0.18, 0.04), Feature::Segment(1));
+        let g = contact.eval(Feature::Segment(0), 0.1, 0.01).g;
+        assert!((g - (0.1 / 3f64.sqrt() - 0.01)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn guards_are_positive_on_the_located_feature() {
+        let contact = TyreContact::new(Tyre::Disc, CoverShape::new(&Profile::thesis()), 0.32);
+        for i in 0..100 {
+            let x = -0.4 + 1.2 * (i as f64 + 0.5) / 100.0;
+            let feature = contact.locate(x, 0.01);
+            let mut values = Vec::new();
+            contact.guards(feature, x, 0.01, &mut |v| values.push(v));
+            assert!(values.iter().all(|&v| v >= -1e-12), "x={x} {feature:?}: {values:?}");
+        }
+    }
+}

@@ -1,0 +1,302 @@
+//! Pitch-plane vehicle models on N axles (MODEL.md §3) and the vehicle library of §3.1.
+
+use crate::design::G;
+use crate::error::{CoreError, Result};
+use serde::{Deserialize, Serialize};
+
+/// Most axles the solver's fixed-size state holds.
+pub const MAX_AXLES: usize = 4;
+
+/// One axle, both wheels lumped (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axle {
+    /// Offset from the centre of gravity, + forward (m).
+    pub a: f64,
+    /// Unsprung mass (kg).
+    pub m_u: f64,
+    /// Suspension stiffness (N/m) and damping (N·s/m).
+    pub k_s: f64,
+    pub c_s: f64,
+    /// Tyre stiffness (N/m) and damping (N·s/m).
+    pub k_t: f64,
+    #[serde(default)]
+    pub c_t: f64,
+}
+
+/// A vehicle: sprung body in heave and pitch on `axles`, front axle first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    pub name: String,
+    /// Sprung mass (kg).
+    pub m_s: f64,
+    /// Pitch inertia (kg·m²); unused with one axle.
+    #[serde(default)]
+    pub i_y: f64,
+    /// Tyre radius (m).
+    pub r_w: f64,
+    pub axles: Vec<Axle>,
+}
+
+/// Names of the library vehicles (MODEL.md §3.1).
+pub const VEHICLE_NAMES: &[&str] = &[
+    "thesis-quarter",
+    "class-a",
+    "class-c",
+    "class-d",
+    "class-e",
+    "pickup",
+    "bus",
+    "class-f",
+    "motorcycle",
+];
+
+fn axle(a: f64, m_u: f64, k_s: f64, c_s: f64, k_t: f64) -> Axle {
+    Axle {
+        a,
+        m_u,
+        k_s,
+        c_s,
+        k_t,
+        c_t: 0.0,
+    }
+}
+
+impl Vehicle {
+    /// A library vehicle by name (MODEL.md §3.1).
+    pub fn named(name: &str) -> Result<Self> {
+        let (m_s, i_y, r_w, axles) = match name {
+            "thesis-quarter" => (1527.0, 0.0, 0.32, vec![axle(0.0, 200.0, 60_000.0, 7_000.0, 440_000.0)]),
+            "class-a" => (
+                1000.0,
+                1500.0,
+                0.29,
+                vec![
+                    axle(0.98, 75.0, 34_700.0, 2_800.0, 380_000.0),
+                    axle(-1.52, 65.0, 22_200.0, 1_800.0, 380_000.0),
+                ],
+            ),
+            "class-c" => (
+                1280.0,
+                2240.0,
+                0.31,
+                vec![
+                    axle(1.08, 85.0, 43_700.0, 3_500.0, 400_000.0),
+                    axle(-1.62, 75.0, 29_100.0, 2_300.0, 400_000.0),
+                ],
+            ),
+            "class-d" => (
+                1527.0,
+                2980.0,
+                0.32,
+                vec![
+                    axle(1.19, 100.0, 30_000.0, 3_500.0, 220_000.0),
+                    axle(-1.64, 80.0, 30_000.0, 3_500.0, 220_000.0),
+                ],
+            ),
+            "class-e" => (
+                1780.0,
+                3450.0,
+                0.36,
+                vec![
+                    axle(1.26, 110.0, 60_400.0, 4_600.0, 480_000.0),
+                    axle(-1.54, 105.0, 49_400.0, 3_800.0, 480_000.0),
+                ],
+            ),
+            "pickup" => (
+                1900.0,
+                4500.0,
+                0.38,
+                vec![
+                    axle(1.34, 140.0, 83_800.0, 4_800.0, 520_000.0),
+                    axle(-1.77, 160.0, 63_200.0, 3_600.0, 520_000.0),
+                ],
+            ),
+            "bus" => (
+                10_200.0,
+                84_000.0,
+                0.50,
+                vec![
+                    axle(3.9, 700.0, 238_000.0, 14_600.0, 1_750_000.0),
+                    axle(-2.1, 1_100.0, 442_000.0, 27_000.0, 3_500_000.0),
+                ],
+            ),
+            "class-f" => (
+                21_100.0,
+                109_000.0,
+                0.50,
+                vec![
+                    axle(3.54, 700.0, 400_000.0, 10_000.0, 1_750_000.0),
+                    axle(-0.81, 1_100.0, 1_000_000.0, 15_000.0, 3_500_000.0),
+                    axle(-2.11, 1_100.0, 1_000_000.0, 15_000.0, 3_500_000.0),
+                ],
+            ),
+            "motorcycle" => (
+                250.0,
+                60.0,
+                0.30,
+                vec![
+                    axle(0.70, 15.0, 20_000.0, 1_500.0, 150_000.0),
+                    axle(-0.70, 20.0, 25_000.0, 2_000.0, 180_000.0),
+                ],
+            ),
+            _ => {
+                return Err(CoreError::UnknownName {
+                    what: "vehicle",
+                    name: name.to_string(),
+                    known: VEHICLE_NAMES.join(", "),
+                })
+            }
+        };
+        Ok(Self {
+            name: name.to_string(),
+            m_s,
+            i_y,
+            r_w,
+            axles,
+        })
+    }
+
+    /// Total mass, sprung plus unsprung (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.m_s + self.axles.iter().map(|a| a.m_u).sum::<f64>()
+    }
+
+    /// Distance from the front axle to the last one (m).
+    pub fn wheelbase(&self) -> f64 {
+        match (self.axles.first(), self.axles.last()) {
+            (Some(front), Some(rear)) => front.a - rear.a,
+            _ => 0.0,
+        }
+    }
+
+    /// Static suspension loads P_i (N): P_i = k_si(δ₀ + a_i φ) with ΣP = m_s g and Σ a_i P_i = 0
+    /// (MODEL.md §3; the lever rule for two axles, the spring-weighted split for more).
+    pub fn static_suspension_loads(&self) -> Vec<f64> {
+        let weight = self.m_s * G;
+        if self.axles.len() == 1 {
+            return vec![weight];
+        }
+        let (mut k, mut ka, mut kaa) = (0.0, 0.0, 0.0);
+        for ax in &self.axles {
+            k += ax.k_s;
+            ka += ax.k_s * ax.a;
+            kaa += ax.k_s * ax.a * ax.a;
+        }
+        // [k ka; ka kaa] [δ₀ φ]ᵀ = [m_s g, 0]ᵀ
+        let det = k * kaa - ka * ka;
+        let delta0 = weight * kaa / det;
+        let phi = -weight * ka / det;
+        self.axles.iter().map(|ax| ax.k_s * (delta0 + ax.a * phi)).collect()
+    }
+
+    /// Static tyre loads W_i = P_i + m_ui g (N).
+    pub fn static_tyre_loads(&self) -> Vec<f64> {
+        self.static_suspension_loads()
+            .iter()
+            .zip(&self.axles)
+            .map(|(p, ax)| p + ax.m_u * G)
+            .collect()
+    }
+
+    /// Checks every parameter; the error names the key (axle keys as `axles[i].k_s`).
+    pub fn validate(&self) -> Result<()> {
+        if self.axles.is_empty() || self.axles.len() > MAX_AXLES {
+            return Err(CoreError::AxleCount {
+                name: self.name.clone(),
+                count: self.axles.len(),
+                max: MAX_AXLES,
+            });
+        }
+        positive("m_s", self.m_s, "a mass above 0 kg")?;
+        positive("r_w", self.r_w, "a tyre radius above 0 m")?;
+        if self.axles.len() > 1 {
+            positive("i_y", self.i_y, "a pitch inertia above 0 kg·m²")?;
+        }
+        for (i, ax) in self.axles.iter().enumerate() {
+            let key = |k: &str| format!("axles[{i}].{k}");
+            positive(&key("m_u"), ax.m_u, "a mass above 0 kg")?;
+            positive(&key("k_s"), ax.k_s, "a stiffness above 0 N/m")?;
+            positive(&key("k_t"), ax.k_t, "a stiffness above 0 N/m")?;
+            non_negative(&key("c_s"), ax.c_s)?;
+            non_negative(&key("c_t"), ax.c_t)?;
+            if !ax.a.is_finite() {
+                return Err(bad(&key("a"), ax.a, "a finite offset in m"));
+            }
+            if i > 0 && ax.a >= self.axles[i - 1].a {
+                return Err(bad(&key("a"), ax.a, "axles listed front first (a decreasing)"));
+            }
+        }
+        if self.axles.len() > 1 {
+            let loads = self.static_suspension_loads();
+            if let Some(i) = loads.iter().position(|&p| p <= 0.0) {
+                return Err(bad(
+                    &format!("axles[{i}].a"),
+                    self.axles[i].a,
+                    "axle offsets that put the centre of gravity between the axles",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn bad(key: &str, value: f64, expected: &'static str) -> CoreError {
+    CoreError::InvalidParameter {
+        what: "vehicle",
+        key: key.to_string(),
+        value,
+        expected,
+    }
+}
+
+fn positive(key: &str, value: f64, expected: &'static str) -> Result<()> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(key, value, expected))
+    }
+}
+
+fn non_negative(key: &str, value: f64) -> Result<()> {
+    if value >= 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(key, value, "a damping of at least 0 N·s/m"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_library_vehicle_is_valid() {
+        for name in VEHICLE_NAMES {
+            Vehicle::named(name).and_then(|v| v.validate()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn truck_static_loads_balance_force_and_moment() {
+        let truck = Vehicle::named("class-f").expect("library vehicle");
+        let p = truck.static_suspension_loads();
+        let force: f64 = p.iter().sum();
+        let moment: f64 = p.iter().zip(&truck.axles).map(|(p, ax)| p * ax.a).sum();
+        assert!((force - truck.m_s * G).abs() < 1e-6 * force);
+        assert!(moment.abs() < 1e-6 * force);
+        assert!(p.iter().all(|&p| p > 0.0));
+        // The spring rule: the two rear axles have equal springs, so their deflections differ
+        // only by the pitch; their loads are not simply equal halves.
+        assert!((p[1] - p[2]).abs() > 1.0);
+    }
+
+    #[test]
+    fn two_axle_loads_follow_the_lever_rule() {
+        let car = Vehicle::named("class-d").expect("library vehicle");
+        let p = car.static_suspension_loads();
+        let front = car.m_s * G * 1.64 / (1.19 + 1.64);
+        assert!((p[0] - front).abs() < 1e-6);
+    }
+}

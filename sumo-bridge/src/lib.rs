@@ -1,0 +1,1 @@
+//! SUMO bridge: not built yet (see the SUMO bridge issue).
