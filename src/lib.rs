@@ -1,0 +1,9 @@
+//! bumpyield: speed-bump energy harvesters on real traffic. The binary's commands, the input
+//! files and units at the edges, and the reports; the physics lives in `bumpyield-core`.
+
+pub mod cli;
+pub mod inputs;
+pub mod output;
+pub mod report;
+pub mod sweep;
+pub mod units;

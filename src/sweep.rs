@@ -1,0 +1,171 @@
+//! `bumpyield sweep`: a grid of crossings run in parallel, one CSV row per point, in grid order
+//! whatever the thread count.
+
+use crate::inputs::{set_design_key, NamedDesign};
+use crate::output::num;
+use crate::report::CrossingReport;
+use anyhow::{anyhow, bail, Context, Result};
+use bumpyield_core::{simulate_crossing, CrossingOptions, HarvesterState, Tyre, Vehicle};
+use rayon::prelude::*;
+use toml::Value;
+
+/// A swept design key and its values.
+#[derive(Debug, Clone)]
+pub struct Param {
+    pub key: String,
+    pub values: Vec<Value>,
+}
+
+/// Parses `key=values` (values as in `--speeds`, without units, or `true,false`).
+pub fn parse_param(text: &str) -> Result<Param> {
+    let (key, values) = text
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--param `{text}`: expected KEY=VALUES, e.g. r_o=5..500:log20"))?;
+    let key = key.trim().to_string();
+    let tokens: Vec<&str> = values.split(',').map(str::trim).collect();
+    let values = if tokens.iter().all(|t| *t == "true" || *t == "false") {
+        tokens.iter().map(|t| Value::Boolean(*t == "true")).collect()
+    } else {
+        let plain = |u: &str| u.is_empty().then_some(1.0);
+        crate::units::parse_values(values, &plain)
+            .with_context(|| format!("--param {key}"))?
+            .into_iter()
+            .map(Value::Float)
+            .collect()
+    };
+    Ok(Param { key, values })
+}
+
+/// Everything a sweep crosses with everything else.
+pub struct SweepSpec {
+    pub vehicles: Vec<Vehicle>,
+    pub designs: Vec<NamedDesign>,
+    pub tyres: Vec<Tyre>,
+    pub speeds: Vec<f64>,
+    pub params: Vec<Param>,
+    pub options: CrossingOptions,
+}
+
+/// The sweep's table and the reports behind its rows.
+pub struct SweepOutcome {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+    pub reports: Vec<CrossingReport>,
+    pub failures: Vec<String>,
+}
+
+/// One design variant: a base design with the swept keys set.
+struct Variant {
+    label: String,
+    design: bumpyield_core::HarvesterDesign,
+    param_cells: Vec<String>,
+}
+
+fn variants(spec: &SweepSpec) -> Result<Vec<Variant>> {
+    let mut out = Vec::new();
+    for base in &spec.designs {
+        let mut partial = vec![Variant {
+            label: base.label.clone(),
+            design: base.design.clone(),
+            param_cells: vec![],
+        }];
+        for param in &spec.params {
+            let mut next = Vec::new();
+            for v in &partial {
+                for value in &param.values {
+                    let design = set_design_key(&v.design, &param.key, value.clone())?;
+                    let mut cells = v.param_cells.clone();
+                    cells.push(match value {
+                        Value::Float(f) => num(*f),
+                        other => other.to_string(),
+                    });
+                    next.push(Variant {
+                        label: v.label.clone(),
+                        design,
+                        param_cells: cells,
+                    });
+                }
+            }
+            partial = next;
+        }
+        out.extend(partial);
+    }
+    Ok(out)
+}
+
+pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcome> {
+    if spec.speeds.is_empty() {
+        bail!("--speeds: no speeds to sweep");
+    }
+    if let Some(&bad) = spec.speeds.iter().find(|s| !(**s > 0.0)) {
+        bail!("--speeds: {bad} m/s, expected speeds above 0");
+    }
+    let variants = variants(spec)?;
+    let mut points = Vec::new();
+    for vehicle in &spec.vehicles {
+        for variant in &variants {
+            for &tyre in &spec.tyres {
+                for &speed in &spec.speeds {
+                    points.push((vehicle, variant, tyre, speed));
+                }
+            }
+        }
+    }
+    let simulate = || -> Vec<Result<CrossingReport, String>> {
+        points
+            .par_iter()
+            .map(|&(vehicle, variant, tyre, speed)| {
+                let start = HarvesterState::at_rest(&variant.design);
+                simulate_crossing(&variant.design, vehicle, speed, tyre, &start, &spec.options)
+                    .map(|r| CrossingReport::new(vehicle, &variant.label, &variant.design, tyre, speed, &spec.options, r))
+                    .map_err(|e| format!("{} at {speed:.3} m/s ({}): {e}", vehicle.name, tyre.name()))
+            })
+            .collect()
+    };
+    let results = match threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("--threads")?
+            .install(simulate),
+        None => simulate(),
+    };
+    let axles = spec.vehicles.iter().map(|v| v.axles.len()).max().unwrap_or(1);
+    let mut header: Vec<String> = spec.params.iter().map(|p| p.key.clone()).collect();
+    let columns: Vec<String> = results
+        .iter()
+        .find_map(|r| r.as_ref().ok())
+        .map(|r| r.flat(axles).into_iter().map(|(k, _)| k).collect())
+        .unwrap_or_else(|| ["vehicle", "design", "tyre", "speed_mps"].map(String::from).to_vec());
+    header.extend(columns.iter().cloned());
+    header.push("error".into());
+    let mut outcome = SweepOutcome {
+        header,
+        rows: vec![],
+        reports: vec![],
+        failures: vec![],
+    };
+    for (&(vehicle, variant, tyre, speed), result) in points.iter().zip(results) {
+        let mut row = variant.param_cells.clone();
+        match result {
+            Ok(report) => {
+                row.extend(report.flat(axles).into_iter().map(|(_, v)| v));
+                row.push(String::new());
+                outcome.reports.push(report);
+            }
+            Err(message) => {
+                row.extend(columns.iter().map(|c| match c.as_str() {
+                    "vehicle" => vehicle.name.clone(),
+                    "design" => variant.label.clone(),
+                    "tyre" => tyre.name().to_string(),
+                    "speed_mps" => num(speed),
+                    _ => String::new(),
+                }));
+                row.push(message.clone());
+                outcome.failures.push(message);
+            }
+        }
+        outcome.rows.push(row);
+    }
+    Ok(outcome)
+}
