@@ -7,13 +7,20 @@ use crate::report::CrossingReport;
 use crate::sweep::{run_sweep, SweepSpec};
 use crate::units::parse_speed;
 use anyhow::{Context, Result};
-use bumpyield_core::{simulate_crossing_observed, CrossingObserver, CrossingOptions, CrossingSample, HarvesterState, Tyre};
+use bumpyield_core::{
+    simulate_crossing_observed, CrossingObserver, CrossingOptions, CrossingSample, HarvesterState,
+    Tyre,
+};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "bumpyield", version, about = "Energy from speed-bump harvesters, per crossing, site and year")]
+#[command(
+    name = "bumpyield",
+    version,
+    about = "Energy from speed-bump harvesters, per crossing, site and year"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -169,8 +176,24 @@ fn crossing(args: &CrossingArgs) -> Result<Outcome> {
     let tyre = Tyre::from(args.tyre);
     let start = HarvesterState::at_rest(&design.design);
     let mut recorder = SeriesRecorder::default();
-    let result = simulate_crossing_observed(&design.design, &vehicle, speed, tyre, &start, &options, &mut recorder)?;
-    let report = CrossingReport::new(&vehicle, &design.label, &design.design, tyre, speed, &options, result);
+    let result = simulate_crossing_observed(
+        &design.design,
+        &vehicle,
+        speed,
+        tyre,
+        &start,
+        &options,
+        &mut recorder,
+    )?;
+    let report = CrossingReport::new(
+        &vehicle,
+        &design.label,
+        &design.design,
+        tyre,
+        speed,
+        &options,
+        result,
+    );
     if let Some(path) = &args.series {
         write_series(path, &recorder.samples)?;
     }
@@ -214,14 +237,20 @@ fn write_series(path: &std::path::Path, samples: &[CrossingSample]) -> Result<()
             ]
         })
         .collect();
-    write_atomic(path, &csv_bytes(&header, &rows)?).with_context(|| format!("--series {}", path.display()))
+    write_atomic(path, &csv_bytes(&header, &rows)?)
+        .with_context(|| format!("--series {}", path.display()))
 }
 
 fn balance_check(reports: &[&CrossingReport], tol: f64) -> Outcome {
     let over: Vec<String> = reports
         .iter()
         .filter(|r| !(r.balance_relative.abs() <= tol))
-        .map(|r| format!("{} at {:.3} m/s: {:.2e}", r.vehicle, r.speed_mps, r.balance_relative))
+        .map(|r| {
+            format!(
+                "{} at {:.3} m/s: {:.2e}",
+                r.vehicle, r.speed_mps, r.balance_relative
+            )
+        })
         .collect();
     if over.is_empty() {
         Outcome::Ok
@@ -236,17 +265,32 @@ fn balance_check(reports: &[&CrossingReport], tol: f64) -> Outcome {
 
 fn sweep(args: &SweepArgs) -> Result<Outcome> {
     let spec = SweepSpec {
-        vehicles: args.vehicle.iter().map(|v| load_vehicle(v)).collect::<Result<_>>()?,
-        designs: args.design.iter().map(|d| load_design(d)).collect::<Result<_>>()?,
+        vehicles: args
+            .vehicle
+            .iter()
+            .map(|v| load_vehicle(v))
+            .collect::<Result<_>>()?,
+        designs: args
+            .design
+            .iter()
+            .map(|d| load_design(d))
+            .collect::<Result<_>>()?,
         tyres: args.tyre.iter().map(|&t| Tyre::from(t)).collect(),
-        speeds: crate::units::parse_values(&args.speeds, &crate::units::speed_unit).context("--speeds")?,
-        params: args.param.iter().map(|p| crate::sweep::parse_param(p)).collect::<Result<_>>()?,
+        speeds: crate::units::parse_values(&args.speeds, &crate::units::speed_unit)
+            .context("--speeds")?,
+        params: args
+            .param
+            .iter()
+            .map(|p| crate::sweep::parse_param(p))
+            .collect::<Result<_>>()?,
         options: args.solver.options()?,
     };
     let outcome = run_sweep(&spec, args.threads)?;
     let bytes = csv_bytes(&outcome.header, &outcome.rows)?;
     match &args.out {
-        Some(path) => write_atomic(path, &bytes).with_context(|| format!("--out {}", path.display()))?,
+        Some(path) => {
+            write_atomic(path, &bytes).with_context(|| format!("--out {}", path.display()))?
+        }
         None => {
             use std::io::Write;
             std::io::stdout().write_all(&bytes)?;

@@ -28,7 +28,9 @@ pub fn load_design(arg: &str) -> Result<NamedDesign> {
     } else {
         HarvesterDesign::named(arg)?
     };
-    design.validate().with_context(|| format!("design `{arg}`"))?;
+    design
+        .validate()
+        .with_context(|| format!("design `{arg}`"))?;
     Ok(NamedDesign {
         label: arg.to_string(),
         design,
@@ -43,7 +45,9 @@ pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
     } else {
         Vehicle::named(arg)?
     };
-    vehicle.validate().with_context(|| format!("vehicle `{arg}`"))?;
+    vehicle
+        .validate()
+        .with_context(|| format!("vehicle `{arg}`"))?;
     Ok(vehicle)
 }
 
@@ -51,7 +55,8 @@ pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
 /// `origin` names where the table came from, for errors.
 pub fn design_from_table(table: &Table, origin: &str) -> Result<HarvesterDesign> {
     let base_name = base_name(table, origin)?.unwrap_or("thesis");
-    let base = HarvesterDesign::named(base_name).with_context(|| format!("{origin}: key `design.base`"))?;
+    let base = HarvesterDesign::named(base_name)
+        .with_context(|| format!("{origin}: key `design.base`"))?;
     overlay(&base, table, "design", origin)
 }
 
@@ -60,7 +65,8 @@ pub fn design_from_table(table: &Table, origin: &str) -> Result<HarvesterDesign>
 pub fn vehicle_from_table(table: &Table, origin: &str) -> Result<Vehicle> {
     match base_name(table, origin)? {
         Some(name) => {
-            let base = Vehicle::named(name).with_context(|| format!("{origin}: key `vehicle.base`"))?;
+            let base =
+                Vehicle::named(name).with_context(|| format!("{origin}: key `vehicle.base`"))?;
             let mut vehicle: Vehicle = overlay(&base, table, "vehicle", origin)?;
             if !table.contains_key("name") {
                 vehicle.name = format!("{name}*");
@@ -75,35 +81,59 @@ fn base_name<'t>(table: &'t Table, origin: &str) -> Result<Option<&'t str>> {
     match table.get("base") {
         None => Ok(None),
         Some(Value::String(s)) => Ok(Some(s.as_str())),
-        Some(other) => bail!("{origin}: key `base` is {}, expected a library name as a string", other.type_str()),
+        Some(other) => bail!(
+            "{origin}: key `base` is {}, expected a library name as a string",
+            other.type_str()
+        ),
     }
 }
 
 /// Reads `path` and returns its `[section]` table; any other top-level key is an error.
 fn read_section(path: &Path, section: &str) -> Result<Table> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut doc: Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| anyhow!("{}: invalid TOML: {}", path.display(), e.to_string().trim_end()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut doc: Table = text.parse().map_err(|e: toml::de::Error| {
+        anyhow!(
+            "{}: invalid TOML: {}",
+            path.display(),
+            e.to_string().trim_end()
+        )
+    })?;
     if let Some(key) = doc.keys().find(|k| k.as_str() != section) {
-        bail!("{}: unknown top-level key `{key}`: expected only a [{section}] table", path.display());
+        bail!(
+            "{}: unknown top-level key `{key}`: expected only a [{section}] table",
+            path.display()
+        );
     }
     match doc.remove(section) {
         Some(Value::Table(t)) => Ok(t),
-        Some(_) => bail!("{}: `{section}` must be a table ([{section}])", path.display()),
+        Some(_) => bail!(
+            "{}: `{section}` must be a table ([{section}])",
+            path.display()
+        ),
         None => bail!("{}: missing the [{section}] table", path.display()),
     }
 }
 
 /// Applies the keys of `table` (except `base`) over `base`, rejecting keys `base` does not have.
-pub fn overlay<T: Serialize + DeserializeOwned>(base: &T, table: &Table, section: &str, origin: &str) -> Result<T> {
-    let Value::Table(mut merged) = Value::try_from(base).context("internal: base does not serialize")? else {
+pub fn overlay<T: Serialize + DeserializeOwned>(
+    base: &T,
+    table: &Table,
+    section: &str,
+    origin: &str,
+) -> Result<T> {
+    let Value::Table(mut merged) =
+        Value::try_from(base).context("internal: base does not serialize")?
+    else {
         bail!("internal: base is not a table");
     };
     for (key, value) in table.iter().filter(|(k, _)| k.as_str() != "base") {
         let path = format!("{section}.{key}");
         match merged.get_mut(key) {
-            None => bail!("{origin}: unknown key `{path}`: expected one of {}", key_list(&merged)),
+            None => bail!(
+                "{origin}: unknown key `{path}`: expected one of {}",
+                key_list(&merged)
+            ),
             Some(slot) => merge_value(slot, value, &path, origin)?,
         }
     }
@@ -123,7 +153,10 @@ fn merge_value(slot: &mut Value, value: &Value, path: &str, origin: &str) -> Res
                 let sub = format!("{path}.{key}");
                 match old.get_mut(key) {
                     Some(s) => merge_value(s, v, &sub, origin)?,
-                    None => bail!("{origin}: unknown key `{sub}`: expected one of {}", key_list(old)),
+                    None => bail!(
+                        "{origin}: unknown key `{sub}`: expected one of {}",
+                        key_list(old)
+                    ),
                 }
             }
             Ok(())
@@ -141,12 +174,18 @@ fn merge_value(slot: &mut Value, value: &Value, path: &str, origin: &str) -> Res
         (slot, value) => {
             let same_kind = matches!(
                 (&*slot, value),
-                (Value::Float(_) | Value::Integer(_), Value::Float(_) | Value::Integer(_))
-                    | (Value::Boolean(_), Value::Boolean(_))
+                (
+                    Value::Float(_) | Value::Integer(_),
+                    Value::Float(_) | Value::Integer(_)
+                ) | (Value::Boolean(_), Value::Boolean(_))
                     | (Value::String(_), Value::String(_))
             );
             if !same_kind {
-                bail!("{origin}: key `{path}` is {}, expected {}", value.type_str(), expected_kind(slot));
+                bail!(
+                    "{origin}: key `{path}` is {}, expected {}",
+                    value.type_str(),
+                    expected_kind(slot)
+                );
             }
             *slot = value.clone();
             Ok(())
@@ -170,11 +209,16 @@ fn key_list(t: &Table) -> String {
 }
 
 fn deserialize<T: DeserializeOwned>(value: Value, section: &str, origin: &str) -> Result<T> {
-    T::deserialize(value).map_err(|e| anyhow!("{origin}: in [{section}]: {}", e.to_string().trim_end()))
+    T::deserialize(value)
+        .map_err(|e| anyhow!("{origin}: in [{section}]: {}", e.to_string().trim_end()))
 }
 
 /// Sets `key` (a MODEL.md design name, or `profile.h` and the like) to `value` in a design.
-pub fn set_design_key(design: &HarvesterDesign, key: &str, value: Value) -> Result<HarvesterDesign> {
+pub fn set_design_key(
+    design: &HarvesterDesign,
+    key: &str,
+    value: Value,
+) -> Result<HarvesterDesign> {
     let nested = key.rsplit('.').fold(value, |inner, part| {
         let mut t = Table::new();
         t.insert(part.to_string(), inner);
@@ -184,6 +228,8 @@ pub fn set_design_key(design: &HarvesterDesign, key: &str, value: Value) -> Resu
         bail!("--param {key}: not a key");
     };
     let design = overlay(design, &table, "design", &format!("--param {key}"))?;
-    design.validate().with_context(|| format!("--param {key}"))?;
+    design
+        .validate()
+        .with_context(|| format!("--param {key}"))?;
     Ok(design)
 }

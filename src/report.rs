@@ -49,7 +49,11 @@ impl CrossingReport {
             speed_mph: speed_mps / MPH,
             rtol: options.rtol,
             balance_relative: result.balance_residual_j / scale,
-            load_share_of_cover_work: if cover_work > 0.0 { result.energy_load_j / cover_work } else { 0.0 },
+            load_share_of_cover_work: if cover_work > 0.0 {
+                result.energy_load_j / cover_work
+            } else {
+                0.0
+            },
             result,
         }
     }
@@ -61,24 +65,69 @@ impl CrossingReport {
         let _ = writeln!(
             out,
             "{} over design {} ({}), {} tyre, {:.3} m/s ({:.2} km/h, {:.2} mph)",
-            self.vehicle, self.design, self.drive, self.tyre, self.speed_mps, self.speed_kmh, self.speed_mph
+            self.vehicle,
+            self.design,
+            self.drive,
+            self.tyre,
+            self.speed_mps,
+            self.speed_kmh,
+            self.speed_mph
         );
-        let forces: Vec<String> = r.peak_tyre_force_n.iter().map(|f| format!("{f:.0}")).collect();
+        let forces: Vec<String> = r
+            .peak_tyre_force_n
+            .iter()
+            .map(|f| format!("{f:.0}"))
+            .collect();
         let rows: [(&str, String); 14] = [
             ("energy to load", format!("{:.2} J", r.energy_load_j)),
             ("energy generated", format!("{:.2} J", r.energy_gen_j)),
-            ("peak power to load", format!("{:.1} W", r.peak_power_load_w)),
-            ("peak power generated", format!("{:.1} W", r.peak_power_gen_w)),
+            (
+                "peak power to load",
+                format!("{:.1} W", r.peak_power_load_w),
+            ),
+            (
+                "peak power generated",
+                format!("{:.1} W", r.peak_power_gen_w),
+            ),
             ("work of tyres on cover", format!("{:.2} J", r.tyre_work_j)),
-            ("share reaching the load", format!("{:.1} %", 100.0 * self.load_share_of_cover_work)),
+            (
+                "share reaching the load",
+                format!("{:.1} %", 100.0 * self.load_share_of_cover_work),
+            ),
             ("impact loss", format!("{:.2} J", r.impact_loss_j)),
-            ("max stroke", format!("{:.4} m{}", r.max_stroke_m, if r.bottomed_out { " (bottomed out)" } else { "" })),
-            ("peak body acceleration", format!("{:.3} g", r.peak_body_accel_g)),
-            ("peak tyre force per axle", format!("{} N", forces.join(", "))),
-            ("tyre lift-off", if r.liftoff { "yes".into() } else { "no".into() }),
+            (
+                "max stroke",
+                format!(
+                    "{:.4} m{}",
+                    r.max_stroke_m,
+                    if r.bottomed_out {
+                        " (bottomed out)"
+                    } else {
+                        ""
+                    }
+                ),
+            ),
+            (
+                "peak body acceleration",
+                format!("{:.3} g", r.peak_body_accel_g),
+            ),
+            (
+                "peak tyre force per axle",
+                format!("{} N", forces.join(", ")),
+            ),
+            (
+                "tyre lift-off",
+                if r.liftoff { "yes".into() } else { "no".into() },
+            ),
             ("duration", format!("{:.3} s", r.duration_s)),
             ("generator tail after", format!("{:.2} J", r.tail_gen_j)),
-            ("energy balance residual", format!("{:.2e} J ({:.1e} of the cover work)", r.balance_residual_j, self.balance_relative)),
+            (
+                "energy balance residual",
+                format!(
+                    "{:.2e} J ({:.1e} of the cover work)",
+                    r.balance_residual_j, self.balance_relative
+                ),
+            ),
         ];
         for (name, value) in rows {
             let _ = writeln!(out, "  {name:<26}{value}");
@@ -99,7 +148,11 @@ impl CrossingReport {
 
 fn flatten(prefix: &str, map: &Map<String, Value>, axles: usize, out: &mut Vec<(String, String)>) {
     for (key, value) in map {
-        let name = if prefix.is_empty() { key.clone() } else { format!("{prefix}_{key}") };
+        let name = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}_{key}")
+        };
         match value {
             Value::Object(inner) => flatten(&name, inner, axles, out),
             Value::Array(items) => {

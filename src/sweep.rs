@@ -24,7 +24,10 @@ pub fn parse_param(text: &str) -> Result<Param> {
     let key = key.trim().to_string();
     let tokens: Vec<&str> = values.split(',').map(str::trim).collect();
     let values = if tokens.iter().all(|t| *t == "true" || *t == "false") {
-        tokens.iter().map(|t| Value::Boolean(*t == "true")).collect()
+        tokens
+            .iter()
+            .map(|t| Value::Boolean(*t == "true"))
+            .collect()
     } else {
         let plain = |u: &str| u.is_empty().then_some(1.0);
         crate::units::parse_values(values, &plain)
@@ -117,8 +120,20 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
             .map(|&(vehicle, variant, tyre, speed)| {
                 let start = HarvesterState::at_rest(&variant.design);
                 simulate_crossing(&variant.design, vehicle, speed, tyre, &start, &spec.options)
-                    .map(|r| CrossingReport::new(vehicle, &variant.label, &variant.design, tyre, speed, &spec.options, r))
-                    .map_err(|e| format!("{} at {speed:.3} m/s ({}): {e}", vehicle.name, tyre.name()))
+                    .map(|r| {
+                        CrossingReport::new(
+                            vehicle,
+                            &variant.label,
+                            &variant.design,
+                            tyre,
+                            speed,
+                            &spec.options,
+                            r,
+                        )
+                    })
+                    .map_err(|e| {
+                        format!("{} at {speed:.3} m/s ({}): {e}", vehicle.name, tyre.name())
+                    })
             })
             .collect()
     };
@@ -130,13 +145,22 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
             .install(simulate),
         None => simulate(),
     };
-    let axles = spec.vehicles.iter().map(|v| v.axles.len()).max().unwrap_or(1);
+    let axles = spec
+        .vehicles
+        .iter()
+        .map(|v| v.axles.len())
+        .max()
+        .unwrap_or(1);
     let mut header: Vec<String> = spec.params.iter().map(|p| p.key.clone()).collect();
     let columns: Vec<String> = results
         .iter()
         .find_map(|r| r.as_ref().ok())
         .map(|r| r.flat(axles).into_iter().map(|(k, _)| k).collect())
-        .unwrap_or_else(|| ["vehicle", "design", "tyre", "speed_mps"].map(String::from).to_vec());
+        .unwrap_or_else(|| {
+            ["vehicle", "design", "tyre", "speed_mps"]
+                .map(String::from)
+                .to_vec()
+        });
     header.extend(columns.iter().cloned());
     header.push("error".into());
     let mut outcome = SweepOutcome {

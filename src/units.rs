@@ -10,7 +10,16 @@ fn split_unit(text: &str) -> (&str, &str) {
     let text = text.trim();
     let end = text
         .char_indices()
-        .find(|&(i, c)| !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+' || ((c == 'e' || c == 'E') && i > 0 && text[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+'))))
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit()
+                || c == '.'
+                || c == '-'
+                || c == '+'
+                || ((c == 'e' || c == 'E')
+                    && i > 0
+                    && text[i + 1..]
+                        .starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+')))
+        })
         .map_or(text.len(), |(i, _)| i);
     (&text[..end], text[end..].trim())
 }
@@ -28,11 +37,14 @@ pub fn speed_unit(unit: &str) -> Option<f64> {
 /// Parses a speed such as `5mph`, `8kmh`, `8km/h` or `2.2` (bare = m/s) into m/s.
 pub fn parse_speed(text: &str) -> Result<f64> {
     let (number, unit) = split_unit(text);
-    let factor = speed_unit(unit)
-        .ok_or_else(|| anyhow!("speed `{text}`: unknown unit `{unit}`, expected mph, kmh (km/h) or m/s (bare number)"))?;
-    let value: f64 = number
-        .parse()
-        .map_err(|_| anyhow!("speed `{text}`: expected a number with an optional unit (5mph, 8kmh, 2.2)"))?;
+    let factor = speed_unit(unit).ok_or_else(|| {
+        anyhow!(
+            "speed `{text}`: unknown unit `{unit}`, expected mph, kmh (km/h) or m/s (bare number)"
+        )
+    })?;
+    let value: f64 = number.parse().map_err(|_| {
+        anyhow!("speed `{text}`: expected a number with an optional unit (5mph, 8kmh, 2.2)")
+    })?;
     let speed = value * factor;
     if !(speed > 0.0 && speed.is_finite()) {
         bail!("speed `{text}`: expected a speed above 0");
@@ -46,15 +58,21 @@ pub fn parse_speed(text: &str) -> Result<f64> {
 pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>> {
     let bad_unit = |u: &str| anyhow!("`{text}`: unknown unit `{u}`");
     if let Some((range, spec)) = text.split_once("..").map(|(a, rest)| (a, rest)) {
-        let (b_part, spec) = spec
-            .split_once(':')
-            .ok_or_else(|| anyhow!("`{text}`: a range needs a spacing, as in 1..20mph:1, 5..500:log20 or 0..1:lin11"))?;
+        let (b_part, spec) = spec.split_once(':').ok_or_else(|| {
+            anyhow!(
+                "`{text}`: a range needs a spacing, as in 1..20mph:1, 5..500:log20 or 0..1:lin11"
+            )
+        })?;
         let (a_num, a_unit) = split_unit(range);
         let (b_num, b_unit) = split_unit(b_part);
         let unit_name = if b_unit.is_empty() { a_unit } else { b_unit };
         let factor = unit(unit_name).ok_or_else(|| bad_unit(unit_name))?;
-        let a: f64 = a_num.parse().with_context(|| format!("`{text}`: range start `{a_num}` is not a number"))?;
-        let b: f64 = b_num.parse().with_context(|| format!("`{text}`: range end `{b_num}` is not a number"))?;
+        let a: f64 = a_num
+            .parse()
+            .with_context(|| format!("`{text}`: range start `{a_num}` is not a number"))?;
+        let b: f64 = b_num
+            .parse()
+            .with_context(|| format!("`{text}`: range end `{b_num}` is not a number"))?;
         if b < a {
             bail!("`{text}`: the range end {b} is below its start {a}");
         }
@@ -69,7 +87,9 @@ pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Ve
             let (num, u) = split_unit(item);
             let u = if u.is_empty() { list_unit } else { u };
             let factor = unit(u).ok_or_else(|| bad_unit(u))?;
-            let v: f64 = num.parse().with_context(|| format!("`{text}`: `{item}` is not a number"))?;
+            let v: f64 = num
+                .parse()
+                .with_context(|| format!("`{text}`: `{item}` is not a number"))?;
             Ok(v * factor)
         })
         .collect()
@@ -77,7 +97,9 @@ pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Ve
 
 fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
     let count = |n: &str| -> Result<usize> {
-        let n: usize = n.parse().with_context(|| format!("`{text}`: `{spec}` needs a whole number of points"))?;
+        let n: usize = n
+            .parse()
+            .with_context(|| format!("`{text}`: `{spec}` needs a whole number of points"))?;
         if n < 2 {
             bail!("`{text}`: `{spec}` needs at least 2 points");
         }
@@ -89,11 +111,15 @@ fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
             bail!("`{text}`: a log spacing needs a start above 0");
         }
         let (la, lb) = (a.ln(), b.ln());
-        return Ok((0..n).map(|i| (la + (lb - la) * i as f64 / (n - 1) as f64).exp()).collect());
+        return Ok((0..n)
+            .map(|i| (la + (lb - la) * i as f64 / (n - 1) as f64).exp())
+            .collect());
     }
     if let Some(n) = spec.strip_prefix("lin") {
         let n = count(n)?;
-        return Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect());
+        return Ok((0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect());
     }
     let step: f64 = spec
         .parse()
@@ -131,7 +157,10 @@ mod tests {
         let plain = |u: &str| u.is_empty().then_some(1.0);
         let v = parse_values("5..500:log3", &plain).unwrap();
         assert!((v[1] - 50.0).abs() < 1e-9 && (v[2] - 500.0).abs() < 1e-9);
-        assert_eq!(parse_values("0..1:lin5", &plain).unwrap(), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(
+            parse_values("0..1:lin5", &plain).unwrap(),
+            vec![0.0, 0.25, 0.5, 0.75, 1.0]
+        );
         let v = parse_values("2,5,10mph", &speed_unit).unwrap();
         assert!((v[0] - 2.0 * MPH).abs() < 1e-12);
         assert!(parse_values("5..1:1", &plain).is_err());

@@ -41,6 +41,10 @@ const MARGIN: f64 = 0.05;
 const WATCH_AFTER: f64 = 1.0;
 /// How long a cover may take to settle once the vehicle has gone (s).
 const SETTLE_LIMIT: f64 = 300.0;
+/// An edge hold starts when a tyre is this close to the pressed cover's edge (m) ...
+const HOLD_GAP: f64 = 1e-8;
+/// ... and the edge moves with the cover to within this speed (m/s) (MODEL.md §4).
+const HOLD_SPEED_MATCH: f64 = 1e-4;
 
 /// Accuracy and safety settings of one crossing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -141,7 +145,15 @@ pub fn simulate_crossing_observed(
     options: &CrossingOptions,
     observer: &mut dyn CrossingObserver,
 ) -> Result<CrossingResult> {
-    run(design, vehicle, speed_mps, tyre, start, options, Some(observer))
+    run(
+        design,
+        vehicle,
+        speed_mps,
+        tyre,
+        start,
+        options,
+        Some(observer),
+    )
 }
 
 fn run(
@@ -173,7 +185,9 @@ fn run(
     let mut stats = SolverStats::default();
     let (t_end, y_end) = integrate(&mut sys, &settings, 0.0, y, &mut stats)?;
     if sys.settle_timeout {
-        return Err(CoreError::CoverNeverSettles { limit_s: SETTLE_LIMIT });
+        return Err(CoreError::CoverNeverSettles {
+            limit_s: SETTLE_LIMIT,
+        });
     }
     Ok(sys.result(start, t_end, &y_end, stats))
 }
@@ -202,8 +216,14 @@ fn state_scale() -> State {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Watch {
     /// Clutch 1 (down-stroke) or 2 (up-stroke) catching up with the generator.
-    ClutchEngage { down: bool },
+    ClutchEngage {
+        down: bool,
+    },
     ClutchRelease,
+    /// Edge hold: the cover's share of the tyre force falls to 0 (the cover falls away) ...
+    HoldSeparates,
+    /// ... or reaches the whole tyre force (the tyre rides the cover alone).
+    HoldOnCover,
     TopStop,
     BottomStop,
     PinRelease,
@@ -318,12 +338,26 @@ impl Body {
     /// Suspension force on the body at axle i, up + (MODEL.md §3).
     fn suspension_force(&self, y: &State, i: usize) -> f64 {
         let a = self.a[i];
-        -self.k_s[i] * (y[Z] + a * y[TH] - y[W + i]) - self.c_s[i] * (y[ZD] + a * y[THD] - y[WD + i])
+        -self.k_s[i] * (y[Z] + a * y[TH] - y[W + i])
+            - self.c_s[i] * (y[ZD] + a * y[THD] - y[WD + i])
     }
 
     fn heave_accel(&self, y: &State) -> f64 {
-        (0..self.n).map(|i| self.suspension_force(y, i)).sum::<f64>() / self.m_s
+        (0..self.n)
+            .map(|i| self.suspension_force(y, i))
+            .sum::<f64>()
+            / self.m_s
     }
+}
+
+/// A cover held against a tyre at its edge (MODEL.md §4): it follows s = c₀(x) of `feature`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hold {
+    axle: usize,
+    feature: Feature,
+    /// Required cover acceleration c₀''·V² and the tyre force share λ it takes.
+    accel: f64,
+    share: f64,
 }
 
 /// Forces at one instant.
@@ -334,6 +368,8 @@ struct Forces {
     cover: f64,
     /// Net force on the cover excluding clutch and stops, down + (MODEL.md §2).
     net: f64,
+    /// The edge hold at this instant, if any.
+    hold: Option<Hold>,
 }
 
 struct CrossingSystem<'o> {
@@ -344,6 +380,9 @@ struct CrossingSystem<'o> {
     mode: HarvesterMode,
     feature: [Feature; MAX_AXLES],
     airborne: [bool; MAX_AXLES],
+    hold: Option<(usize, Feature)>,
+    /// When the last hold ended: no new hold starts at that same instant.
+    hold_ended: f64,
     breakpoints: Vec<f64>,
     /// The last axle has left the cover by R_w + 0.05 m.
     t_gone: f64,
@@ -391,6 +430,8 @@ impl<'o> CrossingSystem<'o> {
             mode: start.mode,
             feature: [Feature::Road; MAX_AXLES],
             airborne: [false; MAX_AXLES],
+            hold: None,
+            hold_ended: f64::NEG_INFINITY,
             breakpoints,
             t_gone,
             rest_since: None,
@@ -422,12 +463,20 @@ impl<'o> CrossingSystem<'o> {
             tyre_raw: [0.0; MAX_AXLES],
             cover: 0.0,
             net: 0.0,
+            hold: None,
         };
+        let held = self.hold.map(|(axle, _)| axle);
         for i in 0..b.n {
-            let ground = self.contact.eval(self.feature[i], self.axle_x(t, i), y[S]);
+            // A held tyre touches road and cover at once: its height is the road's (g = 0).
+            let ground = if held == Some(i) {
+                self.contact.eval(Feature::Road, 0.0, 0.0)
+            } else {
+                self.contact.eval(self.feature[i], self.axle_x(t, i), y[S])
+            };
             // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (MODEL.md §4).
             let g_rate = ground.dg_dx * self.speed - if ground.on_cover { y[V] } else { 0.0 };
-            let raw = b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
+            let raw =
+                b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
             f.tyre_raw[i] = raw;
             f.tyre[i] = if self.airborne[i] { 0.0 } else { raw };
             if ground.on_cover {
@@ -436,6 +485,24 @@ impl<'o> CrossingSystem<'o> {
         }
         let r = &self.rack;
         f.net = f.cover + r.m_b * G - r.f_p - r.k_b * y[S] - r.c_c * y[V];
+        if let Some((axle, feature)) = self.hold {
+            let edge = self.contact.edge_stroke(feature, self.axle_x(t, axle));
+            let accel = edge.d2g_dx2 * self.speed * self.speed;
+            // The share λ that makes the cover's own equation give s̈ = c₀''·V².
+            let share = if r.mmr && !matches!(self.mode, HarvesterMode::Engaged { .. }) {
+                r.m_c * accel - f.net
+            } else {
+                (r.m_c + r.m_e) * accel + (r.c_e + r.c_g) * y[V] - f.net
+            };
+            f.cover += share;
+            f.net += share;
+            f.hold = Some(Hold {
+                axle,
+                feature,
+                accel,
+                share,
+            });
+        }
         f
     }
 
@@ -451,7 +518,19 @@ impl<'o> CrossingSystem<'o> {
         let f = self.forces(t, y);
         let (s, v, u) = (y[S], y[V], y[U]);
         let s_max = self.rack.s_max;
+        if let Some(hold) = f.hold {
+            visit(Watch::HoldSeparates, hold.share);
+            visit(Watch::HoldOnCover, f.tyre[hold.axle] - hold.share);
+        }
         match self.mode {
+            HarvesterMode::Engaged { down } if f.hold.is_some() => {
+                let accel = f.hold.map_or(0.0, |h| h.accel);
+                let sigma = if down { 1.0 } else { -1.0 };
+                let clutch = self.rack.m_e * sigma * accel + (self.rack.c_e + self.rack.c_g) * u;
+                visit(Watch::ClutchRelease, clutch);
+                visit(Watch::TopStop, s);
+                visit(Watch::BottomStop, s_max - s);
+            }
             HarvesterMode::Free => {
                 if self.rack.mmr {
                     visit(Watch::ClutchEngage { down: true }, u - v);
@@ -471,8 +550,12 @@ impl<'o> CrossingSystem<'o> {
         for i in 0..self.body.n {
             let raw = f.tyre_raw[i];
             visit(Watch::Axle(i), if self.airborne[i] { -raw } else { raw });
+            if f.hold.is_some_and(|h| h.axle == i) {
+                continue;
+            }
             let x = self.axle_x(t, i);
-            self.contact.guards(self.feature[i], x, s, &mut |g| visit(Watch::Axle(i), g));
+            self.contact
+                .guards(self.feature[i], x, s, &mut |g| visit(Watch::Axle(i), g));
         }
     }
 
@@ -489,7 +572,8 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// The cover hits a stop with speed v (MODEL.md §2.1 impact; §2.2 for direct drive).
-    fn impact(&mut self, y: &mut State, bottom: bool) {
+    fn impact(&mut self, t: f64, y: &mut State, bottom: bool) {
+        self.end_hold(t, None);
         let r = &self.rack;
         let v = y[V];
         let moving_mass = if r.mmr { r.m_c } else { r.m_c + r.m_e };
@@ -525,19 +609,68 @@ impl<'o> CrossingSystem<'o> {
         }
     }
 
-    fn relocate_axle(&mut self, t: f64, y: &State, i: usize) -> bool {
+    fn relocate_axle(&mut self, t: f64, y: &mut State, i: usize) -> bool {
         let before = (self.feature[i], self.airborne[i]);
-        self.feature[i] = self.contact.locate(self.axle_x(t, i), y[S]);
-        let raw = self.forces(t, y).tyre_raw[i];
-        self.airborne[i] = raw < 0.0;
+        if self.hold.is_none_or(|(axle, _)| axle != i) {
+            self.feature[i] = self.contact.locate(self.axle_x(t, i), y[S]);
+        }
+        self.airborne[i] = self.forces(t, y).tyre_raw[i] < 0.0;
         if self.airborne[i] {
             self.liftoff = true;
+        }
+        let edge_feature = match (before.0, self.feature[i]) {
+            (Feature::Road, f) | (f, Feature::Road) if f != Feature::Road => Some(f),
+            _ => None,
+        };
+        if let Some(feature) = edge_feature.filter(|_| !self.airborne[i]) {
+            self.try_hold(t, y, i, feature);
         }
         before != (self.feature[i], self.airborne[i])
     }
 
+    /// Starts an edge hold if the tyre sits at the pressed cover's edge and the edge moves with
+    /// the cover (MODEL.md §4); the small speed difference removed is booked as impact loss.
+    fn try_hold(&mut self, t: f64, y: &mut State, axle: usize, feature: Feature) {
+        if self.hold.is_some() || self.mode.is_pinned() || t <= self.hold_ended {
+            return;
+        }
+        let x = self.axle_x(t, axle);
+        let edge_speed = self.contact.edge_stroke(feature, x).dg_dx * self.speed;
+        if self.contact.two_point_gap(feature, x, y[S]) > HOLD_GAP
+            || (edge_speed - y[V]).abs() > HOLD_SPEED_MATCH
+        {
+            return;
+        }
+        let r = &self.rack;
+        let train = match self.mode {
+            HarvesterMode::Engaged { down } => {
+                y[U] = if down { edge_speed } else { -edge_speed };
+                r.m_c + r.m_e
+            }
+            _ if !r.mmr => {
+                y[U] = edge_speed;
+                r.m_c + r.m_e
+            }
+            _ => r.m_c,
+        };
+        self.impact_loss += 0.5 * train * (y[V] * y[V] - edge_speed * edge_speed);
+        y[V] = edge_speed;
+        self.hold = Some((axle, feature));
+        self.feature[axle] = Feature::Road;
+    }
+
+    /// Ends the edge hold; the held tyre then rests on `feature` (None: wherever it is).
+    fn end_hold(&mut self, t: f64, feature: Option<Feature>) {
+        if let Some((axle, _)) = self.hold.take() {
+            self.hold_ended = t;
+            self.feature[axle] = feature.unwrap_or(Feature::Road);
+        }
+    }
+
     fn cover_at_rest(&self, y: &State) -> bool {
-        if self.rack.preload_holds {
+        if self.hold.is_some() {
+            false
+        } else if self.rack.preload_holds {
             self.mode == HarvesterMode::PinnedTop
         } else {
             !self.mode.is_pinned() && self.rack.amplitude(y[S], y[V]) < REST_AMPLITUDE
@@ -560,7 +693,13 @@ impl<'o> CrossingSystem<'o> {
         }
     }
 
-    fn result(&self, start: &HarvesterState, t_end: f64, y: &State, solver: SolverStats) -> CrossingResult {
+    fn result(
+        &self,
+        start: &HarvesterState,
+        t_end: f64,
+        y: &State,
+        solver: SolverStats,
+    ) -> CrossingResult {
         let r = &self.rack;
         let mut end_state = HarvesterState {
             s: y[S],
@@ -635,25 +774,36 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
         }
         let damping = r.c_e + r.c_g;
         let generator_decay = -damping * y[U] / r.m_e;
-        match self.mode {
-            HarvesterMode::Free if r.mmr => {
-                dy[S] = y[V];
-                dy[V] = f.net / r.m_c;
-                dy[U] = generator_decay;
-            }
-            HarvesterMode::Free => {
-                // Direct drive: one rigid train, u mirrors v (MODEL.md §2.2).
-                dy[S] = y[V];
-                dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
-                dy[U] = dy[V];
-            }
-            HarvesterMode::Engaged { down } => {
-                dy[S] = y[V];
-                dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
-                dy[U] = if down { dy[V] } else { -dy[V] };
-            }
-            HarvesterMode::PinnedTop | HarvesterMode::PinnedBottom => {
-                dy[U] = if r.mmr { generator_decay } else { 0.0 };
+        if let Some(hold) = f.hold {
+            dy[S] = y[V];
+            dy[V] = hold.accel;
+            dy[U] = match self.mode {
+                HarvesterMode::Engaged { down: true } => hold.accel,
+                HarvesterMode::Engaged { down: false } => -hold.accel,
+                _ if !r.mmr => hold.accel,
+                _ => generator_decay,
+            };
+        } else {
+            match self.mode {
+                HarvesterMode::Free if r.mmr => {
+                    dy[S] = y[V];
+                    dy[V] = f.net / r.m_c;
+                    dy[U] = generator_decay;
+                }
+                HarvesterMode::Free => {
+                    // Direct drive: one rigid train, u mirrors v (MODEL.md §2.2).
+                    dy[S] = y[V];
+                    dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
+                    dy[U] = dy[V];
+                }
+                HarvesterMode::Engaged { down } => {
+                    dy[S] = y[V];
+                    dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
+                    dy[U] = if down { dy[V] } else { -dy[V] };
+                }
+                HarvesterMode::PinnedTop | HarvesterMode::PinnedBottom => {
+                    dy[U] = if r.mmr { generator_decay } else { 0.0 };
+                }
             }
         }
         dy[Q_DAMP] = damping * y[U] * y[U];
@@ -678,10 +828,15 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
                 y[U] = if down { y[V] } else { -y[V] };
             }
             Watch::ClutchRelease => self.mode = HarvesterMode::Free,
-            Watch::TopStop if y[V] < 0.0 => self.impact(y, false),
-            Watch::BottomStop if y[V] > 0.0 => self.impact(y, true),
+            Watch::TopStop if y[V] < 0.0 => self.impact(t, y, false),
+            Watch::BottomStop if y[V] > 0.0 => self.impact(t, y, true),
             Watch::TopStop | Watch::BottomStop => return Ok(false),
             Watch::PinRelease => self.release_pin(t, y),
+            Watch::HoldSeparates => self.end_hold(t, Some(Feature::Road)),
+            Watch::HoldOnCover => {
+                let feature = self.hold.map(|(_, f)| f);
+                self.end_hold(t, feature);
+            }
             Watch::Axle(i) => return Ok(self.relocate_axle(t, y, i)),
         }
         if before == HarvesterMode::PinnedTop || self.mode == HarvesterMode::PinnedTop {

@@ -145,21 +145,81 @@ impl HarvesterDesign {
         let checks: [(&str, f64, bool, &'static str); 17] = [
             ("m_b", self.m_b, self.m_b > 0.0, "a mass above 0 kg"),
             ("k_b", self.k_b, self.k_b > 0.0, "a stiffness above 0 N/m"),
-            ("f_p", self.f_p, self.f_p >= 0.0, "a preload of at least 0 N"),
+            (
+                "f_p",
+                self.f_p,
+                self.f_p >= 0.0,
+                "a preload of at least 0 N",
+            ),
             ("s_max", self.s_max, self.s_max > 0.0, "a stroke above 0 m"),
             ("r", self.r, self.r > 0.0, "a pinion radius above 0 m"),
             ("n", self.n, self.n > 0.0, "a gear ratio above 0"),
-            ("i_p", self.i_p, self.i_p >= 0.0, "an inertia of at least 0 kg·m²"),
-            ("i_s", self.i_s, self.i_s >= 0.0, "an inertia of at least 0 kg·m²"),
-            ("i_g", self.i_g, self.i_g >= 0.0, "an inertia of at least 0 kg·m²"),
-            ("i_f", self.i_f, self.i_f >= 0.0, "an inertia of at least 0 kg·m²"),
-            ("k_e", self.k_e, self.k_e >= 0.0, "a constant of at least 0 V·s/rad"),
-            ("k_t", self.k_t, self.k_t >= 0.0, "a constant of at least 0 N·m/A"),
-            ("r_i", self.r_i, self.r_i >= 0.0, "a resistance of at least 0 Ω"),
-            ("r_o", self.r_o, self.r_o >= 0.0, "a resistance of at least 0 Ω"),
-            ("c_g", self.c_g, self.c_g >= 0.0, "a damping of at least 0 N·s/m"),
-            ("c_c", self.c_c, self.c_c >= 0.0, "a damping of at least 0 N·s/m"),
-            ("e", self.e, (0.0..=1.0).contains(&self.e), "a restitution in [0, 1]"),
+            (
+                "i_p",
+                self.i_p,
+                self.i_p >= 0.0,
+                "an inertia of at least 0 kg·m²",
+            ),
+            (
+                "i_s",
+                self.i_s,
+                self.i_s >= 0.0,
+                "an inertia of at least 0 kg·m²",
+            ),
+            (
+                "i_g",
+                self.i_g,
+                self.i_g >= 0.0,
+                "an inertia of at least 0 kg·m²",
+            ),
+            (
+                "i_f",
+                self.i_f,
+                self.i_f >= 0.0,
+                "an inertia of at least 0 kg·m²",
+            ),
+            (
+                "k_e",
+                self.k_e,
+                self.k_e >= 0.0,
+                "a constant of at least 0 V·s/rad",
+            ),
+            (
+                "k_t",
+                self.k_t,
+                self.k_t >= 0.0,
+                "a constant of at least 0 N·m/A",
+            ),
+            (
+                "r_i",
+                self.r_i,
+                self.r_i >= 0.0,
+                "a resistance of at least 0 Ω",
+            ),
+            (
+                "r_o",
+                self.r_o,
+                self.r_o >= 0.0,
+                "a resistance of at least 0 Ω",
+            ),
+            (
+                "c_g",
+                self.c_g,
+                self.c_g >= 0.0,
+                "a damping of at least 0 N·s/m",
+            ),
+            (
+                "c_c",
+                self.c_c,
+                self.c_c >= 0.0,
+                "a damping of at least 0 N·s/m",
+            ),
+            (
+                "e",
+                self.e,
+                (0.0..=1.0).contains(&self.e),
+                "a restitution in [0, 1]",
+            ),
         ];
         for (key, value, ok, expected) in checks {
             if !(ok && value.is_finite()) {
@@ -211,7 +271,11 @@ mod tests {
     #[test]
     fn thesis_derived_values_match_model_md() {
         let d = HarvesterDesign::thesis();
-        assert!((d.generator_mass() - 620.0).abs() < 0.5, "{}", d.generator_mass());
+        assert!(
+            (d.generator_mass() - 620.0).abs() < 0.5,
+            "{}",
+            d.generator_mass()
+        );
         assert!((d.electrical_damping() - 400.0).abs() < 1.0);
         let lab = HarvesterDesign {
             r_o: 202.0,
@@ -226,7 +290,10 @@ mod tests {
             i_p: 1e-4,
             ..HarvesterDesign::thesis()
         };
-        let direct = HarvesterDesign { mmr: false, ..mmr.clone() };
+        let direct = HarvesterDesign {
+            mmr: false,
+            ..mmr.clone()
+        };
         assert!((mmr.pinion_mass() - 2.0 * direct.pinion_mass()).abs() < 1e-12);
     }
 }

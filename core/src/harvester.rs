@@ -77,10 +77,16 @@ impl HarvesterState {
             return fail("s, v and u must be finite".into());
         }
         if self.s < 0.0 || self.s > design.s_max {
-            return fail(format!("stroke s = {} m outside [0, s_max = {} m]", self.s, design.s_max));
+            return fail(format!(
+                "stroke s = {} m outside [0, s_max = {} m]",
+                self.s, design.s_max
+            ));
         }
         if design.mmr && self.u < 0.0 {
-            return fail(format!("generator speed u = {} m/s: with MMR it is at least 0", self.u));
+            return fail(format!(
+                "generator speed u = {} m/s: with MMR it is at least 0",
+                self.u
+            ));
         }
         match self.mode {
             HarvesterMode::PinnedTop if self.s != 0.0 || self.v != 0.0 => {
@@ -89,8 +95,12 @@ impl HarvesterState {
             HarvesterMode::PinnedBottom if self.s != design.s_max || self.v != 0.0 => {
                 fail("pinned at the bottom needs s = s_max and v = 0".into())
             }
-            HarvesterMode::Engaged { .. } if !design.mmr => fail("direct drive has no clutch to engage".into()),
-            HarvesterMode::Engaged { down } if (if down { self.v } else { -self.v } - self.u).abs() > 1e-9 => {
+            HarvesterMode::Engaged { .. } if !design.mmr => {
+                fail("direct drive has no clutch to engage".into())
+            }
+            HarvesterMode::Engaged { down }
+                if (if down { self.v } else { -self.v } - self.u).abs() > 1e-9 =>
+            {
                 fail("an engaged clutch needs u = σ·v".into())
             }
             _ if !design.mmr && self.u != self.v => fail("direct drive needs u = v".into()),

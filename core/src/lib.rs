@@ -18,8 +18,8 @@ pub mod tyre;
 pub mod vehicle;
 
 pub use crossing::{
-    simulate_crossing, simulate_crossing_observed, CrossingObserver, CrossingOptions, CrossingResult,
-    CrossingSample,
+    simulate_crossing, simulate_crossing_observed, CrossingObserver, CrossingOptions,
+    CrossingResult, CrossingSample,
 };
 pub use design::{HarvesterDesign, DESIGN_NAMES, G};
 pub use error::{CoreError, Result};

@@ -32,7 +32,9 @@ impl Profile {
     /// Height of the uncompressed cover's top (m).
     pub fn height(&self) -> f64 {
         match *self {
-            Profile::FlatTop { h, .. } | Profile::Circular { h, .. } | Profile::Parabolic { h, .. } => h,
+            Profile::FlatTop { h, .. }
+            | Profile::Circular { h, .. }
+            | Profile::Parabolic { h, .. } => h,
         }
     }
 
@@ -47,7 +49,12 @@ impl Profile {
     /// The profile seen driving the other way: l1 and l3 swap (MODEL.md §5).
     pub fn mirrored(&self) -> Self {
         match *self {
-            Profile::FlatTop { h, l1, l2, l3 } => Profile::FlatTop { h, l1: l3, l2, l3: l1 },
+            Profile::FlatTop { h, l1, l2, l3 } => Profile::FlatTop {
+                h,
+                l1: l3,
+                l2,
+                l3: l1,
+            },
             other => other,
         }
     }
@@ -81,7 +88,11 @@ impl Profile {
                 positive("h", h)?;
                 positive("l", l)?;
                 if h > l / 2.0 {
-                    return Err(bad("h", h, "a rise of at most half the chord l (a circular arc)"));
+                    return Err(bad(
+                        "h",
+                        h,
+                        "a rise of at most half the chord l (a circular arc)",
+                    ));
                 }
                 Ok(())
             }
@@ -111,9 +122,16 @@ pub enum CoverShape {
 /// A smooth cap-shaped profile, extended past its ends by its end tangents (negative there).
 #[derive(Debug, Clone, Copy)]
 pub enum Curve {
-    Parabolic { h: f64, l: f64 },
+    Parabolic {
+        h: f64,
+        l: f64,
+    },
     /// Arc of radius `rho` whose centre is at (l/2, h − rho).
-    Circular { h: f64, l: f64, rho: f64 },
+    Circular {
+        h: f64,
+        l: f64,
+        rho: f64,
+    },
 }
 
 impl CoverShape {
@@ -165,9 +183,9 @@ impl CoverShape {
     /// Index of the polyline segment whose ξ-range holds `xi` (clamped to the end segments).
     pub fn segment_at(&self, xi: f64) -> usize {
         match self {
-            CoverShape::Polyline { vertices, n } => {
-                (1..n - 1).find(|&k| xi < vertices[k].0).map_or(n - 2, |k| k - 1)
-            }
+            CoverShape::Polyline { vertices, n } => (1..n - 1)
+                .find(|&k| xi < vertices[k].0)
+                .map_or(n - 2, |k| k - 1),
             CoverShape::Curve(_) => 0,
         }
     }
@@ -278,7 +296,10 @@ mod tests {
 
     #[test]
     fn curves_meet_the_road_at_their_ends_and_peak_at_h() {
-        for profile in [Profile::Circular { h: 0.08, l: 0.5 }, Profile::Parabolic { h: 0.08, l: 0.5 }] {
+        for profile in [
+            Profile::Circular { h: 0.08, l: 0.5 },
+            Profile::Parabolic { h: 0.08, l: 0.5 },
+        ] {
             let CoverShape::Curve(c) = CoverShape::new(&profile) else {
                 panic!("curve expected")
             };

@@ -46,7 +46,8 @@ impl SiteState {
         }
         let mut state = self.state;
         if self.end_s.is_finite() && state.u != 0.0 && self.design.mmr {
-            let lambda = (self.design.electrical_damping() + self.design.c_g) / self.design.generator_mass();
+            let lambda =
+                (self.design.electrical_damping() + self.design.c_g) / self.design.generator_mass();
             state.u *= (-lambda * (t_s - self.end_s)).exp();
         }
         Ok(state)

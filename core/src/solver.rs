@@ -126,9 +126,30 @@ const A: [[f64; 6]; 7] = [
     [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 const E: [f64; 7] = [
     71.0 / 57600.0,
@@ -331,7 +352,11 @@ fn first_event<const D: usize, S: HybridSystem<D>>(
     let mut bracket_lo = t;
     for theta in [0.5, 1.0] {
         let ts = t + theta * h;
-        let ys = if theta == 1.0 { step.y1 } else { step.dense.eval(theta) };
+        let ys = if theta == 1.0 {
+            step.y1
+        } else {
+            step.dense.eval(theta)
+        };
         sys.guards(ts, &ys, probe);
         let crossed: Vec<usize> = (0..probe.as_slice().len().min(g0.as_slice().len()))
             .filter(|&i| active(i) && probe.as_slice()[i] < 0.0)
@@ -375,9 +400,20 @@ fn locate_root<const D: usize, S: HybridSystem<D>>(
         if b - a <= EVENT_TIME_TOLERANCE {
             break;
         }
-        let secant = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
-        let c = if secant > a && secant < b { secant } else { 0.5 * (a + b) };
-        let c = c.clamp(a + 0.25 * EVENT_TIME_TOLERANCE, b - 0.25 * EVENT_TIME_TOLERANCE);
+        let secant = if fa - fb > 0.0 {
+            b - fb * (b - a) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        let c = if secant > a && secant < b {
+            secant
+        } else {
+            0.5 * (a + b)
+        };
+        let c = c.clamp(
+            a + 0.25 * EVENT_TIME_TOLERANCE,
+            b - 0.25 * EVENT_TIME_TOLERANCE,
+        );
         let fc = value(c);
         if fc < 0.0 {
             b = c;
@@ -444,7 +480,7 @@ mod tests {
     fn bouncing_ball_impacts_are_located_to_the_event_tolerance() {
         let mut ball = Ball {
             bounces: vec![],
-            end: 1.5,
+            end: 1.2,
         };
         let settings = SolverSettings {
             rtol: 1e-10,
@@ -453,12 +489,57 @@ mod tests {
             max_switches: 100,
         };
         let mut stats = SolverStats::default();
-        integrate(&mut ball, &settings, 0.0, SVector::<f64, 2>::new(1.0, 0.0), &mut stats).expect("integrates");
+        integrate(
+            &mut ball,
+            &settings,
+            0.0,
+            SVector::<f64, 2>::new(1.0, 0.0),
+            &mut stats,
+        )
+        .expect("integrates");
         let t1 = (2.0 / 9.81f64).sqrt();
         let v1 = 9.81 * t1;
         let t2 = t1 + 2.0 * 0.5 * v1 / 9.81;
-        assert!((ball.bounces[0] - t1).abs() < 1e-9, "{} vs {t1}", ball.bounces[0]);
-        assert!((ball.bounces[1] - t2).abs() < 1e-9, "{} vs {t2}", ball.bounces[1]);
+        assert!(
+            (ball.bounces[0] - t1).abs() < 1e-9,
+            "{} vs {t1}",
+            ball.bounces[0]
+        );
+        assert!(
+            (ball.bounces[1] - t2).abs() < 1e-9,
+            "{} vs {t2}",
+            ball.bounces[1]
+        );
+    }
+
+    #[test]
+    fn zeno_ball_hits_the_switch_cap_instead_of_hanging() {
+        // Bounces with restitution 0.5 accumulate at t = 3·sqrt(2/g) ≈ 1.355 s.
+        let mut ball = Ball {
+            bounces: vec![],
+            end: 2.0,
+        };
+        let settings = SolverSettings {
+            rtol: 1e-10,
+            scale: SVector::<f64, 2>::new(1.0, 1.0),
+            initial_step: 1e-3,
+            max_switches: 100,
+        };
+        let mut stats = SolverStats::default();
+        let err = integrate(
+            &mut ball,
+            &settings,
+            0.0,
+            SVector::<f64, 2>::new(1.0, 0.0),
+            &mut stats,
+        )
+        .expect_err("a Zeno system cannot finish");
+        match err {
+            CoreError::TooManySwitches { cap: 100, t } => {
+                assert!((t - 3.0 * (2.0 / 9.81f64).sqrt()).abs() < 1e-3)
+            }
+            other => panic!("unexpected {other:?}"),
+        }
     }
 
     /// Harmonic oscillator: the dense output must be accurate between steps, not only at them.
@@ -506,7 +587,14 @@ mod tests {
             max_switches: 10,
         };
         let mut stats = SolverStats::default();
-        let (t, y) = integrate(&mut osc, &settings, 0.0, SVector::<f64, 2>::new(1.0, 0.0), &mut stats).expect("integrates");
+        let (t, y) = integrate(
+            &mut osc,
+            &settings,
+            0.0,
+            SVector::<f64, 2>::new(1.0, 0.0),
+            &mut stats,
+        )
+        .expect("integrates");
         assert!((y[0] - t.cos()).abs() < 1e-6);
         assert!(osc.worst < 1e-6, "dense output error {}", osc.worst);
     }

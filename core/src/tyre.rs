@@ -53,12 +53,15 @@ impl Feature {
 pub struct GroundInput {
     pub g: f64,
     pub dg_dx: f64,
+    /// ∂²g/∂x², for a cover held against the tyre (MODEL.md §4, edge hold).
+    pub d2g_dx2: f64,
     pub on_cover: bool,
 }
 
 const ROAD: GroundInput = GroundInput {
     g: 0.0,
     dg_dx: 0.0,
+    d2g_dx2: 0.0,
     on_cover: false,
 };
 
@@ -82,27 +85,37 @@ impl TyreContact {
             (_, Feature::Road) => ROAD,
             (Tyre::Point, Feature::Segment(k)) => {
                 let (m, x0, y0) = self.shape.segment_line(k);
-                cover(y0 + m * (x - x0) - s, m)
+                cover(y0 + m * (x - x0) - s, m, 0.0)
             }
             (Tyre::Point, _) => match self.shape {
-                CoverShape::Curve(c) => cover(c.p(x) - s, c.slope_and_curvature(x).0),
+                CoverShape::Curve(c) => {
+                    let (m, m2) = c.slope_and_curvature(x);
+                    cover(c.p(x) - s, m, m2)
+                }
                 CoverShape::Polyline { .. } => ROAD,
             },
             (Tyre::Disc, Feature::Segment(k)) => {
                 let (m, x0, y0) = self.shape.segment_line(k);
                 // Tangent to the line: the centre rides R_w·sqrt(1+m²) above it.
-                cover(y0 + m * (x - x0) - s + self.r_w * ((1.0 + m * m).sqrt() - 1.0), m)
+                cover(
+                    y0 + m * (x - x0) - s + self.r_w * ((1.0 + m * m).sqrt() - 1.0),
+                    m,
+                    0.0,
+                )
             }
             (Tyre::Disc, Feature::Corner(k)) => {
                 let (xc, yc) = self.vertex(k);
-                let (rise, slope) = circle(self.r_w, x - xc);
-                cover(yc - s + rise, slope)
+                let (rise, slope, curvature) = circle(self.r_w, x - xc);
+                cover(yc - s + rise, slope, curvature)
             }
             (Tyre::Disc, Feature::Curve) => match self.shape {
                 CoverShape::Curve(c) => {
                     let xi = disc_tangent_point(&c, self.r_w, x);
-                    let (rise, _) = circle(self.r_w, x - xi);
-                    cover(c.p(xi) - s + rise, c.slope_and_curvature(xi).0)
+                    let (rise, _, _) = circle(self.r_w, x - xi);
+                    let (m, m2) = c.slope_and_curvature(xi);
+                    // g' = p'(ξ*), and ξ* moves with x as 1/X'(ξ*) (see disc_tangent_point).
+                    let dxi_dx = 1.0 / (1.0 - self.r_w * m2 / (1.0 + m * m).powf(1.5));
+                    cover(c.p(xi) - s + rise, m, m2 * dxi_dx)
                 }
                 CoverShape::Polyline { .. } => ROAD,
             },
@@ -255,12 +268,29 @@ impl TyreContact {
         let nearest = (x - xa).min(xb - x);
         circle(self.r_w, nearest).0
     }
+
+    /// How far the contact on `feature` is from touching road and cover at once (m).
+    pub fn two_point_gap(&self, feature: Feature, x: f64, s: f64) -> f64 {
+        let road = match self.tyre {
+            Tyre::Point => 0.0,
+            Tyre::Disc => self.road_envelope(x, s),
+        };
+        (self.eval(feature, x, s).g - road).abs()
+    }
+
+    /// Ground height where the road meets the pressed cover's feature, as a function of x:
+    /// the stroke c₀(x) at which the tyre touches both (MODEL.md §4, edge hold), with its
+    /// first and second derivatives.
+    pub fn edge_stroke(&self, feature: Feature, x: f64) -> GroundInput {
+        self.eval(feature, x, 0.0)
+    }
 }
 
-fn cover(g: f64, dg_dx: f64) -> GroundInput {
+fn cover(g: f64, dg_dx: f64, d2g_dx2: f64) -> GroundInput {
     GroundInput {
         g,
         dg_dx,
+        d2g_dx2,
         on_cover: true,
     }
 }
@@ -271,14 +301,14 @@ fn tangent_offset(m: f64, r: f64) -> f64 {
 }
 
 /// A disc of radius r resting on a point at horizontal distance dx: (rise of the centre above
-/// the point, minus R), and its slope d/dx. Clamped at −r beyond the disc's reach.
-fn circle(r: f64, dx: f64) -> (f64, f64) {
+/// the point, minus R), its slope and its curvature in x. Clamped at −r beyond the disc's reach.
+fn circle(r: f64, dx: f64) -> (f64, f64, f64) {
     let q = r * r - dx * dx;
     if q <= 0.0 {
-        return (-r, 0.0);
+        return (-r, 0.0, 0.0);
     }
     let root = q.sqrt();
-    (root - r, -dx / root)
+    (root - r, -dx / root, -r * r / (q * root))
 }
 
 /// Tangent point ξ of a disc of radius r whose centre is above x on a cap-shaped curve: solves
@@ -334,7 +364,10 @@ mod tests {
                     let feature = contact.locate(x, s);
                     let g = contact.eval(feature, x, s).g;
                     let expected = brute_force_disc(&contact.shape, 0.32, x, s);
-                    assert!((g - expected).abs() < 2e-6, "{profile:?} x={x} s={s}: {g} vs {expected} ({feature:?})");
+                    assert!(
+                        (g - expected).abs() < 2e-6,
+                        "{profile:?} x={x} s={s}: {g} vs {expected} ({feature:?})"
+                    );
                 }
             }
         }
@@ -359,7 +392,10 @@ mod tests {
             let feature = contact.locate(x, 0.01);
             let mut values = Vec::new();
             contact.guards(feature, x, 0.01, &mut |v| values.push(v));
-            assert!(values.iter().all(|&v| v >= -1e-12), "x={x} {feature:?}: {values:?}");
+            assert!(
+                values.iter().all(|&v| v >= -1e-12),
+                "x={x} {feature:?}: {values:?}"
+            );
         }
     }
 }

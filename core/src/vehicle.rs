@@ -67,7 +67,12 @@ impl Vehicle {
     /// A library vehicle by name (MODEL.md §3.1).
     pub fn named(name: &str) -> Result<Self> {
         let (m_s, i_y, r_w, axles) = match name {
-            "thesis-quarter" => (1527.0, 0.0, 0.32, vec![axle(0.0, 200.0, 60_000.0, 7_000.0, 440_000.0)]),
+            "thesis-quarter" => (
+                1527.0,
+                0.0,
+                0.32,
+                vec![axle(0.0, 200.0, 60_000.0, 7_000.0, 440_000.0)],
+            ),
             "class-a" => (
                 1000.0,
                 1500.0,
@@ -188,7 +193,10 @@ impl Vehicle {
         let det = k * kaa - ka * ka;
         let delta0 = weight * kaa / det;
         let phi = -weight * ka / det;
-        self.axles.iter().map(|ax| ax.k_s * (delta0 + ax.a * phi)).collect()
+        self.axles
+            .iter()
+            .map(|ax| ax.k_s * (delta0 + ax.a * phi))
+            .collect()
     }
 
     /// Static tyre loads W_i = P_i + m_ui g (N).
@@ -225,7 +233,11 @@ impl Vehicle {
                 return Err(bad(&key("a"), ax.a, "a finite offset in m"));
             }
             if i > 0 && ax.a >= self.axles[i - 1].a {
-                return Err(bad(&key("a"), ax.a, "axles listed front first (a decreasing)"));
+                return Err(bad(
+                    &key("a"),
+                    ax.a,
+                    "axles listed front first (a decreasing)",
+                ));
             }
         }
         if self.axles.len() > 1 {
@@ -274,7 +286,9 @@ mod tests {
     #[test]
     fn every_library_vehicle_is_valid() {
         for name in VEHICLE_NAMES {
-            Vehicle::named(name).and_then(|v| v.validate()).unwrap_or_else(|e| panic!("{name}: {e}"));
+            Vehicle::named(name)
+                .and_then(|v| v.validate())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
         }
     }
 

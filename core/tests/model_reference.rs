@@ -1,6 +1,8 @@
 //! MODEL.md §8: values from an independent implementation of MODEL.md, to 0.1 % in energy.
 
-use bumpyield_core::{simulate_crossing, CrossingOptions, HarvesterDesign, HarvesterState, Tyre, Vehicle};
+use bumpyield_core::{
+    simulate_crossing, CrossingOptions, HarvesterDesign, HarvesterState, Tyre, Vehicle,
+};
 
 struct Reference {
     vehicle: &'static str,
@@ -72,7 +74,12 @@ fn references() -> [Reference; 4] {
 
 fn close(name: &str, case: &str, got: f64, want: f64, rel: f64) -> Option<String> {
     let err = (got - want).abs() / want.abs();
-    (err > rel).then(|| format!("{case}: {name} = {got:.3}, reference {want} ({:.3} %)", err * 100.0))
+    (err > rel).then(|| {
+        format!(
+            "{case}: {name} = {got:.3}, reference {want} ({:.3} %)",
+            err * 100.0
+        )
+    })
 }
 
 #[test]
@@ -89,8 +96,12 @@ fn crossings_match_the_independent_implementation() {
         };
         let vehicle = Vehicle::named(r.vehicle).expect("library vehicle");
         let start = HarvesterState::at_rest(&design);
-        let out = simulate_crossing(&design, &vehicle, r.speed_mps, r.tyre, &start, &options).expect("crossing runs");
-        let case = format!("{} {:.3} m/s {:?} mmr={}", r.vehicle, r.speed_mps, r.tyre, r.mmr);
+        let out = simulate_crossing(&design, &vehicle, r.speed_mps, r.tyre, &start, &options)
+            .expect("crossing runs");
+        let case = format!(
+            "{} {:.3} m/s {:?} mmr={}",
+            r.vehicle, r.speed_mps, r.tyre, r.mmr
+        );
         println!(
             "{case}: load {:.2} gen {:.2} peak {:.1} impact {:.1} tyre {:.1} accel {:.3} stroke {:.4} residual {:e} steps {} events {}",
             out.energy_load_j,
@@ -104,14 +115,53 @@ fn crossings_match_the_independent_implementation() {
             out.solver.accepted_steps,
             out.solver.events
         );
-        failures.extend(close("energy to load", &case, out.energy_load_j, r.energy_load_j, 1e-3));
-        failures.extend(close("energy generated", &case, out.energy_gen_j, r.energy_gen_j, 1e-3));
-        failures.extend(close("tyre work", &case, out.tyre_work_j, r.tyre_work_j, 1e-3));
-        failures.extend(close("impact loss", &case, out.impact_loss_j, r.impact_loss_j, 2e-3));
-        failures.extend(close("peak generated power", &case, out.peak_power_gen_w, r.peak_power_gen_w, 2e-3));
-        failures.extend(close("peak body accel", &case, out.peak_body_accel_g, r.peak_body_accel_g, 5e-3));
+        failures.extend(close(
+            "energy to load",
+            &case,
+            out.energy_load_j,
+            r.energy_load_j,
+            1e-3,
+        ));
+        failures.extend(close(
+            "energy generated",
+            &case,
+            out.energy_gen_j,
+            r.energy_gen_j,
+            1e-3,
+        ));
+        failures.extend(close(
+            "tyre work",
+            &case,
+            out.tyre_work_j,
+            r.tyre_work_j,
+            1e-3,
+        ));
+        failures.extend(close(
+            "impact loss",
+            &case,
+            out.impact_loss_j,
+            r.impact_loss_j,
+            2e-3,
+        ));
+        failures.extend(close(
+            "peak generated power",
+            &case,
+            out.peak_power_gen_w,
+            r.peak_power_gen_w,
+            2e-3,
+        ));
+        failures.extend(close(
+            "peak body accel",
+            &case,
+            out.peak_body_accel_g,
+            r.peak_body_accel_g,
+            5e-3,
+        ));
         if !(out.bottomed_out && (out.max_stroke_m - design.s_max).abs() < 1e-12) {
-            failures.push(format!("{case}: expected to bottom out, max stroke {}", out.max_stroke_m));
+            failures.push(format!(
+                "{case}: expected to bottom out, max stroke {}",
+                out.max_stroke_m
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
