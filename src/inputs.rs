@@ -24,13 +24,11 @@ fn is_file(arg: &str) -> bool {
 pub fn load_design(arg: &str) -> Result<NamedDesign> {
     let design = if is_file(arg) {
         let table = read_section(Path::new(arg), "design")?;
-        design_from_table(&table, &format!("file {arg}"))?
+        design_from_table(&table, arg)?
     } else {
         HarvesterDesign::named(arg)?
     };
-    design
-        .validate()
-        .with_context(|| format!("design `{arg}`"))?;
+    design.validate().with_context(|| origin(arg, "design"))?;
     Ok(NamedDesign {
         label: arg.to_string(),
         design,
@@ -41,14 +39,21 @@ pub fn load_design(arg: &str) -> Result<NamedDesign> {
 pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
     let vehicle = if is_file(arg) {
         let table = read_section(Path::new(arg), "vehicle")?;
-        vehicle_from_table(&table, &format!("file {arg}"))?
+        vehicle_from_table(&table, arg)?
     } else {
         Vehicle::named(arg)?
     };
-    vehicle
-        .validate()
-        .with_context(|| format!("vehicle `{arg}`"))?;
+    vehicle.validate().with_context(|| origin(arg, "vehicle"))?;
     Ok(vehicle)
+}
+
+/// How errors name an input: its file, or the library entry.
+fn origin(arg: &str, what: &str) -> String {
+    if is_file(arg) {
+        arg.to_string()
+    } else {
+        format!("{what} `{arg}`")
+    }
 }
 
 /// Builds a design from a `[design]` table: `base` (default `thesis`) plus the keys given.
@@ -162,7 +167,8 @@ fn merge_value(slot: &mut Value, value: &Value, path: &str, origin: &str) -> Res
             Ok(())
         }
         (Value::Array(old), Value::Array(new)) => {
-            old.truncate(new.len());
+            // By index: the first table overrides the first axle; tables past the base's axles
+            // add axles (and must then be complete).
             for (i, v) in new.iter().enumerate() {
                 match old.get_mut(i) {
                     Some(s) => merge_value(s, v, &format!("{path}[{i}]"), origin)?,
