@@ -244,7 +244,7 @@ fn write_series(path: &std::path::Path, samples: &[CrossingSample]) -> Result<()
 fn balance_check(reports: &[&CrossingReport], tol: f64) -> Outcome {
     let over: Vec<String> = reports
         .iter()
-        .filter(|r| !(r.balance_relative.abs() <= tol))
+        .filter(|r| r.balance_relative.is_nan() || r.balance_relative.abs() > tol)
         .map(|r| {
             format!(
                 "{} at {:.3} m/s: {:.2e}",

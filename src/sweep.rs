@@ -100,7 +100,7 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
     if spec.speeds.is_empty() {
         bail!("--speeds: no speeds to sweep");
     }
-    if let Some(&bad) = spec.speeds.iter().find(|s| !(**s > 0.0)) {
+    if let Some(&bad) = spec.speeds.iter().find(|s| s.is_nan() || **s <= 0.0) {
         bail!("--speeds: {bad} m/s, expected speeds above 0");
     }
     let variants = variants(spec)?;

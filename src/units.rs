@@ -57,7 +57,7 @@ pub fn parse_speed(text: &str) -> Result<f64> {
 /// last item) into a factor; plain numbers use factor 1.
 pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>> {
     let bad_unit = |u: &str| anyhow!("`{text}`: unknown unit `{u}`");
-    if let Some((range, spec)) = text.split_once("..").map(|(a, rest)| (a, rest)) {
+    if let Some((range, spec)) = text.split_once("..") {
         let (b_part, spec) = spec.split_once(':').ok_or_else(|| {
             anyhow!(
                 "`{text}`: a range needs a spacing, as in 1..20mph:1, 5..500:log20 or 0..1:lin11"
@@ -124,7 +124,7 @@ fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
     let step: f64 = spec
         .parse()
         .with_context(|| format!("`{text}`: spacing `{spec}` is not a step, linN or logN"))?;
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         bail!("`{text}`: the step must be above 0");
     }
     let n = ((b - a) / step + 1e-9).floor() as usize + 1;

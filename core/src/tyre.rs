@@ -244,11 +244,11 @@ impl TyreContact {
                         offer(self.eval(Feature::Segment(k), x, s).g, Feature::Segment(k));
                     }
                 }
-                for k in 1..n - 1 {
+                for (k, &(xc, _)) in vertices.iter().enumerate().take(n - 1).skip(1) {
                     let (m_in, _, _) = self.shape.segment_line(k - 1);
                     let (m_out, _, _) = self.shape.segment_line(k);
-                    let from = vertices[k].0 - tangent_offset(m_in, r);
-                    let to = vertices[k].0 - tangent_offset(m_out, r);
+                    let from = xc - tangent_offset(m_in, r);
+                    let to = xc - tangent_offset(m_out, r);
                     if (from..=to).contains(&x) {
                         offer(self.eval(Feature::Corner(k), x, s).g, Feature::Corner(k));
                     }
