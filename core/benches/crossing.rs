@@ -2,7 +2,9 @@
 //! tolerance whose energy is converged to 1e-4 (rtol 1e-4 gives 2.3e-5, see the
 //! `convergence` example). Run: `cargo bench -p bumpyield-core --bench crossing`.
 
-use bumpyield_core::{simulate_crossing, CrossingOptions, HarvesterDesign, HarvesterState, Tyre, Vehicle};
+use bumpyield_core::{
+    simulate_crossing, CrossingOptions, HarvesterDesign, HarvesterState, Tyre, Vehicle,
+};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rayon::prelude::*;
 use std::hint::black_box;
@@ -31,7 +33,11 @@ fn crossings(c: &mut Criterion) {
             b.iter(|| (0..BATCH).map(one).sum::<f64>())
         });
         group.bench_function(
-            format!("{} tyre, all {} cores", tyre.name(), rayon::current_num_threads()),
+            format!(
+                "{} tyre, all {} cores",
+                tyre.name(),
+                rayon::current_num_threads()
+            ),
             |b| b.iter(|| (0..BATCH).into_par_iter().map(one).collect::<Vec<f64>>()),
         );
     }
