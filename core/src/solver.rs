@@ -239,6 +239,8 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
     stats.rhs_evaluations += 1;
     let mut h = settings.initial_step;
     let (mut g0, mut g_probe) = (Guards::default(), Guards::default());
+    // The guards at the step start: the last step's end values while nothing changed since.
+    let mut g0_current = false;
     while !sys.finished(t, &y) {
         let breakpoint = sys.next_breakpoint(t);
         h = h.min(sys.max_step(t));
@@ -258,8 +260,11 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         }
         stats.accepted_steps += 1;
         let h_next = h * (0.9 * step.error.max(1e-10).powf(-0.2)).min(5.0);
-        sys.guards(t, &y, &mut g0);
+        if !g0_current {
+            sys.guards(t, &y, &mut g0);
+        }
         if let Some((t_event, index)) = first_event(sys, &step, t, h, &g0, &mut g_probe) {
+            g0_current = false;
             // Integrate exactly up to the event, so the state there is a true RK step.
             let to_event = attempt(sys, settings, t, &y, &k1, t_event - t);
             stats.rhs_evaluations += 6;
@@ -286,6 +291,9 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         t += h;
         y = step.y1;
         k1 = step.k7;
+        // first_event probed the step's end last: those are the next step's start guards.
+        std::mem::swap(&mut g0, &mut g_probe);
+        g0_current = !hits_breakpoint;
         if hits_breakpoint {
             if let Some(b) = breakpoint {
                 t = b;

@@ -126,10 +126,13 @@ impl TyreContact {
     pub fn locate(&self, x: f64, s: f64) -> Feature {
         match self.tyre {
             Tyre::Point => self.locate_point(x, s),
-            Tyre::Disc => match self.best_cover_contact(x, s) {
-                Some((g, feature)) if g > self.road_envelope(x, s) => feature,
-                _ => Feature::Road,
-            },
+            Tyre::Disc => {
+                let range = self.shape.visible_range(s);
+                match self.best_cover_contact(x, s, range) {
+                    Some((g, feature)) if g > self.road_envelope(x, range) => feature,
+                    _ => Feature::Road,
+                }
+            }
         }
     }
 
@@ -182,15 +185,18 @@ impl TyreContact {
     }
 
     fn disc_guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
-        let road = self.road_envelope(x, s);
+        let range = self.shape.visible_range(s);
+        let road = self.road_envelope(x, range);
         if feature == Feature::Road {
             // The two-point contact at the concave road/cover edge (MODEL.md §4).
-            let cover = self.best_cover_contact(x, s).map_or(-self.r_w, |(g, _)| g);
+            let cover = self
+                .best_cover_contact(x, s, range)
+                .map_or(-self.r_w, |(g, _)| g);
             out(road - cover);
             return;
         }
         out(self.eval(feature, x, s).g - road);
-        let (xa, xb) = self.shape.visible_range(s);
+        let (xa, xb) = range;
         match (feature, self.shape) {
             (Feature::Segment(k), CoverShape::Polyline { vertices, n }) => {
                 let (m, _, _) = self.shape.segment_line(k);
@@ -214,9 +220,9 @@ impl TyreContact {
     }
 
     /// Best contact of the disc with the visible cover: (g, feature), or None when the best
-    /// is only the cover's edge (a point at road level, which the road carries).
-    fn best_cover_contact(&self, x: f64, s: f64) -> Option<(f64, Feature)> {
-        let (xa, xb) = self.shape.visible_range(s);
+    /// is only the cover's edge (a point at road level, which the road carries). `(xa, xb)` is
+    /// the visible range of the cover at stroke s.
+    fn best_cover_contact(&self, x: f64, s: f64, (xa, xb): (f64, f64)) -> Option<(f64, Feature)> {
         if x < xa - self.r_w || x > xb + self.r_w || xa >= xb {
             return None;
         }
@@ -260,8 +266,7 @@ impl TyreContact {
 
     /// Upper envelope of the disc on the road and frame alone: 0 where the wheel centre is over
     /// the road, less where it is over the visible cover (then only the cover's edges reach it).
-    fn road_envelope(&self, x: f64, s: f64) -> f64 {
-        let (xa, xb) = self.shape.visible_range(s);
+    fn road_envelope(&self, x: f64, (xa, xb): (f64, f64)) -> f64 {
         if x <= xa || x >= xb {
             return 0.0;
         }
@@ -273,7 +278,7 @@ impl TyreContact {
     pub fn two_point_gap(&self, feature: Feature, x: f64, s: f64) -> f64 {
         let road = match self.tyre {
             Tyre::Point => 0.0,
-            Tyre::Disc => self.road_envelope(x, s),
+            Tyre::Disc => self.road_envelope(x, self.shape.visible_range(s)),
         };
         (self.eval(feature, x, s).g - road).abs()
     }
