@@ -32,6 +32,40 @@ enum Command {
     Crossing(CrossingArgs),
     /// A grid of crossings (speeds × vehicles × designs × parameters), in parallel, to CSV.
     Sweep(SweepArgs),
+    /// A scenario's year: energy per crossing, per site and day, and per year.
+    Run(RunArgs),
+    /// Rank a scenario's candidates (its sites, or its designs on the same traffic).
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// Scenario folder (with scenario.toml) or file.
+    scenario: PathBuf,
+    /// Output folder (default: bumpyield-out/<scenario folder name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed of the traffic streams, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum CompareBy {
+    Site,
+    Design,
+}
+
+#[derive(clap::Args, Debug)]
+struct CompareArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// What to rank: the sites as placed, or every design of the scenario on all its sites.
+    #[arg(long, value_enum, default_value = "design")]
+    by: CompareBy,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -143,6 +177,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Crossing(args) => crossing(&args),
         Command::Sweep(args) => sweep(&args),
+        Command::Run(args) => run(&args),
+        Command::Compare(args) => compare(&args),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
@@ -306,4 +342,130 @@ fn sweep(args: &SweepArgs) -> Result<Outcome> {
     }
     let reports: Vec<&CrossingReport> = outcome.reports.iter().collect();
     Ok(balance_check(&reports, args.solver.balance_tol))
+}
+
+fn load_scenario(args: &RunArgs) -> Result<(crate::scenario::Scenario, PathBuf)> {
+    let mut scenario = crate::scenario::Scenario::load(&args.scenario)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    let out = args.out.clone().unwrap_or_else(|| {
+        let name = std::fs::canonicalize(&args.scenario)
+            .ok()
+            .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "scenario".into());
+        PathBuf::from("bumpyield-out").join(name)
+    });
+    Ok((scenario, out))
+}
+
+fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
+    serde_json::json!({
+        "run_time_s": started.elapsed().as_secs_f64(),
+        "threads": threads.unwrap_or_else(rayon::current_num_threads),
+    })
+}
+
+fn run(args: &RunArgs) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let (scenario, out) = load_scenario(args)?;
+    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let results = crate::run::run_batch(&scenario, args.threads, &design_of)?;
+    let years = crate::run::site_years(&scenario, &results);
+    crate::run::write_outputs(
+        &out,
+        &scenario,
+        &results,
+        &years,
+        timing(started, args.threads),
+    )?;
+    print!("{}", crate::run::table(&scenario, &years));
+    println!("outputs in {}", out.display());
+    Ok(Outcome::Ok)
+}
+
+fn compare(args: &CompareArgs) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let (scenario, out) = load_scenario(&args.run)?;
+    let mut ranking: Vec<(String, f64, f64, f64)> = Vec::new();
+    if args.by == CompareBy::Site {
+        let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+        let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
+        for y in crate::run::site_years(&scenario, &results) {
+            ranking.push((
+                y.site,
+                y.yearly_kwh_mean,
+                y.share_over_comfort,
+                y.vehicles_per_year,
+            ));
+        }
+    } else {
+        for (name, design) in &scenario.designs {
+            let design_of = |_: usize| design.clone();
+            let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
+            let years = crate::run::site_years(&scenario, &results);
+            let vehicles: f64 = years.iter().map(|y| y.vehicles_per_year).sum();
+            let over: f64 = years
+                .iter()
+                .map(|y| y.share_over_comfort * y.vehicles_per_year)
+                .sum();
+            let kwh: f64 = years.iter().map(|y| y.yearly_kwh_mean).sum();
+            ranking.push((
+                name.clone(),
+                kwh,
+                if vehicles > 0.0 { over / vehicles } else { 0.0 },
+                vehicles,
+            ));
+        }
+    }
+    ranking.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let what = if args.by == CompareBy::Site {
+        "site"
+    } else {
+        "design"
+    };
+    println!(
+        "{:<6}{:<20}{:>12}{:>16}{:>14}",
+        "rank",
+        what,
+        "kWh/year",
+        "vehicles/year",
+        &format!("> {} g", scenario.comfort_threshold_g)
+    );
+    let mut rows = Vec::new();
+    for (i, (name, kwh, over, vehicles)) in ranking.iter().enumerate() {
+        println!(
+            "{:<6}{:<20}{:>12.1}{:>16.0}{:>13.1}%",
+            i + 1,
+            name,
+            kwh,
+            vehicles,
+            100.0 * over
+        );
+        rows.push(vec![
+            (i + 1).to_string(),
+            name.clone(),
+            num(*kwh),
+            num(*vehicles),
+            num(*over),
+        ]);
+    }
+    let header: Vec<String> = [
+        "rank",
+        what,
+        "yearly_kwh_mean",
+        "vehicles_per_year",
+        "share_over_comfort",
+    ]
+    .map(String::from)
+    .to_vec();
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    write_atomic(&out.join("compare.csv"), &csv_bytes(&header, &rows)?)?;
+    eprintln!(
+        "compare.csv in {} ({:.1} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(Outcome::Ok)
 }

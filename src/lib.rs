@@ -1,9 +1,14 @@
 //! bumpyield: speed-bump energy harvesters on real traffic. The binary's commands, the input
 //! files and units at the edges, and the reports; the physics lives in `bumpyield-core`.
 
+pub mod batch;
+pub mod calendar;
 pub mod cli;
 pub mod inputs;
 pub mod output;
 pub mod report;
+pub mod run;
+pub mod scenario;
 pub mod sweep;
+pub mod traffic;
 pub mod units;

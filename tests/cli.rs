@@ -1,30 +1,10 @@
 //! The `bumpyield` binary end to end: outputs, determinism, and every error path (snapshots).
 
 use std::path::Path;
-use std::process::Command;
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
+mod common;
 
-fn bumpyield(dir: &Path, args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("bumpyield runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn here() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{bumpyield, here};
 
 #[test]
 fn crossing_json_has_every_field_and_a_closed_balance() {

@@ -35,6 +35,11 @@ impl SiteState {
         &self.design
     }
 
+    /// From this time on the harvester is clear for the next vehicle (−∞ before any crossing).
+    pub fn clear_s(&self) -> f64 {
+        self.clear_s
+    }
+
     /// The harvester at time `t_s` (at or after the last crossing cleared it): the cover at
     /// rest and the generator decayed as u₀·e^(−λ(t − t₀)), λ = (C_e + c_g)/M_e (MODEL.md §2.3).
     pub fn state_at(&self, t_s: f64) -> Result<HarvesterState> {

@@ -1,0 +1,242 @@
+//! `bumpyield run` and `compare` on the shipped scenario and on broken ones.
+
+mod common;
+
+use common::{bumpyield, here};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn records(text: &str) -> Vec<BTreeMap<String, String>> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    reader
+        .records()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.expect("row").iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
+}
+
+fn without_timing(summary: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(summary).expect("summary.json");
+    v.as_object_mut().expect("object").remove("timing");
+    v
+}
+
+#[test]
+fn campus_lot_year_is_identical_for_any_thread_count_and_adds_up() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let scenario = here().join("scenarios/campus-lot");
+    let scenario = scenario.to_string_lossy();
+    for (out, threads) in [(&a, "1"), (&b, "2")] {
+        let run = bumpyield(
+            here(),
+            &[
+                "run",
+                &scenario,
+                "--out",
+                &out.to_string_lossy(),
+                "--threads",
+                threads,
+            ],
+        );
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        assert!(run.stdout.contains("kWh/year"), "{}", run.stdout);
+    }
+    for name in ["crossings.csv", "site_days.csv", "sites_yearly.csv"] {
+        assert!(
+            read(&a, name) == read(&b, name),
+            "{name} differs between 1 and 2 threads"
+        );
+    }
+    assert_eq!(
+        without_timing(&read(&a, "summary.json")),
+        without_timing(&read(&b, "summary.json"))
+    );
+
+    let crossings = records(&read(&a, "crossings.csv"));
+    assert!(crossings.len() > 3_000, "{}", crossings.len());
+    for c in &crossings {
+        let (energy, work) = (f(c, "energy_load_j"), f(c, "tyre_work_j"));
+        assert!(energy >= -1e-6 && energy <= work + 1e-6, "{c:?}");
+        assert!(
+            f(c, "speed_mps") >= 4.5 * 0.44704 - 1e-9 && f(c, "speed_mps") <= 11.0 * 0.44704 + 1e-9
+        );
+        assert!(f(c, "max_stroke_m") <= 0.0508 + 1e-12);
+    }
+
+    // The year is the sum of its days: Σ over day types of weighted days × mean daily energy.
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&a, "summary.json")).expect("summary");
+    let days = records(&read(&a, "site_days.csv"));
+    let yearly = records(&read(&a, "sites_yearly.csv"));
+    for site in &yearly {
+        let mut total = 0.0;
+        for (day_type, w) in summary["day_types"].as_object().expect("day types") {
+            let daily: Vec<f64> = days
+                .iter()
+                .filter(|d| {
+                    d["site"] == site["site"] && &d["day_type"] == day_type && d["vehicle"] == "all"
+                })
+                .map(|d| f(d, "energy_load_kwh"))
+                .collect();
+            assert_eq!(daily.len(), 5, "one row per replication");
+            total += w["weighted_days"].as_f64().expect("weight") * daily.iter().sum::<f64>() / 5.0;
+        }
+        let mean = f(site, "yearly_kwh_mean");
+        assert!((total - mean).abs() < 1e-9 * mean, "{total} vs {mean}");
+        // P90 (exceeded in 90 % of replications) ≤ P50; both near the mean.
+        let (p50, p90) = (f(site, "yearly_kwh_p50"), f(site, "yearly_kwh_p90"));
+        assert!(p90 <= p50 && (p50 - mean).abs() < 0.1 * mean);
+        // The thesis' site at 5-10 mph: about 0.17 kWh per 1000 vehicles (≈ 600 J each).
+        let per_1000 = f(site, "kwh_per_1000_vehicles");
+        assert!((0.1..0.3).contains(&per_1000), "{per_1000}");
+    }
+    let names: Vec<String> = std::fs::read_dir(&a)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}
+
+#[test]
+fn compare_ranks_the_mmr_above_direct_drive_on_the_same_traffic() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = here().join("scenarios/campus-lot");
+    let run = bumpyield(
+        dir.path(),
+        &[
+            "compare",
+            &scenario.to_string_lossy(),
+            "--by",
+            "design",
+            "--out",
+            "o",
+            "--threads",
+            "2",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let ranking = records(&read(&dir.path().join("o"), "compare.csv"));
+    let rank = |name: &str| {
+        ranking
+            .iter()
+            .position(|r| r["design"] == name)
+            .expect("ranked")
+    };
+    assert!(rank("thesis") < rank("direct-drive"));
+    // The same traffic for every candidate.
+    let vehicles: Vec<f64> = ranking.iter().map(|r| f(r, "vehicles_per_year")).collect();
+    assert!(vehicles.windows(2).all(|w| w[0] == w[1]), "{vehicles:?}");
+}
+
+const GOOD: &str = r#"
+[scenario]
+name = "t"
+[calendar]
+year = 2027
+[[site]]
+id = "a"
+[[traffic]]
+site = "a"
+day_types = ["weekday"]
+vehicles_per_day = 10
+mix = { class-c = 1.0 }
+speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
+"#;
+
+#[test]
+fn bad_scenarios_are_refused_naming_the_file_and_key() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "unknown top-level key",
+            "[scenario]",
+            "[colour]\nx = 1\n[scenario]",
+        ),
+        (
+            "unknown site key",
+            "id = \"a\"",
+            "id = \"a\"\nlanes_count = 2",
+        ),
+        (
+            "shares not summing to 1",
+            "class-c = 1.0",
+            "class-c = 0.6, pickup = 0.3",
+        ),
+        ("unknown vehicle", "class-c = 1.0", "class-q = 1.0"),
+        ("bad speed unit", "\"7mph\"", "\"7 knots\""),
+        ("min above mean", "min = \"5mph\"", "min = \"8mph\""),
+        ("unknown day type", "[\"weekday\"]", "[\"wekday\"]"),
+        ("unknown site", "site = \"a\"", "site = \"b\""),
+        (
+            "unknown profile",
+            "vehicles_per_day = 10",
+            "vehicles_per_day = 10\nprofile = \"rush\"",
+        ),
+        (
+            "hourly of wrong length",
+            "vehicles_per_day = 10",
+            "hourly = [1, 2, 3]",
+        ),
+        (
+            "bad holiday",
+            "year = 2027",
+            "year = 2027\nholidays = [\"2027-13-01\"]",
+        ),
+        (
+            "monthly factors count",
+            "year = 2027",
+            "year = 2027\nmonthly_factors = [1, 1]",
+        ),
+        (
+            "unknown design",
+            "id = \"a\"",
+            "id = \"a\"\ndesign = \"golden\"",
+        ),
+        (
+            "missing design file",
+            "[[site]]",
+            "[designs.x]\nfile = \"nope.toml\"\n[[site]]",
+        ),
+        ("invalid toml", "year = 2027", "year = = 2027"),
+    ];
+    let mut report = String::new();
+    for (name, from, to) in cases {
+        assert!(GOOD.contains(from), "{name}");
+        let rel = name.replace(' ', "-");
+        let folder = dir.path().join(&rel);
+        std::fs::create_dir_all(&folder).expect("folder");
+        std::fs::write(folder.join("scenario.toml"), GOOD.replacen(from, to, 1)).expect("write");
+        let run = bumpyield(dir.path(), &["run", &rel, "--out", "out"]);
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        report.push_str(&format!("## {name}\n{}\n", run.stderr.trim_end()));
+    }
+    let good = dir.path().join("good");
+    std::fs::create_dir_all(&good).expect("folder");
+    std::fs::write(good.join("scenario.toml"), GOOD).expect("write");
+    let run = bumpyield(dir.path(), &["run", "good", "--out", "out"]);
+    assert_eq!(run.code, 0, "the unbroken scenario runs: {}", run.stderr);
+    assert!(!dir.path().join("out").join("crossings.csv.tmp").exists());
+    insta::assert_snapshot!(report);
+}
