@@ -405,3 +405,18 @@ pub fn table(scenario: &Scenario, years: &[SiteYear]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::percentile;
+
+    #[test]
+    fn p90_is_the_value_exceeded_in_90_percent_of_replications() {
+        let yearly = [10.0, 14.0, 11.0, 13.0, 12.0];
+        assert_eq!(percentile(&yearly, 0.5), 12.0);
+        // 10th percentile of 10..14: 10 + 0.4·(11 − 10).
+        assert!((percentile(&yearly, 0.1) - 10.4).abs() < 1e-12);
+        assert_eq!(percentile(&[7.0], 0.1), 7.0);
+        assert!(percentile(&[], 0.5).is_nan());
+    }
+}
