@@ -3,7 +3,7 @@
 //! come back in a fixed order, so they do not depend on the thread count.
 
 use crate::scenario::{Direction, Scenario};
-use crate::traffic::stream_seed;
+use crate::traffic::{stream_seed, RecordedCrossing};
 use anyhow::{anyhow, Result};
 use bumpyield_core::{HarvesterDesign, SiteState};
 use rayon::prelude::*;
@@ -36,6 +36,26 @@ pub struct CrossingRow {
     pub bottomed_out: bool,
     pub peak_body_accel_g: f64,
     pub tyre_work_j: f64,
+}
+
+impl CrossingRow {
+    /// A vehicle that is counted but not simulated: no energy, no effect on the harvester.
+    fn not_simulated(arrival: &RecordedCrossing) -> Self {
+        Self {
+            time_s: arrival.time_s,
+            waited_s: 0.0,
+            vehicle_id: arrival.vehicle_id.clone(),
+            vehicle: arrival.label.clone(),
+            speed_mps: arrival.speed_mps,
+            energy_load_j: 0.0,
+            energy_gen_j: 0.0,
+            peak_power_load_w: 0.0,
+            max_stroke_m: 0.0,
+            bottomed_out: false,
+            peak_body_accel_g: 0.0,
+            tyre_work_j: 0.0,
+        }
+    }
 }
 
 /// Every unit of a scenario, in output order: site, lane, day type, replication.
@@ -109,20 +129,42 @@ fn run_unit(
     };
     let mut harvester = SiteState::new(design);
     let mut rows = Vec::new();
-    for (n, arrival) in traffic.arrivals(seed).into_iter().enumerate() {
-        let (class, _) = &traffic.mix[arrival.class];
-        let vehicle = &scenario.vehicles[class];
+    for arrival in traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id)) {
+        let Some(class) = &arrival.vehicle else {
+            // Counted, too light to move the cover (MODEL.md §3.1).
+            rows.push(CrossingRow::not_simulated(&arrival));
+            continue;
+        };
+        let vehicle = match arrival.mass_kg {
+            Some(mass) => scenario.vehicles[class].with_total_mass(mass)?,
+            None => scenario.vehicles[class].clone(),
+        };
         // A vehicle cannot drive through the one ahead: it reaches the bump once that one is clear.
         let time_s = arrival.time_s.max(harvester.clear_s());
         let r = harvester
-            .cross(time_s, vehicle, arrival.speed_mps, site.tyre, &scenario.options)
-            .map_err(|e| anyhow!("site `{}` lane `{}`, {} replication {}, vehicle {n} ({class} at {:.2} m/s): {e}",
-                site.id, lane.id, unit.day_type, unit.replication, arrival.speed_mps))?;
+            .cross(
+                time_s,
+                &vehicle,
+                arrival.speed_mps,
+                site.tyre,
+                &scenario.options,
+            )
+            .map_err(|e| {
+                anyhow!(
+                "site `{}` lane `{}`, {} replication {}, vehicle {} ({class} at {:.2} m/s): {e}",
+                site.id,
+                lane.id,
+                unit.day_type,
+                unit.replication,
+                arrival.vehicle_id,
+                arrival.speed_mps
+            )
+            })?;
         rows.push(CrossingRow {
             time_s,
             waited_s: time_s - arrival.time_s,
-            vehicle_id: format!("{}/{}/{}", site.id, lane.id, n),
-            vehicle: class.clone(),
+            vehicle_id: arrival.vehicle_id,
+            vehicle: arrival.label,
             speed_mps: arrival.speed_mps,
             energy_load_j: r.energy_load_j,
             energy_gen_j: r.energy_gen_j,

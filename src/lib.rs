@@ -6,6 +6,7 @@ pub mod calendar;
 pub mod cli;
 pub mod inputs;
 pub mod output;
+pub mod recorded;
 pub mod report;
 pub mod run;
 pub mod scenario;

@@ -4,7 +4,9 @@
 
 use crate::calendar::{Calendar, BUILT_IN_DAY_TYPES};
 use crate::inputs::{design_from_table, load_design, load_vehicle, vehicle_from_table};
-use crate::traffic::{named_profile, normalised, DailyTraffic, SpeedDistribution, PROFILES};
+use crate::traffic::{
+    named_profile, normalised, DailyTraffic, LaneTraffic, SpeedDistribution, PROFILES,
+};
 use crate::units::speed_unit;
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
@@ -25,6 +27,15 @@ struct RawScenario {
     site: Vec<RawSite>,
     #[serde(default)]
     traffic: Vec<RawTraffic>,
+    #[serde(default)]
+    recorded: Vec<RawRecorded>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRecorded {
+    file: String,
+    day_type: String,
 }
 
 #[derive(Deserialize)]
@@ -103,7 +114,7 @@ struct RawSpeed {
 pub struct Lane {
     pub id: String,
     pub direction: Direction,
-    pub traffic: BTreeMap<String, DailyTraffic>,
+    pub traffic: BTreeMap<String, LaneTraffic>,
 }
 
 /// A place with harvesters, one per lane.
@@ -221,6 +232,9 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     }
     for (i, t) in raw.traffic.iter().enumerate() {
         attach_traffic(i, t, &mut sites, &vehicles, &calendar, &mut default)?;
+    }
+    for (i, r) in raw.recorded.iter().enumerate() {
+        attach_recorded(i, r, dir, &mut sites, &vehicles, &calendar)?;
     }
     let mut designs_used = BTreeMap::new();
     for site in &sites {
@@ -394,13 +408,10 @@ fn attach_traffic(
                 raw.site
             ),
         };
-    let known: Vec<String> = calendar.weights().keys().cloned().collect();
     for day_type in &raw.day_types {
-        if !known.contains(day_type) && !BUILT_IN_DAY_TYPES.contains(&day_type.as_str()) {
-            bail!("key `{key}.day_types`: `{day_type}` is not a day type of the calendar: expected one of {}", known.join(", "));
-        }
+        check_day_type(&format!("{key}.day_types"), day_type, calendar)?;
     }
-    let traffic = daily_traffic(&key, raw, vehicles, default)?;
+    let traffic = LaneTraffic::Synthetic(Box::new(daily_traffic(&key, raw, vehicles, default)?));
     for day_type in &raw.day_types {
         if lane
             .traffic
@@ -412,6 +423,55 @@ fn attach_traffic(
                 raw.site,
                 lane.id
             );
+        }
+    }
+    Ok(())
+}
+
+fn check_day_type(key: &str, day_type: &str, calendar: &Calendar) -> Result<()> {
+    let known: Vec<String> = calendar.weights().keys().cloned().collect();
+    if !known.iter().any(|k| k == day_type) && !BUILT_IN_DAY_TYPES.contains(&day_type) {
+        bail!(
+            "key `{key}`: `{day_type}` is not a day type of the calendar: expected one of {}",
+            known.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// `[[recorded]]`: a file of recorded crossings gives its lanes' traffic on one day type.
+fn attach_recorded(
+    i: usize,
+    raw: &RawRecorded,
+    dir: &Path,
+    sites: &mut [Site],
+    vehicles: &BTreeMap<String, Vehicle>,
+    calendar: &Calendar,
+) -> Result<()> {
+    let key = format!("recorded[{i}]");
+    check_day_type(&format!("{key}.day_type"), &raw.day_type, calendar)?;
+    let lanes: Vec<(String, String)> = sites
+        .iter()
+        .flat_map(|s| s.lanes.iter().map(|l| (s.id.clone(), l.id.clone())))
+        .collect();
+    let crossings = crate::recorded::read_recorded(&dir.join(&raw.file), &lanes, vehicles)?;
+    for ((site_id, lane_id), list) in crossings {
+        let lane = sites
+            .iter_mut()
+            .filter(|s| s.id == site_id)
+            .flat_map(|s| s.lanes.iter_mut())
+            .find(|l| l.id == lane_id);
+        if let Some(lane) = lane {
+            if lane
+                .traffic
+                .insert(raw.day_type.clone(), LaneTraffic::Recorded(list))
+                .is_some()
+            {
+                bail!(
+                    "key `{key}`: site `{site_id}` lane `{lane_id}` already has traffic on {}",
+                    raw.day_type
+                );
+            }
         }
     }
     Ok(())

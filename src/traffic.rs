@@ -248,3 +248,50 @@ mod tests {
         }
     }
 }
+
+/// A crossing read from a file of recorded crossings (or, later, from SUMO).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedCrossing {
+    pub time_s: f64,
+    pub vehicle_id: String,
+    /// Key into the scenario's vehicle set; None for a vehicle that is counted, not simulated.
+    pub vehicle: Option<String>,
+    /// What the record called it (vehicle name or vClass).
+    pub label: String,
+    pub speed_mps: f64,
+    /// Total mass to scale the vehicle to, if the record gives one.
+    pub mass_kg: Option<f64>,
+}
+
+/// Where a lane's vehicles come from on one day type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LaneTraffic {
+    Synthetic(Box<DailyTraffic>),
+    /// In time order.
+    Recorded(Vec<RecordedCrossing>),
+}
+
+impl LaneTraffic {
+    /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them.
+    pub fn arrivals(&self, seed: u64, id_prefix: &str) -> Vec<RecordedCrossing> {
+        match self {
+            LaneTraffic::Recorded(list) => list.clone(),
+            LaneTraffic::Synthetic(t) => t
+                .arrivals(seed)
+                .into_iter()
+                .enumerate()
+                .map(|(n, a)| {
+                    let class = t.mix[a.class].0.clone();
+                    RecordedCrossing {
+                        time_s: a.time_s,
+                        vehicle_id: format!("{id_prefix}/{n}"),
+                        vehicle: Some(class.clone()),
+                        label: class,
+                        speed_mps: a.speed_mps,
+                        mass_kg: None,
+                    }
+                })
+                .collect(),
+        }
+    }
+}

@@ -240,3 +240,88 @@ fn bad_scenarios_are_refused_naming_the_file_and_key() {
     assert!(!dir.path().join("out").join("crossings.csv.tmp").exists());
     insta::assert_snapshot!(report);
 }
+
+const RECORDED: &str = r#"
+[scenario]
+name = "recorded"
+rtol = 1e-9
+[calendar]
+year = 2027
+[[site]]
+id = "gate"
+lanes = [{ id = "in" }, { id = "out", direction = "reverse" }]
+[[recorded]]
+file = "counts.csv"
+day_type = "weekday"
+"#;
+
+#[test]
+fn recorded_crossings_drive_the_run() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    std::fs::write(d.join("scenario.toml"), RECORDED).expect("write");
+    std::fs::write(
+        d.join("counts.csv"),
+        "time_s,site,lane,vehicle_id,vehicle,vclass,speed_mps,mass_kg\n\
+         28800,gate,in,car1,class-d,,2.2352,\n\
+         28900,gate,in,bike1,,bicycle,4.0,\n\
+         29000,gate,in,car2,,passenger,2.5,1800\n\
+         29000,gate,out,car3,,passenger,2.5,\n",
+    )
+    .expect("write");
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let rows = records(&read(&d.join("out"), "crossings.csv"));
+    let weekday: Vec<&BTreeMap<String, String>> =
+        rows.iter().filter(|r| r["day_type"] == "weekday").collect();
+    assert_eq!(weekday.len(), 4);
+    // The first car meets a harvester at rest: exactly a single crossing (MODEL.md §8: 588.21 J).
+    let single = bumpyield(
+        here(),
+        &[
+            "crossing",
+            "--vehicle",
+            "class-d",
+            "--speed",
+            "5mph",
+            "--json",
+        ],
+    );
+    let json: serde_json::Value = serde_json::from_str(&single.stdout).expect("json");
+    let expected = json["energy_load_j"].as_f64().expect("energy");
+    assert!((f(weekday[0], "energy_load_j") - expected).abs() < 1e-6 * expected);
+    // The bicycle is counted, not simulated.
+    assert_eq!(weekday[1]["vehicle"], "bicycle");
+    assert_eq!(f(weekday[1], "energy_load_j"), 0.0);
+    // A heavier passenger car on the lane in, the plain one on the lane out.
+    assert!(f(weekday[2], "tyre_work_j") > f(weekday[3], "tyre_work_j"));
+    // Every day type without a recording has no traffic.
+    assert!(rows.iter().all(|r| r["day_type"] == "weekday"));
+}
+
+#[test]
+fn bad_recorded_crossings_name_the_file_and_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    std::fs::write(d.join("scenario.toml"), RECORDED).expect("write");
+    let header = "time_s,site,lane,vehicle_id,vehicle,vclass,speed_mps\n";
+    let cases = [
+        ("unknown lane", "10,gate,side,a,class-d,,2.0\n"),
+        ("unknown vclass", "10,gate,in,a,,tram,2.0\n"),
+        ("zero speed", "10,gate,in,a,class-d,,0\n"),
+        ("not a number", "10,gate,in,a,class-d,,fast\n"),
+        ("neither vehicle nor vclass", "10,gate,in,a,,,2.0\n"),
+    ];
+    let mut report = String::new();
+    for (name, row) in cases {
+        std::fs::write(
+            d.join("counts.csv"),
+            format!("{header}10,gate,in,ok,class-c,,2.0\n{row}"),
+        )
+        .expect("write");
+        let run = bumpyield(d, &["run", ".", "--out", "out"]);
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        report.push_str(&format!("## {name}\n{}\n", run.stderr.trim_end()));
+    }
+    insta::assert_snapshot!(report);
+}

@@ -27,4 +27,4 @@ pub use harvester::{HarvesterMode, HarvesterState};
 pub use profile::Profile;
 pub use site::SiteState;
 pub use tyre::Tyre;
-pub use vehicle::{Axle, Vehicle, MAX_AXLES, VEHICLE_NAMES};
+pub use vehicle::{vclass_model, Axle, VClassModel, Vehicle, MAX_AXLES, VEHICLE_NAMES};

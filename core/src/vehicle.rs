@@ -314,3 +314,49 @@ mod tests {
         assert!((p[0] - front).abs() < 1e-6);
     }
 }
+
+/// What a SUMO vehicle class crosses the harvester as (MODEL.md §3.1's default mapping).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VClassModel {
+    /// Simulated as this library vehicle.
+    Library(&'static str),
+    /// Counted, but too light to move the cover (bicycles, pedestrians).
+    NotSimulated,
+}
+
+/// MODEL.md §3.1: passenger, private, taxi, evehicle, hov → class-c; delivery → pickup; truck,
+/// trailer → class-f; bus, coach → bus; motorcycle, moped → motorcycle; bicycle and pedestrian
+/// are not simulated. None for a vClass the mapping does not know.
+pub fn vclass_model(vclass: &str) -> Option<VClassModel> {
+    use VClassModel::{Library, NotSimulated};
+    Some(match vclass {
+        "passenger" | "private" | "taxi" | "evehicle" | "hov" => Library("class-c"),
+        "delivery" => Library("pickup"),
+        "truck" | "trailer" => Library("class-f"),
+        "bus" | "coach" => Library("bus"),
+        "motorcycle" | "moped" => Library("motorcycle"),
+        "bicycle" | "pedestrian" => NotSimulated,
+        _ => return None,
+    })
+}
+
+impl Vehicle {
+    /// The same vehicle with m_s and I_y scaled so that its total mass is `total_kg`
+    /// (MODEL.md §3.1: a SUMO vType's mass).
+    pub fn with_total_mass(&self, total_kg: f64) -> Result<Self> {
+        let unsprung: f64 = self.axles.iter().map(|a| a.m_u).sum();
+        if !(total_kg.is_finite() && total_kg > unsprung) {
+            return Err(bad(
+                "mass",
+                total_kg,
+                "a total mass above the unsprung masses",
+            ));
+        }
+        let k = (total_kg - unsprung) / self.m_s;
+        Ok(Self {
+            m_s: self.m_s * k,
+            i_y: self.i_y * k,
+            ..self.clone()
+        })
+    }
+}
