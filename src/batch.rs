@@ -80,13 +80,14 @@ pub fn units(scenario: &Scenario) -> Vec<Unit> {
 }
 
 /// Runs every unit on the current rayon pool. `design_for(site)` picks each site's design (the
-/// scenario's own, or a candidate's in `compare`). `progress` is called after each unit.
+/// scenario's own, or a candidate's in `compare`). `progress` is called after each unit. A unit
+/// that fails does not stop the others: its error comes back in its place.
 pub fn run_units(
     scenario: &Scenario,
     units: &[Unit],
     design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Vec<CrossingRow>>> {
+) -> Vec<Result<Vec<CrossingRow>>> {
     let done = AtomicUsize::new(0);
     units
         .par_iter()

@@ -371,6 +371,22 @@ fn run(args: &RunArgs) -> Result<Outcome> {
     let (scenario, out) = load_scenario(args)?;
     let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
     let results = crate::run::run_batch(&scenario, args.threads, &design_of)?;
+    if !results.failures.is_empty() {
+        // Keep what was computed: the crossings of every site-day that ran, and what failed.
+        crate::run::write_crossings(&out, &scenario, &results)?;
+        write_atomic(
+            &out.join("errors.txt"),
+            (results.failures.join("\n") + "\n").as_bytes(),
+        )?;
+        anyhow::bail!(
+            "{} of {} site-days failed (first: {}); the crossings of the others are in {}, the errors in {}",
+            results.failures.len(),
+            results.units.len(),
+            results.failures[0],
+            out.join("crossings.csv").display(),
+            out.join("errors.txt").display()
+        );
+    }
     let years = crate::run::site_years(&scenario, &results);
     crate::run::write_outputs(
         &out,
@@ -391,6 +407,12 @@ fn compare(args: &CompareArgs) -> Result<Outcome> {
     if args.by == CompareBy::Site {
         let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
         let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
+        if let Some(first) = results.failures.first() {
+            anyhow::bail!(
+                "{} site-days failed (first: {first})",
+                results.failures.len()
+            );
+        }
         for y in crate::run::site_years(&scenario, &results) {
             ranking.push((
                 y.site,
@@ -403,6 +425,12 @@ fn compare(args: &CompareArgs) -> Result<Outcome> {
         for (name, design) in &scenario.designs {
             let design_of = |_: usize| design.clone();
             let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
+            if let Some(first) = results.failures.first() {
+                anyhow::bail!(
+                    "design `{name}`: {} site-days failed (first: {first})",
+                    results.failures.len()
+                );
+            }
             let years = crate::run::site_years(&scenario, &results);
             let vehicles: f64 = years.iter().map(|y| y.vehicles_per_year).sum();
             let over: f64 = years

@@ -16,7 +16,10 @@ const J_PER_KWH: f64 = 3.6e6;
 /// The crossings of every unit, in unit order.
 pub struct RunResults {
     pub units: Vec<Unit>,
+    /// Empty for a unit that failed.
     pub rows: Vec<Vec<CrossingRow>>,
+    /// What failed, one line per failed unit.
+    pub failures: Vec<String>,
 }
 
 /// Runs the scenario's batch on `threads` workers (all cores if None), with a progress bar on a
@@ -39,18 +42,32 @@ pub fn run_batch(
         None => {}
     };
     let work = || run_units(scenario, &units, design_for, &progress);
-    let rows = match threads {
+    let outcomes = match threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .context("--threads")?
             .install(work),
         None => work(),
-    }?;
+    };
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    Ok(RunResults { units, rows })
+    let mut failures = Vec::new();
+    let rows = outcomes
+        .into_iter()
+        .map(|r| {
+            r.unwrap_or_else(|e| {
+                failures.push(format!("{e:#}"));
+                Vec::new()
+            })
+        })
+        .collect();
+    Ok(RunResults {
+        units,
+        rows,
+        failures,
+    })
 }
 
 /// Totals of one site on one day type and replication, for one vehicle class or all ("all").
@@ -212,52 +229,7 @@ pub fn write_outputs(
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let header = |names: &[&str]| names.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-    let mut crossings = Vec::new();
-    for (unit, rows) in results.units.iter().zip(&results.rows) {
-        let site = &scenario.sites[unit.site];
-        for r in rows {
-            crossings.push(vec![
-                unit.day_type.clone(),
-                unit.replication.to_string(),
-                num(r.time_s),
-                site.id.clone(),
-                site.lanes[unit.lane].id.clone(),
-                r.vehicle_id.clone(),
-                r.vehicle.clone(),
-                num(r.speed_mps),
-                num(r.waited_s),
-                num(r.energy_load_j),
-                num(r.energy_gen_j),
-                num(r.peak_power_load_w),
-                num(r.max_stroke_m),
-                r.bottomed_out.to_string(),
-                num(r.peak_body_accel_g),
-                num(r.tyre_work_j),
-            ]);
-        }
-    }
-    let crossings_header = header(&[
-        "day_type",
-        "replication",
-        "time_s",
-        "site",
-        "lane",
-        "vehicle_id",
-        "vehicle",
-        "speed_mps",
-        "waited_s",
-        "energy_load_j",
-        "energy_gen_j",
-        "peak_power_load_w",
-        "max_stroke_m",
-        "bottomed_out",
-        "peak_body_accel_g",
-        "tyre_work_j",
-    ]);
-    write_atomic(
-        &dir.join("crossings.csv"),
-        &csv_bytes(&crossings_header, &crossings)?,
-    )?;
+    write_crossings(dir, scenario, results)?;
 
     let mut days = Vec::new();
     for ((s, day_type, rep), classes) in day_table(scenario, results) {
@@ -351,6 +323,62 @@ pub fn write_outputs(
         &dir.join("summary.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
+    Ok(())
+}
+
+/// Writes crossings.csv: every crossing of the units that ran.
+pub fn write_crossings(dir: &Path, scenario: &Scenario, results: &RunResults) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    let mut crossings = Vec::new();
+    for (unit, rows) in results.units.iter().zip(&results.rows) {
+        let site = &scenario.sites[unit.site];
+        for r in rows {
+            crossings.push(vec![
+                unit.day_type.clone(),
+                unit.replication.to_string(),
+                num(r.time_s),
+                site.id.clone(),
+                site.lanes[unit.lane].id.clone(),
+                r.vehicle_id.clone(),
+                r.vehicle.clone(),
+                num(r.speed_mps),
+                num(r.waited_s),
+                num(r.energy_load_j),
+                num(r.energy_gen_j),
+                num(r.peak_power_load_w),
+                num(r.max_stroke_m),
+                r.bottomed_out.to_string(),
+                num(r.peak_body_accel_g),
+                num(r.tyre_work_j),
+            ]);
+        }
+    }
+    let crossings_header: Vec<String> = [
+        "day_type",
+        "replication",
+        "time_s",
+        "site",
+        "lane",
+        "vehicle_id",
+        "vehicle",
+        "speed_mps",
+        "waited_s",
+        "energy_load_j",
+        "energy_gen_j",
+        "peak_power_load_w",
+        "max_stroke_m",
+        "bottomed_out",
+        "peak_body_accel_g",
+        "tyre_work_j",
+    ]
+    .map(String::from)
+    .to_vec();
+    write_atomic(
+        &dir.join("crossings.csv"),
+        &csv_bytes(&crossings_header, &crossings)?,
+    )?;
+
     Ok(())
 }
 

@@ -325,3 +325,39 @@ fn bad_recorded_crossings_name_the_file_and_line() {
     }
     insta::assert_snapshot!(report);
 }
+
+#[test]
+fn a_failing_site_keeps_the_crossings_of_the_others() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // The second site's harvester has no damping at all: its cover never settles.
+    let scenario = GOOD.to_string()
+        + r#"
+[designs.undamped]
+base = "thesis"
+f_p = 0.0
+k_e = 0.0
+k_t = 0.0
+mmr = false
+[[site]]
+id = "b"
+design = "undamped"
+[[traffic]]
+site = "b"
+day_types = ["weekday"]
+vehicles_per_day = 3
+mix = { class-c = 1.0 }
+speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
+"#;
+    std::fs::write(d.join("scenario.toml"), scenario).expect("write");
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("did not settle"), "{}", run.stderr);
+    let crossings = records(&read(&d.join("out"), "crossings.csv"));
+    assert!(!crossings.is_empty() && crossings.iter().all(|c| c["site"] == "a"));
+    assert!(read(&d.join("out"), "errors.txt").contains("site `b`"));
+    assert!(
+        !d.join("out").join("sites_yearly.csv").exists(),
+        "no yearly figures from a partial year"
+    );
+}
