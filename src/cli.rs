@@ -51,6 +51,10 @@ struct RunArgs {
     /// Seed of the traffic streams, instead of the scenario's.
     #[arg(long)]
     seed: Option<u64>,
+    /// Also write DIR/report.html: the year in pictures (with the design ranking when the
+    /// scenario has several designs).
+    #[arg(long)]
+    report: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -126,6 +130,9 @@ struct CrossingArgs {
     /// Write the time history to this CSV file.
     #[arg(long)]
     series: Option<PathBuf>,
+    /// Draw the crossing (stroke, speeds, power, body acceleration) to this .svg or .png file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     #[command(flatten)]
     solver: SolverArgs,
 }
@@ -151,6 +158,10 @@ struct SweepArgs {
     /// Write the CSV here (default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Draw the study (energy and peak power against speed or the swept parameter) to this
+    /// .svg or .png file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -232,6 +243,22 @@ fn crossing(args: &CrossingArgs) -> Result<Outcome> {
     );
     if let Some(path) = &args.series {
         write_series(path, &recorder.samples)?;
+    }
+    if let Some(path) = &args.plot {
+        let figure = crate::plots::CrossingFigure {
+            title: format!(
+                "{} at {:.1} mph ({:.1} km/h) over {} ({}), {} tyre",
+                vehicle.name,
+                report.speed_mph,
+                report.speed_kmh,
+                report.design,
+                report.drive,
+                report.tyre
+            ),
+            samples: &recorder.samples,
+            axles: vehicle.axles.len(),
+        };
+        crate::plots::save(&figure, path).with_context(|| format!("--plot {}", path.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -322,6 +349,10 @@ fn sweep(args: &SweepArgs) -> Result<Outcome> {
         options: args.solver.options()?,
     };
     let outcome = run_sweep(&spec, args.threads)?;
+    if let Some(path) = &args.plot {
+        let figure = crate::sweep::study_figure(&spec, &outcome);
+        crate::plots::save(&figure, path).with_context(|| format!("--plot {}", path.display()))?;
+    }
     let bytes = csv_bytes(&outcome.header, &outcome.rows)?;
     match &args.out {
         Some(path) => {
@@ -395,6 +426,15 @@ fn run(args: &RunArgs) -> Result<Outcome> {
         &years,
         timing(started, args.threads),
     )?;
+    if args.report {
+        let ranking = if scenario.designs.len() > 1 {
+            crate::run::rank_designs(&scenario, args.threads)?
+        } else {
+            Vec::new()
+        };
+        let page = crate::html_report::render(&scenario, &results, &years, &ranking)?;
+        write_atomic(&out.join("report.html"), page.as_bytes())?;
+    }
     print!("{}", crate::run::table(&scenario, &years));
     println!("outputs in {}", out.display());
     Ok(Outcome::Ok)
@@ -403,50 +443,10 @@ fn run(args: &RunArgs) -> Result<Outcome> {
 fn compare(args: &CompareArgs) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let (scenario, out) = load_scenario(&args.run)?;
-    let mut ranking: Vec<(String, f64, f64, f64)> = Vec::new();
-    if args.by == CompareBy::Site {
-        let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
-        let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
-        if let Some(first) = results.failures.first() {
-            anyhow::bail!(
-                "{} site-days failed (first: {first})",
-                results.failures.len()
-            );
-        }
-        for y in crate::run::site_years(&scenario, &results) {
-            ranking.push((
-                y.site,
-                y.yearly_kwh_mean,
-                y.share_over_comfort,
-                y.vehicles_per_year,
-            ));
-        }
-    } else {
-        for (name, design) in &scenario.designs {
-            let design_of = |_: usize| design.clone();
-            let results = crate::run::run_batch(&scenario, args.run.threads, &design_of)?;
-            if let Some(first) = results.failures.first() {
-                anyhow::bail!(
-                    "design `{name}`: {} site-days failed (first: {first})",
-                    results.failures.len()
-                );
-            }
-            let years = crate::run::site_years(&scenario, &results);
-            let vehicles: f64 = years.iter().map(|y| y.vehicles_per_year).sum();
-            let over: f64 = years
-                .iter()
-                .map(|y| y.share_over_comfort * y.vehicles_per_year)
-                .sum();
-            let kwh: f64 = years.iter().map(|y| y.yearly_kwh_mean).sum();
-            ranking.push((
-                name.clone(),
-                kwh,
-                if vehicles > 0.0 { over / vehicles } else { 0.0 },
-                vehicles,
-            ));
-        }
-    }
-    ranking.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let ranking = match args.by {
+        CompareBy::Site => crate::run::rank_sites(&scenario, args.run.threads)?,
+        CompareBy::Design => crate::run::rank_designs(&scenario, args.run.threads)?,
+    };
     let what = if args.by == CompareBy::Site {
         "site"
     } else {
@@ -461,21 +461,21 @@ fn compare(args: &CompareArgs) -> Result<Outcome> {
         &format!("> {} g", scenario.comfort_threshold_g)
     );
     let mut rows = Vec::new();
-    for (i, (name, kwh, over, vehicles)) in ranking.iter().enumerate() {
+    for (i, c) in ranking.iter().enumerate() {
         println!(
             "{:<6}{:<20}{:>12.1}{:>16.0}{:>13.1}%",
             i + 1,
-            name,
-            kwh,
-            vehicles,
-            100.0 * over
+            c.name,
+            c.yearly_kwh,
+            c.vehicles_per_year,
+            100.0 * c.share_over_comfort
         );
         rows.push(vec![
             (i + 1).to_string(),
-            name.clone(),
-            num(*kwh),
-            num(*vehicles),
-            num(*over),
+            c.name.clone(),
+            num(c.yearly_kwh),
+            num(c.vehicles_per_year),
+            num(c.share_over_comfort),
         ]);
     }
     let header: Vec<String> = [

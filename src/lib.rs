@@ -4,8 +4,10 @@
 pub mod batch;
 pub mod calendar;
 pub mod cli;
+pub mod html_report;
 pub mod inputs;
 pub mod output;
+pub mod plots;
 pub mod recorded;
 pub mod report;
 pub mod run;

@@ -382,6 +382,76 @@ pub fn write_crossings(dir: &Path, scenario: &Scenario, results: &RunResults) ->
     Ok(())
 }
 
+/// One candidate of a ranking: a site as placed, or a design on every site.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    pub name: String,
+    pub yearly_kwh: f64,
+    pub share_over_comfort: f64,
+    pub vehicles_per_year: f64,
+}
+
+fn all_ran(results: &RunResults, what: &str) -> Result<()> {
+    match results.failures.first() {
+        Some(first) => anyhow::bail!(
+            "{what}: {} site-days failed (first: {first})",
+            results.failures.len()
+        ),
+        None => Ok(()),
+    }
+}
+
+/// Best first; ties by name.
+fn ranked(mut candidates: Vec<Candidate>) -> Vec<Candidate> {
+    candidates.sort_by(|a, b| {
+        b.yearly_kwh
+            .total_cmp(&a.yearly_kwh)
+            .then_with(|| a.name.cmp(&b.name))
+    });
+    candidates
+}
+
+/// The scenario's sites, as placed, by yearly energy.
+pub fn rank_sites(scenario: &Scenario, threads: Option<usize>) -> Result<Vec<Candidate>> {
+    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let results = run_batch(scenario, threads, &design_of)?;
+    all_ran(&results, "compare")?;
+    Ok(ranked(
+        site_years(scenario, &results)
+            .into_iter()
+            .map(|y| Candidate {
+                name: y.site,
+                yearly_kwh: y.yearly_kwh_mean,
+                share_over_comfort: y.share_over_comfort,
+                vehicles_per_year: y.vehicles_per_year,
+            })
+            .collect(),
+    ))
+}
+
+/// Every design of the scenario on all its sites with the same traffic, by yearly energy.
+pub fn rank_designs(scenario: &Scenario, threads: Option<usize>) -> Result<Vec<Candidate>> {
+    let mut candidates = Vec::new();
+    for (name, design) in &scenario.designs {
+        let design_of = |_: usize| design.clone();
+        let results = run_batch(scenario, threads, &design_of)?;
+        all_ran(&results, &format!("design `{name}`"))?;
+        let years = site_years(scenario, &results);
+        let vehicles: f64 = years.iter().map(|y| y.vehicles_per_year).sum();
+        let over: f64 = years
+            .iter()
+            .map(|y| y.share_over_comfort * y.vehicles_per_year)
+            .sum();
+        candidates.push(Candidate {
+            name: name.clone(),
+            yearly_kwh: years.iter().map(|y| y.yearly_kwh_mean).sum(),
+            share_over_comfort: if vehicles > 0.0 { over / vehicles } else { 0.0 },
+            vehicles_per_year: vehicles,
+        });
+    }
+    Ok(ranked(candidates))
+}
+
 /// The short table printed by `run`: kWh per day type and per year, per site.
 pub fn table(scenario: &Scenario, years: &[SiteYear]) -> String {
     use std::fmt::Write;

@@ -54,6 +54,8 @@ pub struct SweepOutcome {
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
     pub reports: Vec<CrossingReport>,
+    /// The swept parameters' values of each report, as in its row.
+    pub report_params: Vec<Vec<String>>,
     pub failures: Vec<String>,
 }
 
@@ -167,6 +169,7 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
         header,
         rows: vec![],
         reports: vec![],
+        report_params: vec![],
         failures: vec![],
     };
     for (&(vehicle, variant, tyre, speed), result) in points.iter().zip(results) {
@@ -176,6 +179,7 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
                 row.extend(report.flat(axles).into_iter().map(|(_, v)| v));
                 row.push(String::new());
                 outcome.reports.push(report);
+                outcome.report_params.push(variant.param_cells.clone());
             }
             Err(message) => {
                 row.extend(columns.iter().map(|c| match c.as_str() {
@@ -192,4 +196,85 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
         outcome.rows.push(row);
     }
     Ok(outcome)
+}
+
+/// The study's picture: energy and peak power against the swept speed, or against the swept
+/// parameter when there is one speed; one series per combination of everything else.
+pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::plots::StudyFigure {
+    let swept_param = (spec.speeds.len() == 1)
+        .then(|| spec.params.iter().position(|p| p.values.len() > 1))
+        .flatten();
+    let mut series: Vec<(String, Vec<crate::plots::StudyPoint>)> = Vec::new();
+    for (report, params) in outcome.reports.iter().zip(&outcome.report_params) {
+        let mut label = vec![report.vehicle.clone()];
+        if spec.designs.len() > 1 {
+            label.push(report.design.clone());
+        }
+        if spec.tyres.len() > 1 {
+            label.push(format!("{} tyre", report.tyre));
+        }
+        for (i, (p, v)) in spec.params.iter().zip(params).enumerate() {
+            if Some(i) != swept_param && p.values.len() > 1 {
+                label.push(format!("{}={v}", p.key));
+            }
+        }
+        let x = match swept_param {
+            Some(i) => params[i].parse().unwrap_or(f64::NAN),
+            None => report.speed_mph,
+        };
+        let label = label.join(", ");
+        let point = crate::plots::StudyPoint {
+            x,
+            energy_j: report.result.energy_load_j,
+            peak_w: report.result.peak_power_gen_w,
+        };
+        match series.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, points)) => points.push(point),
+            None => series.push((label, vec![point])),
+        }
+    }
+    let (x_label, log_x) = match swept_param {
+        Some(i) => {
+            let key = &spec.params[i].key;
+            let xs: Vec<f64> = spec.params[i]
+                .values
+                .iter()
+                .filter_map(|v| v.as_float())
+                .collect();
+            let (lo, hi) = xs
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+            (
+                format!("{key} ({})", design_key_unit(key)),
+                lo > 0.0 && hi / lo >= 20.0,
+            )
+        }
+        None => ("crossing speed (mph)".to_string(), false),
+    };
+    crate::plots::StudyFigure {
+        title: format!(
+            "Energy and peak power per crossing ({} points)",
+            outcome.reports.len()
+        ),
+        x_label,
+        log_x,
+        series,
+    }
+}
+
+/// The unit of a design key (MODEL.md §2), for axis labels.
+fn design_key_unit(key: &str) -> &'static str {
+    match key {
+        "m_b" => "kg",
+        "k_b" => "N/m",
+        "f_p" => "N",
+        "s_max" | "r" => "m",
+        "i_p" | "i_s" | "i_g" | "i_f" => "kg·m²",
+        "k_e" => "V·s/rad",
+        "k_t" => "N·m/A",
+        "r_i" | "r_o" => "Ω",
+        "c_g" | "c_c" => "N·s/m",
+        k if k.starts_with("profile.") => "m",
+        _ => "-",
+    }
 }

@@ -116,6 +116,8 @@ pub struct CrossingSample {
     pub power_load_w: f64,
     pub cover_force_n: f64,
     pub body_accel_g: f64,
+    /// Bit i set: axle i (front = 0) loads the cover.
+    pub axles_on_cover: u8,
 }
 
 /// Watches a crossing as it is integrated, e.g. to record its time history.
@@ -690,6 +692,12 @@ impl<'o> CrossingSystem<'o> {
             power_load_w: p_gen * self.rack.load_share,
             cover_force_n: self.forces(t, y).cover,
             body_accel_g: self.body.heave_accel(y) / G,
+            axles_on_cover: (0..self.body.n)
+                .filter(|&i| {
+                    let held = self.hold.is_some_and(|(axle, _)| axle == i);
+                    (held || self.feature[i].on_cover()) && !self.airborne[i]
+                })
+                .fold(0, |mask, i| mask | 1 << i),
         }
     }
 

@@ -1,0 +1,215 @@
+//! `bumpyield run --report`: one self-contained HTML file (inline SVG, no network) with the
+//! scenario's year in pictures, rendered from a template.
+
+use crate::plots::{svg_string, BarFigure, ColumnFigure};
+use crate::run::{Candidate, RunResults, SiteYear};
+use crate::scenario::Scenario;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+const TEMPLATE: &str = include_str!("templates/report.html");
+
+#[derive(Serialize)]
+struct ClassRow {
+    name: String,
+    crossings: String,
+    energy: String,
+    comfort: String,
+}
+
+/// Weighted tallies over the year: each simulated crossing of day type d stands for
+/// weighted_days(d) / replications crossings.
+#[derive(Default)]
+struct Tally {
+    crossings: f64,
+    energy_j: f64,
+    over_comfort: f64,
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+/// Renders the report of a run.
+pub fn render(
+    scenario: &Scenario,
+    results: &RunResults,
+    years: &[SiteYear],
+    ranking: &[Candidate],
+) -> Result<String> {
+    let weights = scenario.calendar.weights();
+    let reps = f64::from(scenario.replications);
+    let mut classes: BTreeMap<String, Tally> = BTreeMap::new();
+    let mut hourly = [(0.0f64, 0.0f64); 24];
+    let mut speeds: BTreeMap<i64, f64> = BTreeMap::new();
+    const SPEED_BIN_KMH: f64 = 1.0;
+    for (unit, rows) in results.units.iter().zip(&results.rows) {
+        let w = weights.get(&unit.day_type).map_or(0.0, |w| w.weighted_days) / reps;
+        for r in rows {
+            let c = classes.entry(r.vehicle.clone()).or_default();
+            c.crossings += w;
+            c.energy_j += w * r.energy_load_j;
+            c.over_comfort +=
+                w * f64::from(u8::from(r.peak_body_accel_g > scenario.comfort_threshold_g));
+            let hour = ((r.time_s / 3600.0).floor() as usize).min(23);
+            hourly[hour].0 += w / 365.0;
+            hourly[hour].1 += w * r.energy_load_j / 365.0;
+            *speeds
+                .entry((r.speed_mps * 3.6 / SPEED_BIN_KMH).floor() as i64)
+                .or_default() += w;
+        }
+    }
+    let class_rows: Vec<ClassRow> = classes
+        .iter()
+        .map(|(name, t)| ClassRow {
+            name: name.clone(),
+            crossings: format!("{:.0}", t.crossings),
+            energy: format!("{:.1}", t.energy_j / t.crossings.max(1e-12)),
+            comfort: pct(t.over_comfort / t.crossings.max(1e-12)),
+        })
+        .collect();
+    let bars = |title: &str, y: &str, bars: Vec<(String, f64)>| {
+        svg_string(&BarFigure {
+            title: title.into(),
+            y_label: y.into(),
+            bars,
+            marks: vec![],
+        })
+    };
+    let mut charts = BTreeMap::new();
+    charts.insert(
+        "energy_by_class",
+        bars(
+            "Mean energy to the load per crossing",
+            "J per crossing",
+            classes
+                .iter()
+                .map(|(n, t)| (n.clone(), t.energy_j / t.crossings.max(1e-12)))
+                .collect(),
+        )?,
+    );
+    charts.insert(
+        "comfort",
+        bars(
+            &format!("Crossings over {} g", scenario.comfort_threshold_g),
+            "share of crossings (%)",
+            classes
+                .iter()
+                .map(|(n, t)| (n.clone(), 100.0 * t.over_comfort / t.crossings.max(1e-12)))
+                .collect(),
+        )?,
+    );
+    let columns = |title: &str, x: &str, y: &str, columns: Vec<(f64, f64, f64)>| {
+        svg_string(&ColumnFigure {
+            title: title.into(),
+            x_label: x.into(),
+            y_label: y.into(),
+            columns,
+        })
+    };
+    charts.insert(
+        "speeds",
+        columns(
+            "Crossing speeds over the year",
+            "speed at the bump (km/h)",
+            "crossings per year",
+            speeds
+                .iter()
+                .map(|(&b, &n)| (b as f64 * SPEED_BIN_KMH, (b + 1) as f64 * SPEED_BIN_KMH, n))
+                .collect(),
+        )?,
+    );
+    charts.insert(
+        "crossings_by_hour",
+        columns(
+            "Crossings per hour, mean day of the year (all sites)",
+            "hour of the day",
+            "crossings per hour",
+            hourly
+                .iter()
+                .enumerate()
+                .map(|(h, v)| (h as f64, h as f64 + 1.0, v.0))
+                .collect(),
+        )?,
+    );
+    charts.insert(
+        "energy_by_hour",
+        columns(
+            "Energy to the load per hour, mean day of the year (all sites)",
+            "hour of the day",
+            "Wh per hour",
+            hourly
+                .iter()
+                .enumerate()
+                .map(|(h, v)| (h as f64, h as f64 + 1.0, v.1 / 3600.0))
+                .collect(),
+        )?,
+    );
+    if !ranking.is_empty() {
+        charts.insert(
+            "ranking",
+            bars(
+                "Yearly energy per design candidate",
+                "kWh per year",
+                ranking
+                    .iter()
+                    .map(|c| (c.name.clone(), c.yearly_kwh))
+                    .collect(),
+            )?,
+        );
+    }
+    let mut sites = Vec::new();
+    for y in years {
+        let mut marks = vec![];
+        if let (Some(p50), Some(p90)) = (y.yearly_kwh_p50, y.yearly_kwh_p90) {
+            marks.push((format!("P50 {p50:.1} kWh/yr ÷ 365"), p50 / 365.0));
+            marks.push((format!("P90 {p90:.1} kWh/yr ÷ 365"), p90 / 365.0));
+        }
+        let chart = svg_string(&BarFigure {
+            title: format!(
+                "{}: kWh per day by day type ({:.1} kWh per year)",
+                y.site, y.yearly_kwh_mean
+            ),
+            y_label: "kWh per day".into(),
+            bars: y.kwh_per_day.iter().map(|(d, v)| (d.clone(), *v)).collect(),
+            marks,
+        })?;
+        sites.push(minijinja::context! {
+            site => y.site, name => y.name, chart => chart,
+            kwh => format!("{:.1}", y.yearly_kwh_mean),
+            p50 => y.yearly_kwh_p50.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
+            p90 => y.yearly_kwh_p90.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
+            vehicles => format!("{:.0}", y.vehicles_per_year),
+            per_1000 => format!("{:.3}", y.kwh_per_1000_vehicles),
+            comfort => pct(y.share_over_comfort),
+        });
+    }
+    let ranking_rows: Vec<_> = ranking
+        .iter()
+        .enumerate()
+        .map(|(i, c)| minijinja::context! { rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh), comfort => pct(c.share_over_comfort) })
+        .collect();
+    let mut env = minijinja::Environment::new();
+    env.set_auto_escape_callback(|_| minijinja::AutoEscape::Html);
+    env.add_template("report.html", TEMPLATE)
+        .context("report template")?;
+    let page = env.get_template("report.html").context("report template")?.render(minijinja::context! {
+        scenario => minijinja::context! {
+            name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
+            seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
+            hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+            comfort_threshold_g => scenario.comfort_threshold_g,
+        },
+        sites => sites,
+        totals => minijinja::context! {
+            kwh => format!("{:.1}", years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>()),
+            vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
+        },
+        classes => class_rows,
+        charts => charts,
+        ranking => ranking_rows,
+        defaults => scenario.defaults,
+    });
+    page.context("cannot render the report")
+}
