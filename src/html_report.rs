@@ -163,20 +163,40 @@ pub fn render(
     for y in years {
         let mut marks = vec![];
         if let (Some(p50), Some(p90)) = (y.yearly_kwh_p50, y.yearly_kwh_p90) {
-            marks.push((format!("P50 {p50:.1} kWh/yr ÷ 365"), p50 / 365.0));
-            marks.push((format!("P90 {p90:.1} kWh/yr ÷ 365"), p90 / 365.0));
+            marks.push((format!("P50 {p50:.1} kWh"), p50));
+            marks.push((format!("P90 {p90:.1} kWh"), p90));
         }
+        let mut bars: Vec<(String, f64)> = y
+            .kwh_per_day
+            .iter()
+            .map(|(d, v)| {
+                (
+                    d.clone(),
+                    v * weights.get(d).map_or(0.0, |w| w.weighted_days),
+                )
+            })
+            .collect();
+        bars.push(("year".into(), y.yearly_kwh_mean));
         let chart = svg_string(&BarFigure {
-            title: format!(
-                "{}: kWh per day by day type ({:.1} kWh per year)",
-                y.site, y.yearly_kwh_mean
-            ),
-            y_label: "kWh per day".into(),
-            bars: y.kwh_per_day.iter().map(|(d, v)| (d.clone(), *v)).collect(),
+            title: format!("{}: kWh per year by day type, and the year's total", y.site),
+            y_label: "kWh per year".into(),
+            bars,
             marks,
         })?;
+        let days: Vec<_> = y
+            .kwh_per_day
+            .iter()
+            .map(|(d, kwh)| {
+                minijinja::context! {
+                    day_type => d,
+                    days => weights.get(d).map_or(0, |w| w.days),
+                    vehicles => format!("{:.1}", y.vehicles_per_day.get(d).copied().unwrap_or(0.0)),
+                    kwh_per_day => format!("{kwh:.3}"),
+                }
+            })
+            .collect();
         sites.push(minijinja::context! {
-            site => y.site, name => y.name, chart => chart,
+            site => y.site, name => y.name, chart => chart, days => days,
             kwh => format!("{:.1}", y.yearly_kwh_mean),
             p50 => y.yearly_kwh_p50.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
             p90 => y.yearly_kwh_p90.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
