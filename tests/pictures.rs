@@ -183,6 +183,7 @@ fn report(dir: &Path) -> String {
         ],
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stdout.contains("kWh/year"), "{}", run.stdout);
     std::fs::read_to_string(dir.join("out/report.html")).expect("report written")
 }
 
