@@ -1,1 +1,43 @@
-//! SUMO bridge: not built yet (see the SUMO bridge issue).
+//! The SUMO bridge of bumpyield: where vehicles cross the harvesters, from SUMO.
+//!
+//! - [`net`]: the lanes of a `.net.xml`, and sites placed on them.
+//! - [`detectors`]: the `instantInductionLoop`s a run needs.
+//! - [`instant`]: crossings from instant-loop output (a file, or a live stream).
+//! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
+//! - [`traci`]: a TraCI client (codec and a live co-simulation source).
+//! - [`sumo`]: finding and running SUMO.
+
+pub mod detectors;
+pub mod error;
+pub mod instant;
+pub mod net;
+pub mod sumo;
+pub mod traci;
+pub mod vtypes;
+mod xml;
+
+pub use error::{BridgeError, Result};
+
+/// A vehicle crossing a harvester site, on one clock: seconds of simulation time as SUMO's output
+/// files label them (TraCI times are one step later and are shifted to this clock).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    pub site: String,
+    pub lane: String,
+    pub vehicle_id: String,
+    pub vtype: String,
+    pub vclass: String,
+    pub gui_shape: Option<String>,
+    /// The vType's mass, or SUMO's default for its vClass (kg, without the driver).
+    pub mass_kg: f64,
+    pub length_m: f64,
+    /// Speed at the site (m/s).
+    pub speed_mps: f64,
+    pub time_s: f64,
+}
+
+/// Where crossings come from.
+pub trait CrossingSource {
+    /// Runs (or reads) one simulation and returns its crossings in time order.
+    fn crossings(&mut self) -> Result<Vec<Crossing>>;
+}

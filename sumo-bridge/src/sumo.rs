@@ -1,0 +1,147 @@
+//! Finding SUMO and running it: a child process that is always ended (on success, on error and
+//! when the caller unwinds), with the tail of its standard error kept for messages.
+
+use crate::detectors::{additional_file, Detector};
+use crate::error::{BridgeError, Result};
+use crate::instant::read_instant_output;
+use crate::vtypes::VType;
+use crate::{Crossing, CrossingSource};
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// The `sumo` binary: `$SUMO_HOME/bin/sumo` (the real binary, not PyPI's Python wrapper).
+pub fn sumo_binary() -> Result<PathBuf> {
+    let home = std::env::var_os("SUMO_HOME").ok_or_else(|| BridgeError::SumoMissing {
+        looked: "SUMO_HOME is not set".into(),
+    })?;
+    let bin = PathBuf::from(home).join("bin").join("sumo");
+    if bin.is_file() {
+        Ok(bin)
+    } else {
+        Err(BridgeError::SumoMissing {
+            looked: format!("no {}", bin.display()),
+        })
+    }
+}
+
+/// What to simulate: SUMO's own arguments (network, routes, begin/end, seed, ...), run in `dir`.
+#[derive(Debug, Clone)]
+pub struct SumoJob {
+    pub dir: PathBuf,
+    pub args: Vec<OsString>,
+}
+
+/// A running SUMO, ended when dropped.
+pub struct SumoProcess {
+    child: Option<Child>,
+    stderr_file: PathBuf,
+}
+
+impl SumoProcess {
+    /// Starts SUMO with the job's arguments and `extra`; its standard error goes to `stderr_file`.
+    pub fn start(job: &SumoJob, extra: &[OsString], stderr_file: &Path) -> Result<Self> {
+        let bin = sumo_binary()?;
+        let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Io {
+            file: stderr_file.to_path_buf(),
+            source,
+        })?;
+        let child = Command::new(&bin)
+            .current_dir(&job.dir)
+            .args(&job.args)
+            .args(extra)
+            .arg("--no-step-log")
+            .arg("--no-warnings")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(stderr)
+            .spawn()
+            .map_err(|e| BridgeError::SumoMissing {
+                looked: format!("cannot start {}: {e}", bin.display()),
+            })?;
+        Ok(Self {
+            child: Some(child),
+            stderr_file: stderr_file.to_path_buf(),
+        })
+    }
+
+    /// Whether SUMO has exited, and with what.
+    pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
+        self.child
+            .as_mut()
+            .and_then(|c| c.try_wait().ok().flatten())
+    }
+
+    /// Waits for SUMO to end; an error carries its stderr tail.
+    pub fn wait(mut self) -> Result<()> {
+        let status = match self.child.take() {
+            Some(mut c) => c
+                .wait()
+                .map_err(|e| BridgeError::Connection(e.to_string()))?,
+            None => return Ok(()),
+        };
+        if status.success() {
+            Ok(())
+        } else {
+            Err(self.failure(status.to_string()))
+        }
+    }
+
+    /// The error for a SUMO that failed, with the last lines it printed.
+    pub fn failure(&self, status: String) -> BridgeError {
+        let text = std::fs::read_to_string(&self.stderr_file).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
+        BridgeError::SumoFailed {
+            status,
+            stderr_tail: if tail.is_empty() {
+                "(no output)".into()
+            } else {
+                tail
+            },
+        }
+    }
+}
+
+impl Drop for SumoProcess {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// The `sumo-output` source: runs SUMO with instant induction loops at the sites and replays
+/// their output file (streamed, so a large day needs little memory).
+pub struct InstantOutputSource {
+    pub job: SumoJob,
+    pub detectors: Vec<Detector>,
+    pub vtypes: BTreeMap<String, VType>,
+    /// Folder for the additional and output files.
+    pub work: PathBuf,
+}
+
+impl CrossingSource for InstantOutputSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let additional = self.work.join("bumpyield.det.xml");
+        let output = self.work.join("bumpyield-instant.xml");
+        write(
+            &additional,
+            &additional_file(&self.detectors, &output.to_string_lossy()),
+        )?;
+        let extra = [OsString::from("-a"), additional.clone().into_os_string()];
+        let sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        sumo.wait()?;
+        let file = crate::xml::open(&output)?;
+        read_instant_output(file, &output, &self.detectors, &self.vtypes)
+    }
+}
+
+pub fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| BridgeError::Io {
+        file: path.to_path_buf(),
+        source,
+    })
+}

@@ -1,0 +1,135 @@
+//! The bridge against a real SUMO 1.28.0 on the shipped campus-lot-sumo network: every source
+//! gives the same crossings (counts, times within one step, speeds). Skipped, loudly, only
+//! where SUMO is absent outside CI.
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use sumo_bridge::detectors::detectors;
+use sumo_bridge::net::read_network;
+use sumo_bridge::sumo::{sumo_binary, InstantOutputSource, SumoJob};
+use sumo_bridge::traci::TraciSource;
+use sumo_bridge::vtypes::read_vtypes;
+use sumo_bridge::{Crossing, CrossingSource};
+
+fn scenario_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campus-lot-sumo")
+}
+
+fn sumo_available(test: &str) -> bool {
+    match sumo_binary() {
+        Ok(_) => true,
+        Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI must install SUMO: {e}"
+            );
+            eprintln!("\n!!! SKIPPED {test}: {e}\n");
+            false
+        }
+    }
+}
+
+fn job(hours: u32) -> SumoJob {
+    SumoJob {
+        dir: scenario_dir(),
+        args: [
+            "-n",
+            "campus.net.xml",
+            "-r",
+            "weekday.rou.xml",
+            "--seed",
+            "7",
+            "--begin",
+            "0",
+            "--end",
+        ]
+        .iter()
+        .map(OsString::from)
+        .chain([OsString::from((hours * 3600).to_string())])
+        .collect(),
+    }
+}
+
+fn placements() -> Vec<sumo_bridge::net::SitePlacement> {
+    let net = read_network(&scenario_dir().join("campus.net.xml")).expect("network");
+    vec![
+        net.place("entry", Some("entry.98"), &[], 2.0)
+            .expect("entry site"),
+        net.place("exit", Some("exit.48"), &[], 2.0)
+            .expect("exit site"),
+    ]
+}
+
+#[test]
+fn traci_and_output_file_sources_agree_on_a_morning() {
+    if !sumo_available("traci_and_output_file_sources_agree_on_a_morning") {
+        return;
+    }
+    let work = tempfile::tempdir().expect("temp dir");
+    let dets = detectors(&placements());
+    let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
+    let (a, b) = (work.path().join("a"), work.path().join("b"));
+    std::fs::create_dir_all(&a).expect("dir");
+    std::fs::create_dir_all(&b).expect("dir");
+    let mut file_source = InstantOutputSource {
+        job: job(10),
+        detectors: dets.clone(),
+        vtypes,
+        work: a,
+    };
+    let mut traci_source = TraciSource {
+        job: job(10),
+        detectors: dets,
+        work: b,
+        end_s: 36_000.0,
+    };
+    let from_file: Vec<Crossing> = file_source.crossings().expect("sumo-output source");
+    let from_traci: Vec<Crossing> = traci_source.crossings().expect("traci source");
+    assert!(
+        from_file.len() > 100,
+        "{} crossings by 10:00",
+        from_file.len()
+    );
+    assert_eq!(from_file.len(), from_traci.len());
+    for (f, t) in from_file.iter().zip(&from_traci) {
+        assert_eq!(
+            (&f.site, &f.vehicle_id, &f.vtype),
+            (&t.site, &t.vehicle_id, &t.vtype)
+        );
+        assert!((f.time_s - t.time_s).abs() <= 1.0, "{f:?} vs {t:?}");
+        assert!((f.speed_mps - t.speed_mps).abs() < 0.3, "{f:?} vs {t:?}");
+        assert_eq!(
+            (f.vclass.as_str(), f.mass_kg),
+            (t.vclass.as_str(), t.mass_kg)
+        );
+    }
+    // The bump edge's limit of 3.6 m/s: crossings mostly at 5-9 mph, slower when queueing.
+    let mut speeds: Vec<f64> = from_file.iter().map(|c| c.speed_mps).collect();
+    speeds.sort_by(f64::total_cmp);
+    let median = speeds[speeds.len() / 2];
+    assert!(
+        speeds.iter().all(|&s| s > 1.0 && s < 4.7) && (2.5..3.6).contains(&median),
+        "speeds {speeds:?}"
+    );
+}
+
+#[test]
+fn sumo_failures_carry_its_message() {
+    if !sumo_available("sumo_failures_carry_its_message") {
+        return;
+    }
+    let work = tempfile::tempdir().expect("temp dir");
+    let mut bad = job(1);
+    bad.args[1] = OsString::from("missing.net.xml");
+    let mut source = InstantOutputSource {
+        job: bad,
+        detectors: detectors(&placements()),
+        vtypes: Default::default(),
+        work: work.path().into(),
+    };
+    let err = source.crossings().expect_err("no network").to_string();
+    assert!(
+        err.contains("sumo failed") && err.contains("missing.net.xml"),
+        "{err}"
+    );
+}
