@@ -9,12 +9,8 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 
 fn campus_lot(c: &mut Criterion) {
-    let scenario = Scenario::load(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios/campus-lot")
-            .as_path(),
-    )
-    .expect("shipped scenario loads");
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/campus-lot");
+    let scenario = Scenario::load(&folder, None).expect("shipped scenario loads");
     let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
     let first = run_batch(&scenario, Some(1), &design_of).expect("runs");
     let crossings: Vec<(usize, String, f64)> = first

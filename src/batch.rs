@@ -130,7 +130,7 @@ fn run_unit(
     };
     let mut harvester = SiteState::new(design);
     let mut rows = Vec::new();
-    for arrival in traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id)) {
+    for arrival in traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id), unit.replication) {
         let Some(class) = &arrival.vehicle else {
             // Counted, too light to move the cover (MODEL.md §3.1).
             rows.push(CrossingRow::not_simulated(&arrival));

@@ -376,10 +376,7 @@ fn sweep(args: &SweepArgs) -> Result<Outcome> {
 }
 
 fn load_scenario(args: &RunArgs) -> Result<(crate::scenario::Scenario, PathBuf)> {
-    let mut scenario = crate::scenario::Scenario::load(&args.scenario)?;
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
+    let scenario = crate::scenario::Scenario::load(&args.scenario, args.seed)?;
     let out = args.out.clone().unwrap_or_else(|| {
         let name = std::fs::canonicalize(&args.scenario)
             .ok()

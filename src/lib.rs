@@ -12,6 +12,7 @@ pub mod recorded;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sumo_traffic;
 pub mod sweep;
 pub mod traffic;
 pub mod units;

@@ -29,6 +29,7 @@ struct RawScenario {
     traffic: Vec<RawTraffic>,
     #[serde(default)]
     recorded: Vec<RawRecorded>,
+    sumo: Option<crate::sumo_traffic::RawSumo>,
 }
 
 #[derive(Deserialize)]
@@ -67,6 +68,7 @@ struct RawSite {
     design: Option<String>,
     tyre: Option<Tyre>,
     lanes: Option<Vec<RawLane>>,
+    sumo: Option<crate::sumo_traffic::RawPlacement>,
 }
 
 #[derive(Deserialize)]
@@ -151,8 +153,9 @@ pub struct Scenario {
 pub const RUN_RTOL: f64 = 1e-6;
 
 impl Scenario {
-    /// Loads `path`: a scenario folder (with `scenario.toml`) or the file itself.
-    pub fn load(path: &Path) -> Result<Self> {
+    /// Loads `path`: a scenario folder (with `scenario.toml`) or the file itself; `seed`, when
+    /// given, replaces the scenario's (it drives synthetic traffic and SUMO's runs alike).
+    pub fn load(path: &Path, seed: Option<u64>) -> Result<Self> {
         let file = if path.is_dir() {
             path.join("scenario.toml")
         } else {
@@ -165,6 +168,10 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(&text)
             .map_err(|e| anyhow!("{}: {}", file.display(), e.to_string().trim_end()))?;
         let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let mut raw = raw;
+        if seed.is_some() {
+            raw.scenario.seed = seed;
+        }
         resolve(raw, &file, &dir, hex(&Sha256::digest(&bytes)))
             .with_context(|| file.display().to_string())
     }
@@ -227,6 +234,37 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     for (i, s) in raw.site.iter().enumerate() {
         sites.push(resolve_site(i, s, &designs, &mut default)?);
     }
+    let sumo_sites = match &raw.sumo {
+        Some(sumo) => {
+            let placements: Vec<(String, Option<crate::sumo_traffic::RawPlacement>)> = raw
+                .site
+                .iter()
+                .map(|s| (s.id.clone(), s.sumo.clone()))
+                .collect();
+            let placed = crate::sumo_traffic::place_sites(sumo, &placements, dir)?;
+            for (i, (site, placement)) in sites.iter_mut().zip(&placed.placements).enumerate() {
+                if raw.site[i].lanes.is_some() {
+                    bail!("key `site[{i}].lanes`: with [sumo] a site's lanes come from the network (site[{i}].sumo)");
+                }
+                site.lanes = placement
+                    .lanes
+                    .iter()
+                    .map(|l| Lane {
+                        id: l.clone(),
+                        direction: Direction::Forward,
+                        traffic: BTreeMap::new(),
+                    })
+                    .collect();
+            }
+            Some(placed)
+        }
+        None => {
+            if let Some(i) = raw.site.iter().position(|s| s.sumo.is_some()) {
+                bail!("key `site[{i}].sumo`: a place on a SUMO network needs a [sumo] table");
+            }
+            None
+        }
+    };
     if sites.is_empty() {
         bail!("key `site`: expected at least one [[site]]");
     }
@@ -235,6 +273,33 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     }
     for (i, r) in raw.recorded.iter().enumerate() {
         attach_recorded(i, r, dir, &mut sites, &vehicles, &calendar)?;
+    }
+    if let (Some(sumo), Some(placed)) = (&raw.sumo, &sumo_sites) {
+        for day_type in sumo.routes_day_types() {
+            check_day_type(&format!("sumo.routes.{day_type}"), day_type, &calendar)?;
+        }
+        let runs = crate::sumo_traffic::SumoRuns {
+            raw: sumo,
+            dir,
+            sites: placed,
+            vehicles: &vehicles,
+            replications,
+            seed,
+        };
+        for ((site_id, lane_id, day_type), traffic) in
+            crate::sumo_traffic::run_sumo(&runs, &mut default)?
+        {
+            let lane = sites
+                .iter_mut()
+                .filter(|s| s.id == site_id)
+                .flat_map(|s| s.lanes.iter_mut())
+                .find(|l| l.id == lane_id);
+            if let Some(lane) = lane {
+                if lane.traffic.insert(day_type.clone(), traffic).is_some() {
+                    bail!("key `sumo.routes.{day_type}`: site `{site_id}` lane `{lane_id}` already has traffic on {day_type}");
+                }
+            }
+        }
     }
     let mut designs_used = BTreeMap::new();
     for site in &sites {
@@ -464,7 +529,7 @@ fn attach_recorded(
         if let Some(lane) = lane {
             if lane
                 .traffic
-                .insert(raw.day_type.clone(), LaneTraffic::Recorded(list))
+                .insert(raw.day_type.clone(), LaneTraffic::Recorded(vec![list]))
                 .is_some()
             {
                 bail!(

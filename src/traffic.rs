@@ -267,15 +267,20 @@ pub struct RecordedCrossing {
 #[derive(Debug, Clone, PartialEq)]
 pub enum LaneTraffic {
     Synthetic(Box<DailyTraffic>),
-    /// In time order.
-    Recorded(Vec<RecordedCrossing>),
+    /// One day per replication (or one for all), each in time order.
+    Recorded(Vec<Vec<RecordedCrossing>>),
 }
 
 impl LaneTraffic {
-    /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them.
-    pub fn arrivals(&self, seed: u64, id_prefix: &str) -> Vec<RecordedCrossing> {
+    /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them;
+    /// a recording with one day per replication gives that replication's day.
+    pub fn arrivals(&self, seed: u64, id_prefix: &str, replication: u32) -> Vec<RecordedCrossing> {
         match self {
-            LaneTraffic::Recorded(list) => list.clone(),
+            LaneTraffic::Recorded(days) => days
+                .get(replication as usize)
+                .or(days.first())
+                .cloned()
+                .unwrap_or_default(),
             LaneTraffic::Synthetic(t) => t
                 .arrivals(seed)
                 .into_iter()

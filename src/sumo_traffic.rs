@@ -1,0 +1,227 @@
+//! Traffic from SUMO (the `[sumo]` table of a scenario): sites placed on the network, one SUMO
+//! run per day type and replication (seed = scenario seed + replication), and their crossings
+//! as each lane's recorded traffic.
+
+use crate::traffic::{LaneTraffic, RecordedCrossing};
+use anyhow::{anyhow, bail, Context, Result};
+use bumpyield_core::{vclass_model, VClassModel, Vehicle};
+use rayon::prelude::*;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::path::Path;
+use sumo_bridge::detectors::detectors;
+use sumo_bridge::net::{read_network, Network, SitePlacement};
+use sumo_bridge::sumo::{InstantOutputSource, SumoJob};
+use sumo_bridge::traci::TraciSource;
+use sumo_bridge::vtypes::read_vtypes;
+use sumo_bridge::{Crossing, CrossingSource};
+
+/// `[sumo]`.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawSumo {
+    net: String,
+    source: Option<Source>,
+    routes: BTreeMap<String, String>,
+    #[serde(default)]
+    vtypes: BTreeMap<String, String>,
+    scale_mass: Option<bool>,
+    end_s: Option<f64>,
+}
+
+impl RawSumo {
+    /// The day types that have a route file.
+    pub fn routes_day_types(&self) -> impl Iterator<Item = &str> {
+        self.routes.keys().map(String::as_str)
+    }
+}
+
+/// A site's place on the network: `edge` (all its lanes) or `lanes`, at `pos` (m).
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlacement {
+    edge: Option<String>,
+    #[serde(default)]
+    lanes: Vec<String>,
+    pos: f64,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum Source {
+    SumoOutput,
+    Traci,
+}
+
+/// The network and the sites placed on it.
+pub struct SumoSites {
+    pub net: Network,
+    pub placements: Vec<SitePlacement>,
+}
+
+pub fn place_sites(
+    raw: &RawSumo,
+    sites: &[(String, Option<RawPlacement>)],
+    dir: &Path,
+) -> Result<SumoSites> {
+    let net = read_network(&dir.join(&raw.net)).context("key `sumo.net`")?;
+    let mut placements = Vec::new();
+    for (i, (id, placement)) in sites.iter().enumerate() {
+        let p = placement
+            .as_ref()
+            .ok_or_else(|| anyhow!("key `site[{i}].sumo`: a scenario with [sumo] needs each site's place: {{ edge = \"...\", pos = ... }}"))?;
+        placements.push(
+            net.place(id, p.edge.as_deref(), &p.lanes, p.pos)
+                .with_context(|| format!("key `site[{i}].sumo`"))?,
+        );
+    }
+    Ok(SumoSites { net, placements })
+}
+
+/// Everything a SUMO traffic run needs from the scenario.
+pub struct SumoRuns<'a> {
+    pub raw: &'a RawSumo,
+    pub dir: &'a Path,
+    pub sites: &'a SumoSites,
+    pub vehicles: &'a BTreeMap<String, Vehicle>,
+    pub replications: u32,
+    pub seed: u64,
+}
+
+/// Runs SUMO for every day type of `[sumo.routes]` and replication; returns each lane's traffic
+/// per day type, keyed by (site, lane).
+pub fn run_sumo(
+    runs: &SumoRuns<'_>,
+    defaults: &mut dyn FnMut(&str, String),
+) -> Result<BTreeMap<(String, String, String), LaneTraffic>> {
+    let raw = runs.raw;
+    let source = raw.source.unwrap_or_else(|| {
+        defaults("sumo.source", "\"sumo-output\"".into());
+        Source::SumoOutput
+    });
+    let end_s = raw.end_s.unwrap_or_else(|| {
+        defaults("sumo.end_s", "86400".into());
+        86_400.0
+    });
+    let scale_mass = raw.scale_mass.unwrap_or_else(|| {
+        defaults("sumo.scale_mass", "false".into());
+        false
+    });
+    let route_files: Vec<std::path::PathBuf> =
+        raw.routes.values().map(|f| runs.dir.join(f)).collect();
+    let route_refs: Vec<&Path> = route_files.iter().map(|p| p.as_path()).collect();
+    let vtypes = read_vtypes(&route_refs).context("key `sumo.routes`")?;
+    for (vtype, vehicle) in &raw.vtypes {
+        if !runs.vehicles.contains_key(vehicle) {
+            bail!("key `sumo.vtypes.{vtype}`: `{vehicle}` is not a vehicle of the scenario");
+        }
+    }
+    let dets = detectors(&runs.sites.placements);
+    let jobs: Vec<(String, u32)> = raw
+        .routes
+        .keys()
+        .flat_map(|d| (0..runs.replications).map(move |r| (d.clone(), r)))
+        .collect();
+    let results: Vec<Result<Vec<Crossing>>> = jobs
+        .par_iter()
+        .map(|(day_type, rep)| {
+            let work = tempfile::tempdir().context("temporary folder for SUMO")?;
+            let job = SumoJob {
+                dir: runs.dir.to_path_buf(),
+                args: sumo_args(
+                    &raw.net,
+                    &raw.routes[day_type],
+                    runs.seed + u64::from(*rep),
+                    end_s,
+                ),
+            };
+            let crossings = match source {
+                Source::SumoOutput => InstantOutputSource {
+                    job,
+                    detectors: dets.clone(),
+                    vtypes: vtypes.clone(),
+                    work: work.path().into(),
+                }
+                .crossings(),
+                Source::Traci => TraciSource {
+                    job,
+                    detectors: dets.clone(),
+                    work: work.path().into(),
+                    end_s,
+                }
+                .crossings(),
+            };
+            crossings.with_context(|| {
+                format!(
+                    "SUMO on {day_type} (replication {rep}, routes {})",
+                    raw.routes[day_type]
+                )
+            })
+        })
+        .collect();
+    let mut out: BTreeMap<(String, String, String), LaneTraffic> = BTreeMap::new();
+    let mut days: BTreeMap<(String, String, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
+    for ((day_type, rep), result) in jobs.iter().zip(results) {
+        let crossings = result?;
+        for d in &dets {
+            let day = days
+                .entry((d.site.clone(), d.lane.clone(), day_type.clone()))
+                .or_default();
+            day.resize(*rep as usize + 1, Vec::new());
+        }
+        for c in crossings {
+            let recorded = to_recorded(&c, raw, scale_mass)?;
+            if let Some(day) = days.get_mut(&(c.site.clone(), c.lane.clone(), day_type.clone())) {
+                day[*rep as usize].push(recorded);
+            }
+        }
+    }
+    for (key, per_rep) in days {
+        out.insert(key, LaneTraffic::Recorded(per_rep));
+    }
+    Ok(out)
+}
+
+fn sumo_args(net: &str, routes: &str, seed: u64, end_s: f64) -> Vec<OsString> {
+    [
+        "-n",
+        net,
+        "-r",
+        routes,
+        "--seed",
+        &seed.to_string(),
+        "--begin",
+        "0",
+        "--end",
+        &end_s.to_string(),
+    ]
+    .iter()
+    .map(OsString::from)
+    .collect()
+}
+
+/// A SUMO crossing as a recorded one: the vehicle by vType id (`[sumo.vtypes]`), else by vClass
+/// (MODEL.md §3.1).
+fn to_recorded(c: &Crossing, raw: &RawSumo, scale_mass: bool) -> Result<RecordedCrossing> {
+    let (vehicle, label) = match raw.vtypes.get(&c.vtype) {
+        Some(v) => (Some(v.clone()), v.clone()),
+        None => match vclass_model(&c.vclass) {
+            Some(VClassModel::Library(name)) => (Some(name.to_string()), name.to_string()),
+            Some(VClassModel::NotSimulated) => (None, c.vclass.clone()),
+            None => bail!(
+                "SUMO vType `{}` has vClass `{}`, which has no vehicle model: map it in [sumo.vtypes]",
+                c.vtype,
+                c.vclass
+            ),
+        },
+    };
+    Ok(RecordedCrossing {
+        time_s: c.time_s,
+        vehicle_id: c.vehicle_id.clone(),
+        vehicle,
+        label,
+        speed_mps: c.speed_mps,
+        mass_kg: scale_mass.then_some(c.mass_kg),
+    })
+}

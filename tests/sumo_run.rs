@@ -1,0 +1,182 @@
+//! `run` on SUMO traffic: the campus lot's gate in SUMO through each source (SUMO's instant-loop
+//! output, live TraCI, and the recorded-crossings CSV made from them) gives the same crossings.
+//! Skipped, loudly, only where SUMO is absent outside CI.
+
+mod common;
+
+use common::{bumpyield, here};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn sumo_available(test: &str) -> bool {
+    let found =
+        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
+    if !found {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must install SUMO (eclipse-sumo==1.28.0) and set SUMO_HOME"
+        );
+        eprintln!("\n!!! SKIPPED {test}: SUMO not found (pip install eclipse-sumo==1.28.0, set SUMO_HOME)\n");
+    }
+    found
+}
+
+/// The shipped campus-lot-sumo with one weekday replication and the given source.
+fn weekday_copy(dir: &Path, source: &str) -> std::path::PathBuf {
+    let shipped = here().join("scenarios/campus-lot-sumo");
+    let folder = dir.join(source);
+    std::fs::create_dir_all(&folder).expect("folder");
+    for name in ["campus.net.xml", "weekday.rou.xml"] {
+        std::fs::copy(shipped.join(name), folder.join(name)).expect("copy");
+    }
+    let text = std::fs::read_to_string(shipped.join("scenario.toml")).expect("scenario");
+    let text = text
+        .replace("replications = 2", "replications = 1")
+        .replace("source = \"sumo-output\"", &format!("source = \"{source}\""))
+        .replace("saturday = \"saturday.rou.xml\"\nsunday = \"quiet.rou.xml\"\nholiday = \"quiet.rou.xml\"\n", "");
+    std::fs::write(folder.join("scenario.toml"), text).expect("write");
+    folder
+}
+
+fn crossings(folder: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut reader =
+        csv::Reader::from_path(folder.join("out/crossings.csv")).expect("crossings.csv");
+    let header: Vec<String> = reader
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    reader
+        .records()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.expect("row").iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row[key].parse().expect("number")
+}
+
+fn run(folder: &Path) {
+    let r = bumpyield(folder, &["run", ".", "--out", "out"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}
+
+#[test]
+fn every_source_gives_the_same_crossings() {
+    if !sumo_available("every_source_gives_the_same_crossings") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (file, traci) = (
+        weekday_copy(dir.path(), "sumo-output"),
+        weekday_copy(dir.path(), "traci"),
+    );
+    run(&file);
+    run(&traci);
+    let (a, b) = (crossings(&file), crossings(&traci));
+    assert!(a.len() > 500, "{} weekday crossings", a.len());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            (&x["site"], &x["vehicle_id"], &x["vehicle"]),
+            (&y["site"], &y["vehicle_id"], &y["vehicle"])
+        );
+        assert!(
+            (f(x, "time_s") - f(y, "time_s")).abs() <= 1.0,
+            "times differ by more than a step: {x:?} {y:?}"
+        );
+        assert!(
+            (f(x, "speed_mps") - f(y, "speed_mps")).abs() < 0.05,
+            "{x:?} {y:?}"
+        );
+    }
+
+    // The fourth source: the same crossings as a recorded-crossings CSV.
+    let recorded = dir.path().join("recorded");
+    std::fs::create_dir_all(&recorded).expect("folder");
+    let mut csv = String::from("time_s,site,lane,vehicle_id,vehicle,speed_mps\n");
+    for x in a.iter().filter(|x| x["day_type"] == "weekday") {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            x["time_s"], x["site"], x["lane"], x["vehicle_id"], x["vehicle"], x["speed_mps"]
+        ));
+    }
+    std::fs::write(recorded.join("crossings.csv"), csv).expect("write");
+    let scenario = std::fs::read_to_string(file.join("scenario.toml")).expect("scenario");
+    let start = scenario.find("[sumo]").expect("sumo table");
+    let end = scenario.find("[[site]]").expect("sites");
+    let mut text = scenario[..start].to_string()
+        + "[[recorded]]\nfile = \"crossings.csv\"\nday_type = \"weekday\"\n\n";
+    text += &scenario[end..].replace(
+        "sumo = { edge = \"entry.98\", pos = 2.0 }",
+        "lanes = [{ id = \"entry.98_0\" }]",
+    );
+    text = text.replace(
+        "sumo = { edge = \"exit.48\", pos = 2.0 }",
+        "lanes = [{ id = \"exit.48_0\" }]",
+    );
+    std::fs::write(recorded.join("scenario.toml"), text).expect("write");
+    run(&recorded);
+    let c = crossings(&recorded);
+    assert_eq!(c.len(), a.len());
+    for (x, y) in a.iter().zip(&c) {
+        assert_eq!(x["vehicle_id"], y["vehicle_id"]);
+        assert_eq!(
+            x["energy_load_j"], y["energy_load_j"],
+            "same crossings, same energy"
+        );
+    }
+}
+
+#[test]
+fn sumo_sites_that_do_not_fit_the_network_are_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "sumo-output");
+    let text = std::fs::read_to_string(folder.join("scenario.toml")).expect("scenario");
+    for (from, to, expected) in [
+        (
+            "edge = \"entry.98\", pos = 2.0",
+            "edge = \"entry.99\", pos = 2.0",
+            "no edge `entry.99` in the network",
+        ),
+        (
+            "edge = \"entry.98\", pos = 2.0",
+            "edge = \"entry.98\", pos = 9.0",
+            "position 9 m is past lane `entry.98_0`, which is 4 m long",
+        ),
+    ] {
+        std::fs::write(folder.join("scenario.toml"), text.replace(from, to)).expect("write");
+        let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
+        assert_eq!(r.code, 2);
+        assert!(
+            r.stderr.contains(expected) && r.stderr.contains("site[0].sumo"),
+            "{}",
+            r.stderr
+        );
+    }
+}
+
+#[test]
+fn missing_sumo_says_how_to_install_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "sumo-output");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out"])
+        .current_dir(&folder)
+        .env_remove("SUMO_HOME")
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr.contains("pip install eclipse-sumo==1.28.0") && stderr.contains("SUMO_HOME"),
+        "{stderr}"
+    );
+}
