@@ -66,6 +66,7 @@ fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
 fn run(folder: &Path) {
     let r = bumpyield(folder, &["run", ".", "--out", "out"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("kWh/year"), "{}", r.stdout);
 }
 
 #[test]
