@@ -642,7 +642,7 @@ fn speed_distribution(key: &str, raw: &RawSpeed) -> Result<SpeedDistribution> {
 }
 
 /// A speed: a string with its unit ("7mph", "12kmh", "3 m/s") or a bare number in m/s.
-fn speed_value(key: &str, value: &toml::Value) -> Result<f64> {
+pub fn speed_value(key: &str, value: &toml::Value) -> Result<f64> {
     let (number, factor) = match value {
         toml::Value::Float(f) => (*f, 1.0),
         toml::Value::Integer(i) => (*i as f64, 1.0),

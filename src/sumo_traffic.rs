@@ -12,6 +12,7 @@ use std::ffi::OsString;
 use std::path::Path;
 use sumo_bridge::detectors::detectors;
 use sumo_bridge::net::{read_network, Network, SitePlacement};
+use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::{InstantOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
@@ -26,8 +27,19 @@ pub struct RawSumo {
     routes: BTreeMap<String, String>,
     #[serde(default)]
     vtypes: BTreeMap<String, String>,
+    #[serde(default)]
+    gui_shapes: BTreeMap<String, String>,
     scale_mass: Option<bool>,
     end_s: Option<f64>,
+    bumps: Option<RawBumps>,
+}
+
+/// `[sumo] bumps = { length_m, speed }`: write a bump edge into the network at every site.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct RawBumps {
+    length_m: f64,
+    speed: toml::Value,
 }
 
 impl RawSumo {
@@ -54,10 +66,13 @@ pub enum Source {
     Traci,
 }
 
-/// The network and the sites placed on it.
+/// The network and the sites placed on it (on their bump edges when `[sumo] bumps` is given).
 pub struct SumoSites {
     pub net: Network,
     pub placements: Vec<SitePlacement>,
+    /// The network SUMO runs on (absolute), and the folder that holds it when it was prepared.
+    net_file: std::path::PathBuf,
+    _prepared: Option<tempfile::TempDir>,
 }
 
 pub fn place_sites(
@@ -76,7 +91,32 @@ pub fn place_sites(
                 .with_context(|| format!("key `site[{i}].sumo`"))?,
         );
     }
-    Ok(SumoSites { net, placements })
+    let net_file = std::fs::canonicalize(dir.join(&raw.net)).context("key `sumo.net`")?;
+    let Some(bumps) = &raw.bumps else {
+        return Ok(SumoSites {
+            net,
+            placements,
+            net_file,
+            _prepared: None,
+        });
+    };
+    let bump = Bump {
+        length_m: bumps.length_m,
+        speed_mps: crate::scenario::speed_value("sumo.bumps.speed", &bumps.speed)?,
+    };
+    if !(bump.length_m > 0.0 && bump.speed_mps > 0.0) {
+        bail!("key `sumo.bumps`: expected a length and a speed above 0");
+    }
+    let folder = tempfile::tempdir().context("temporary folder for the prepared network")?;
+    let prepared = folder.path().join("bumps.net.xml");
+    let placements =
+        prepare_network(&net_file, &placements, bump, &prepared).context("key `sumo.bumps`")?;
+    Ok(SumoSites {
+        net: read_network(&prepared)?,
+        placements,
+        net_file: prepared,
+        _prepared: Some(folder),
+    })
 }
 
 /// Everything a SUMO traffic run needs from the scenario.
@@ -112,9 +152,11 @@ pub fn run_sumo(
         raw.routes.values().map(|f| runs.dir.join(f)).collect();
     let route_refs: Vec<&Path> = route_files.iter().map(|p| p.as_path()).collect();
     let vtypes = read_vtypes(&route_refs).context("key `sumo.routes`")?;
-    for (vtype, vehicle) in &raw.vtypes {
-        if !runs.vehicles.contains_key(vehicle) {
-            bail!("key `sumo.vtypes.{vtype}`: `{vehicle}` is not a vehicle of the scenario");
+    for (table, map) in [("vtypes", &raw.vtypes), ("gui_shapes", &raw.gui_shapes)] {
+        for (key, vehicle) in map {
+            if !runs.vehicles.contains_key(vehicle) {
+                bail!("key `sumo.{table}.\"{key}\"`: `{vehicle}` is not a vehicle of the scenario");
+            }
         }
     }
     let dets = detectors(&runs.sites.placements);
@@ -130,7 +172,7 @@ pub fn run_sumo(
             let job = SumoJob {
                 dir: runs.dir.to_path_buf(),
                 args: sumo_args(
-                    &raw.net,
+                    &runs.sites.net_file,
                     &raw.routes[day_type],
                     runs.seed + u64::from(*rep),
                     end_s,
@@ -171,7 +213,8 @@ pub fn run_sumo(
             day.resize(*rep as usize + 1, Vec::new());
         }
         for c in crossings {
-            let recorded = to_recorded(&c, raw, scale_mass)?;
+            let shape = vtypes.get(&c.vtype).and_then(|v| v.gui_shape.as_deref());
+            let recorded = to_recorded(&c, shape, raw, scale_mass)?;
             if let Some(day) = days.get_mut(&(c.site.clone(), c.lane.clone(), day_type.clone())) {
                 day[*rep as usize].push(recorded);
             }
@@ -183,28 +226,37 @@ pub fn run_sumo(
     Ok(out)
 }
 
-fn sumo_args(net: &str, routes: &str, seed: u64, end_s: f64) -> Vec<OsString> {
-    [
-        "-n",
-        net,
-        "-r",
-        routes,
-        "--seed",
-        &seed.to_string(),
-        "--begin",
-        "0",
-        "--end",
-        &end_s.to_string(),
-    ]
-    .iter()
-    .map(OsString::from)
-    .collect()
+fn sumo_args(net: &Path, routes: &str, seed: u64, end_s: f64) -> Vec<OsString> {
+    let mut args = vec![OsString::from("-n"), net.as_os_str().to_owned()];
+    args.extend(
+        [
+            "-r",
+            routes,
+            "--seed",
+            &seed.to_string(),
+            "--begin",
+            "0",
+            "--end",
+            &end_s.to_string(),
+        ]
+        .map(OsString::from),
+    );
+    args
 }
 
-/// A SUMO crossing as a recorded one: the vehicle by vType id (`[sumo.vtypes]`), else by vClass
-/// (MODEL.md §3.1).
-fn to_recorded(c: &Crossing, raw: &RawSumo, scale_mass: bool) -> Result<RecordedCrossing> {
-    let (vehicle, label) = match raw.vtypes.get(&c.vtype) {
+/// A SUMO crossing as a recorded one: the vehicle by vType id (`[sumo.vtypes]`), else by the
+/// vType's guiShape (`[sumo.gui_shapes]`), else by vClass (MODEL.md §3.1).
+fn to_recorded(
+    c: &Crossing,
+    shape: Option<&str>,
+    raw: &RawSumo,
+    scale_mass: bool,
+) -> Result<RecordedCrossing> {
+    let chosen = raw
+        .vtypes
+        .get(&c.vtype)
+        .or_else(|| shape.and_then(|s| raw.gui_shapes.get(s)));
+    let (vehicle, label) = match chosen {
         Some(v) => (Some(v.clone()), v.clone()),
         None => match vclass_model(&c.vclass) {
             Some(VClassModel::Library(name)) => (Some(name.to_string()), name.to_string()),

@@ -181,3 +181,77 @@ fn missing_sumo_says_how_to_install_it() {
         "{stderr}"
     );
 }
+
+#[test]
+fn street_grid_compare_ranks_the_placements() {
+    if !sumo_available("street_grid_compare_ranks_the_placements") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = here().join("scenarios/street-grid");
+    let r = bumpyield(
+        dir.path(),
+        &[
+            "compare",
+            &scenario.to_string_lossy(),
+            "--by",
+            "site",
+            "--out",
+            "out",
+        ],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let mut reader =
+        csv::Reader::from_path(dir.path().join("out/compare.csv")).expect("compare.csv");
+    let rows: Vec<(String, f64)> = reader
+        .records()
+        .map(|r| {
+            let r = r.expect("row");
+            (r[1].to_string(), r[2].parse().expect("kWh"))
+        })
+        .collect();
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    assert!(
+        rows.windows(2).all(|w| w[0].1 >= w[1].1),
+        "ranked best first: {rows:?}"
+    );
+    assert!(
+        rows.iter().all(|(_, kwh)| *kwh > 1.0),
+        "every candidate makes energy: {rows:?}"
+    );
+    assert!(r.stdout.contains("border-south"), "{}", r.stdout);
+
+    // The bumps slow SUMO's traffic: crossings near the bump edge's 8 mph, not the street's 50 km/h;
+    // vTypes map by id, by guiShape (passenger/van → class-e) and by vClass (delivery → pickup).
+    let r = bumpyield(
+        dir.path(),
+        &["run", &scenario.to_string_lossy(), "--out", "run"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let run_dir = dir.path().join("run");
+    let mut reader = csv::Reader::from_path(run_dir.join("crossings.csv")).expect("crossings");
+    let header: Vec<String> = reader
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    let (speed, vehicle) = (
+        header.iter().position(|h| h == "speed_mps").expect("speed"),
+        header.iter().position(|h| h == "vehicle").expect("vehicle"),
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
+    let mut speeds: Vec<f64> = rows
+        .iter()
+        .map(|r| r[speed].parse().expect("speed"))
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    assert!(
+        speeds[speeds.len() / 2] < 8.0 * 0.44704,
+        "median {}",
+        speeds[speeds.len() / 2]
+    );
+    for model in ["class-e", "pickup", "bus", "class-c"] {
+        assert!(rows.iter().any(|r| &r[vehicle] == model), "no {model}");
+    }
+}

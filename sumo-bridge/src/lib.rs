@@ -11,6 +11,7 @@ pub mod detectors;
 pub mod error;
 pub mod instant;
 pub mod net;
+pub mod prepare;
 pub mod sumo;
 pub mod traci;
 pub mod vtypes;
