@@ -13,7 +13,7 @@ use std::path::Path;
 use sumo_bridge::detectors::detectors;
 use sumo_bridge::net::{read_network, Network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
-use sumo_bridge::sumo::{InstantOutputSource, SumoJob};
+use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
 use sumo_bridge::{Crossing, CrossingSource};
@@ -63,6 +63,8 @@ pub struct RawPlacement {
 #[serde(rename_all = "kebab-case")]
 pub enum Source {
     SumoOutput,
+    /// SUMO streams the instant-loop output to a socket we listen on.
+    SumoOutputSocket,
     Traci,
 }
 
@@ -180,6 +182,13 @@ pub fn run_sumo(
             };
             let crossings = match source {
                 Source::SumoOutput => InstantOutputSource {
+                    job,
+                    detectors: dets.clone(),
+                    vtypes: vtypes.clone(),
+                    work: work.path().into(),
+                }
+                .crossings(),
+                Source::SumoOutputSocket => LiveOutputSource {
                     job,
                     detectors: dets.clone(),
                     vtypes: vtypes.clone(),

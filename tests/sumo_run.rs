@@ -79,9 +79,16 @@ fn every_source_gives_the_same_crossings() {
         weekday_copy(dir.path(), "sumo-output"),
         weekday_copy(dir.path(), "traci"),
     );
+    let socket = weekday_copy(dir.path(), "sumo-output-socket");
     run(&file);
     run(&traci);
+    run(&socket);
     let (a, b) = (crossings(&file), crossings(&traci));
+    assert_eq!(
+        crossings(&socket),
+        a,
+        "the socket source is the file source, live"
+    );
     assert!(a.len() > 500, "{} weekday crossings", a.len());
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {

@@ -139,6 +139,68 @@ impl CrossingSource for InstantOutputSource {
     }
 }
 
+/// The live `sumo-output` source: SUMO streams its instant-loop output to a TCP socket that this
+/// process listens on (any output `file="127.0.0.1:PORT"` does that), and crossings are read as
+/// they are written; nothing goes to disk.
+pub struct LiveOutputSource {
+    pub job: SumoJob,
+    pub detectors: Vec<Detector>,
+    pub vtypes: BTreeMap<String, VType>,
+    /// Folder for the additional file and SUMO's messages.
+    pub work: PathBuf,
+}
+
+impl CrossingSource for LiveOutputSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0")
+            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+        let port = listener
+            .local_addr()
+            .map_err(|e| BridgeError::Connection(e.to_string()))?
+            .port();
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+        let additional = self.work.join("bumpyield.det.xml");
+        write(
+            &additional,
+            &additional_file(&self.detectors, &format!("127.0.0.1:{port}")),
+        )?;
+        let extra = [OsString::from("-a"), additional.into_os_string()];
+        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        let start = std::time::Instant::now();
+        let stream = loop {
+            match listener.accept() {
+                Ok((stream, _)) => break stream,
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    if let Some(status) = sumo.exited() {
+                        return Err(sumo.failure(status.to_string()));
+                    }
+                    if start.elapsed() > std::time::Duration::from_secs(30) {
+                        return Err(BridgeError::Connection(
+                            "SUMO did not connect to the output socket".into(),
+                        ));
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+                Err(e) => return Err(BridgeError::Connection(e.to_string())),
+            }
+        };
+        stream
+            .set_nonblocking(false)
+            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+        let name = PathBuf::from(format!("127.0.0.1:{port}"));
+        let crossings = read_instant_output(
+            std::io::BufReader::new(stream),
+            &name,
+            &self.detectors,
+            &self.vtypes,
+        );
+        sumo.wait()?;
+        crossings
+    }
+}
+
 pub fn write(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|source| BridgeError::Io {
         file: path.to_path_buf(),

@@ -6,7 +6,7 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use sumo_bridge::detectors::detectors;
 use sumo_bridge::net::read_network;
-use sumo_bridge::sumo::{sumo_binary, InstantOutputSource, SumoJob};
+use sumo_bridge::sumo::{sumo_binary, InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
 use sumo_bridge::{Crossing, CrossingSource};
@@ -61,16 +61,27 @@ fn placements() -> Vec<sumo_bridge::net::SitePlacement> {
 }
 
 #[test]
-fn traci_and_output_file_sources_agree_on_a_morning() {
-    if !sumo_available("traci_and_output_file_sources_agree_on_a_morning") {
+fn traci_output_file_and_socket_sources_agree_on_a_morning() {
+    if !sumo_available("traci_output_file_and_socket_sources_agree_on_a_morning") {
         return;
     }
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
-    let (a, b) = (work.path().join("a"), work.path().join("b"));
-    std::fs::create_dir_all(&a).expect("dir");
-    std::fs::create_dir_all(&b).expect("dir");
+    let (a, b, l) = (
+        work.path().join("a"),
+        work.path().join("b"),
+        work.path().join("l"),
+    );
+    for d in [&a, &b, &l] {
+        std::fs::create_dir_all(d).expect("dir");
+    }
+    let mut live_source = LiveOutputSource {
+        job: job(10),
+        detectors: dets.clone(),
+        vtypes: vtypes.clone(),
+        work: l,
+    };
     let mut file_source = InstantOutputSource {
         job: job(10),
         detectors: dets.clone(),
@@ -85,6 +96,8 @@ fn traci_and_output_file_sources_agree_on_a_morning() {
     };
     let from_file: Vec<Crossing> = file_source.crossings().expect("sumo-output source");
     let from_traci: Vec<Crossing> = traci_source.crossings().expect("traci source");
+    let from_socket: Vec<Crossing> = live_source.crossings().expect("live sumo-output source");
+    assert_eq!(from_socket, from_file, "the streamed output is the file's");
     assert!(
         from_file.len() > 100,
         "{} crossings by 10:00",

@@ -1,0 +1,153 @@
+//! A SUMO day with the harvester attached against SUMO alone, on the street-grid weekday
+//! (3 011 trips, bumps written in at four sites). Pin both to one core, as SUMO-NOTES says:
+//!
+//!     SUMO_HOME=... taskset -c 0 cargo bench --bench sumo_overhead
+//!
+//! "sumo alone" runs SUMO on the same network and trips with no detector; "traci + harvester"
+//! co-simulates over TraCI and simulates every crossing; "sumo-output + harvester" reads SUMO's
+//! instant-loop output instead. The ratios to "sumo alone" are the overheads.
+
+use bumpyield_core::{
+    vclass_model, CrossingOptions, HarvesterDesign, SiteState, Tyre, VClassModel, Vehicle,
+};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use sumo_bridge::detectors::{detectors, Detector};
+use sumo_bridge::net::read_network;
+use sumo_bridge::prepare::{prepare_network, Bump};
+use sumo_bridge::sumo::{InstantOutputSource, SumoJob, SumoProcess};
+use sumo_bridge::traci::TraciSource;
+use sumo_bridge::vtypes::read_vtypes;
+use sumo_bridge::{Crossing, CrossingSource};
+
+struct Setup {
+    _folder: tempfile::TempDir,
+    work: PathBuf,
+    job: SumoJob,
+    detectors: Vec<Detector>,
+    routes: PathBuf,
+}
+
+fn setup() -> Option<Setup> {
+    if sumo_bridge::sumo::sumo_binary().is_err() {
+        eprintln!(
+            "!!! sumo_overhead needs SUMO: pip install eclipse-sumo==1.28.0 and set SUMO_HOME"
+        );
+        return None;
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/street-grid");
+    let net = read_network(&dir.join("grid.net.xml")).expect("network");
+    let sites: Vec<_> = ["B1C1", "C2B2", "A1A2", "B0C0"]
+        .iter()
+        .map(|e| net.place(e, Some(e), &[], 75.0).expect("site"))
+        .collect();
+    let folder = tempfile::tempdir().expect("temp dir");
+    let prepared = folder.path().join("bumps.net.xml");
+    let placed = prepare_network(
+        &dir.join("grid.net.xml"),
+        &sites,
+        Bump {
+            length_m: 4.0,
+            speed_mps: 3.58,
+        },
+        &prepared,
+    )
+    .expect("bumps");
+    let routes = dir.join("weekday.rou.xml");
+    let args = [
+        "-n",
+        &prepared.to_string_lossy(),
+        "-r",
+        &routes.to_string_lossy(),
+        "--seed",
+        "1",
+        "--begin",
+        "0",
+        "--end",
+        "86400",
+    ]
+    .iter()
+    .map(OsString::from)
+    .collect();
+    let work = folder.path().join("work");
+    std::fs::create_dir_all(&work).expect("work dir");
+    Some(Setup {
+        work,
+        job: SumoJob { dir, args },
+        detectors: detectors(&placed),
+        routes,
+        _folder: folder,
+    })
+}
+
+/// Simulates every crossing, lane by lane in time order, with the harvester carried.
+fn harvest(crossings: &[Crossing]) -> f64 {
+    let design = HarvesterDesign::thesis();
+    let options = CrossingOptions {
+        rtol: 1e-6,
+        ..CrossingOptions::default()
+    };
+    let mut lanes: BTreeMap<(&str, &str), SiteState> = BTreeMap::new();
+    let mut vehicles: BTreeMap<&str, Vehicle> = BTreeMap::new();
+    let mut energy = 0.0;
+    for c in crossings {
+        let Some(VClassModel::Library(name)) = vclass_model(&c.vclass) else {
+            continue;
+        };
+        let vehicle = vehicles
+            .entry(name)
+            .or_insert_with(|| Vehicle::named(name).expect("library vehicle"));
+        let site = lanes
+            .entry((c.site.as_str(), c.lane.as_str()))
+            .or_insert_with(|| SiteState::new(design.clone()));
+        let t = c.time_s.max(site.clear_s());
+        energy += site
+            .cross(t, vehicle, c.speed_mps, Tyre::Disc, &options)
+            .map(|r| r.energy_load_j)
+            .unwrap_or(0.0);
+    }
+    energy
+}
+
+fn overhead(c: &mut Criterion) {
+    let Some(s) = setup() else { return };
+    let vtypes = read_vtypes(&[&s.routes]).expect("vtypes");
+    let mut group = c.benchmark_group("street-grid weekday");
+    group.sample_size(10);
+    group.bench_function("sumo alone", |b| {
+        b.iter(|| {
+            SumoProcess::start(&s.job, &[], &s.work.join("alone.txt"))
+                .expect("sumo")
+                .wait()
+                .expect("sumo ran")
+        })
+    });
+    group.bench_function("traci + harvester", |b| {
+        b.iter(|| {
+            let mut source = TraciSource {
+                job: s.job.clone(),
+                detectors: s.detectors.clone(),
+                work: s.work.clone(),
+                end_s: 86_400.0,
+            };
+            harvest(&source.crossings().expect("traci"))
+        })
+    });
+    group.bench_function("sumo-output + harvester", |b| {
+        b.iter(|| {
+            let mut source = InstantOutputSource {
+                job: s.job.clone(),
+                detectors: s.detectors.clone(),
+                vtypes: vtypes.clone(),
+                work: s.work.clone(),
+            };
+            harvest(&source.crossings().expect("sumo-output"))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, overhead);
+criterion_main!(benches);
