@@ -5,7 +5,9 @@
 //!
 //! "sumo alone" runs SUMO on the same network and trips with no detector; "traci + harvester"
 //! co-simulates over TraCI and simulates every crossing; "sumo-output + harvester" reads SUMO's
-//! instant-loop output instead. The ratios to "sumo alone" are the overheads.
+//! instant-loop output instead; "libsumo + harvester" (with `--features libsumo`) runs SUMO in
+//! process. The ratios to "sumo alone" are the overheads; "harvester alone" is the share of
+//! them that simulating the day's crossings takes.
 
 use bumpyield_core::{
     vclass_model, CrossingOptions, HarvesterDesign, SiteState, Tyre, VClassModel, Vehicle,
@@ -114,6 +116,14 @@ fn harvest(crossings: &[Crossing]) -> f64 {
 fn overhead(c: &mut Criterion) {
     let Some(s) = setup() else { return };
     let vtypes = read_vtypes(&[&s.routes]).expect("vtypes");
+    let day = InstantOutputSource {
+        job: s.job.clone(),
+        detectors: s.detectors.clone(),
+        vtypes: vtypes.clone(),
+        work: s.work.clone(),
+    }
+    .crossings()
+    .expect("the day's crossings");
     let mut group = c.benchmark_group("street-grid weekday");
     group.sample_size(10);
     group.bench_function("sumo alone", |b| {
@@ -145,6 +155,21 @@ fn overhead(c: &mut Criterion) {
             };
             harvest(&source.crossings().expect("sumo-output"))
         })
+    });
+    #[cfg(feature = "libsumo")]
+    group.bench_function("libsumo + harvester", |b| {
+        b.iter(|| {
+            let mut source = sumo_bridge::libsumo::LibsumoSource {
+                job: s.job.clone(),
+                detectors: s.detectors.clone(),
+                work: s.work.clone(),
+                end_s: 86_400.0,
+            };
+            harvest(&source.crossings().expect("libsumo"))
+        })
+    });
+    group.bench_function("harvester alone (the day's crossings)", |b| {
+        b.iter(|| harvest(&day))
     });
     group.finish();
 }

@@ -10,7 +10,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::Path;
-use sumo_bridge::detectors::detectors;
+use sumo_bridge::detectors::{detectors, Detector};
 use sumo_bridge::net::{read_network, Network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
@@ -66,6 +66,8 @@ pub enum Source {
     /// SUMO streams the instant-loop output to a socket we listen on.
     SumoOutputSocket,
     Traci,
+    /// SUMO in this process (feature `libsumo`); one simulation at a time.
+    Libsumo,
 }
 
 /// The network and the sites placed on it (on their bump edges when `[sumo] bumps` is given).
@@ -195,6 +197,7 @@ pub fn run_sumo(
                     work: work.path().into(),
                 }
                 .crossings(),
+                Source::Libsumo => libsumo_source(job, &dets, work.path(), end_s),
                 Source::Traci => TraciSource {
                     job,
                     detectors: dets.clone(),
@@ -233,6 +236,36 @@ pub fn run_sumo(
         out.insert(key, LaneTraffic::Recorded(per_rep));
     }
     Ok(out)
+}
+
+#[cfg(feature = "libsumo")]
+fn libsumo_source(
+    job: SumoJob,
+    dets: &[Detector],
+    work: &Path,
+    end_s: f64,
+) -> sumo_bridge::Result<Vec<Crossing>> {
+    sumo_bridge::libsumo::LibsumoSource {
+        job,
+        detectors: dets.to_vec(),
+        work: work.into(),
+        end_s,
+    }
+    .crossings()
+}
+
+#[cfg(not(feature = "libsumo"))]
+fn libsumo_source(
+    _: SumoJob,
+    _: &[Detector],
+    _: &Path,
+    _: f64,
+) -> sumo_bridge::Result<Vec<Crossing>> {
+    Err(sumo_bridge::BridgeError::SumoMissing {
+        looked:
+            "this bumpyield was built without libsumo: cargo build --release --features libsumo"
+                .into(),
+    })
 }
 
 fn sumo_args(net: &Path, routes: &str, seed: u64, end_s: f64) -> Vec<OsString> {

@@ -89,6 +89,19 @@ fn every_source_gives_the_same_crossings() {
         a,
         "the socket source is the file source, live"
     );
+    if cfg!(feature = "libsumo") {
+        let libsumo = weekday_copy(dir.path(), "libsumo");
+        run(&libsumo);
+        let l = crossings(&libsumo);
+        assert_eq!(l.len(), a.len());
+        for (x, y) in a.iter().zip(&l) {
+            assert_eq!(x["vehicle_id"], y["vehicle_id"]);
+            assert!(
+                (f(x, "time_s") - f(y, "time_s")).abs() <= 1.0
+                    && (f(x, "speed_mps") - f(y, "speed_mps")).abs() < 0.05
+            );
+        }
+    }
     assert!(a.len() > 500, "{} weekday crossings", a.len());
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
@@ -169,6 +182,18 @@ fn sumo_sites_that_do_not_fit_the_network_are_refused() {
             r.stderr
         );
     }
+}
+
+#[test]
+fn libsumo_source_needs_the_feature() {
+    if cfg!(feature = "libsumo") || !sumo_available("libsumo_source_needs_the_feature") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "libsumo");
+    let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("--features libsumo"), "{}", r.stderr);
 }
 
 #[test]

@@ -43,6 +43,22 @@ pub fn additional_file(detectors: &[Detector], output: &str) -> String {
     xml
 }
 
+/// An additional file with an E1 induction loop per detector, for stepped clients (TraCI,
+/// libsumo); their results go nowhere, the client reads them each step.
+pub fn e1_file(detectors: &[Detector]) -> String {
+    let mut xml = String::from("<additional>\n");
+    for d in detectors {
+        xml.push_str(&format!(
+            "    <inductionLoop id=\"{}\" lane=\"{}\" pos=\"{}\" period=\"86400\" file=\"NUL\"/>\n",
+            escape(&d.id),
+            escape(&d.lane),
+            d.pos_m
+        ));
+    }
+    xml.push_str("</additional>\n");
+    xml
+}
+
 fn escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
 }

@@ -10,8 +10,11 @@
 pub mod detectors;
 pub mod error;
 pub mod instant;
+#[cfg(feature = "libsumo")]
+pub mod libsumo;
 pub mod net;
 pub mod prepare;
+pub mod stepping;
 pub mod sumo;
 pub mod traci;
 pub mod vtypes;

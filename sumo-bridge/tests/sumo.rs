@@ -146,3 +146,56 @@ fn sumo_failures_carry_its_message() {
         "{err}"
     );
 }
+
+#[cfg(feature = "libsumo")]
+#[test]
+fn libsumo_gives_the_crossings_of_the_output_file() {
+    if !sumo_available("libsumo_gives_the_crossings_of_the_output_file") {
+        return;
+    }
+    let work = tempfile::tempdir().expect("temp dir");
+    let dets = detectors(&placements());
+    let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
+    let (a, b) = (work.path().join("a"), work.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).expect("dir");
+    }
+    let from_file = InstantOutputSource {
+        job: job(10),
+        detectors: dets.clone(),
+        vtypes,
+        work: a,
+    }
+    .crossings()
+    .expect("file");
+    let mut source = sumo_bridge::libsumo::LibsumoSource {
+        job: job(10),
+        detectors: dets,
+        work: b,
+        end_s: 36_000.0,
+    };
+    let from_lib = source.crossings().expect("libsumo source");
+    assert_eq!(from_file.len(), from_lib.len());
+    for (f, l) in from_file.iter().zip(&from_lib) {
+        assert_eq!(
+            (&f.site, &f.vehicle_id, &f.vtype),
+            (&l.site, &l.vehicle_id, &l.vtype)
+        );
+        assert!(
+            (f.time_s - l.time_s).abs() <= 1.0 && (f.speed_mps - l.speed_mps).abs() < 0.3,
+            "{f:?} vs {l:?}"
+        );
+    }
+    // A bad configuration is an error from libsumo, not a crash.
+    let mut bad = job(1);
+    bad.args[1] = "missing.net.xml".into();
+    let err = sumo_bridge::libsumo::LibsumoSource {
+        job: bad,
+        detectors: vec![],
+        work: work.path().into(),
+        end_s: 10.0,
+    }
+    .crossings()
+    .expect_err("no network");
+    assert!(err.to_string().contains("libsumo"), "{err}");
+}

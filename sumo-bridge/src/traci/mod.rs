@@ -4,11 +4,11 @@ pub mod codec;
 
 use crate::detectors::Detector;
 use crate::error::{BridgeError, Result};
+use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
 use crate::sumo::{write, SumoJob, SumoProcess};
-use crate::vtypes::{vclass_defaults, VType};
+use crate::vtypes::VType;
 use crate::{Crossing, CrossingSource};
 use codec::*;
-use std::collections::{BTreeMap, HashMap, HashSet};
 use std::ffi::OsString;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
@@ -136,15 +136,7 @@ pub struct TraciSource {
 impl CrossingSource for TraciSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
         let additional = self.work.join("bumpyield.e1.xml");
-        let mut xml = String::from("<additional>\n");
-        for d in &self.detectors {
-            xml.push_str(&format!(
-                "    <inductionLoop id=\"{}\" lane=\"{}\" pos=\"{}\" period=\"86400\" file=\"NUL\"/>\n",
-                d.id, d.lane, d.pos_m
-            ));
-        }
-        xml.push_str("</additional>\n");
-        write(&additional, &xml)?;
+        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
         let port = free_port()?;
         let extra = [
             OsString::from("-a"),
@@ -175,8 +167,61 @@ impl CrossingSource for TraciSource {
     }
 }
 
-/// Steps the simulation to its end and returns the crossings at the detectors: one per
-/// (site, vehicle, pass), deduplicated as SUMO-NOTES says, on the output-file clock.
+/// TraCI as a [`Stepper`]: the loops' vehicle data and the clock arrive with each step, through
+/// the subscriptions made at the start.
+struct TraciStepper<'c> {
+    conn: &'c mut Connection,
+}
+
+impl Stepper for TraciStepper<'_> {
+    fn delta_t(&mut self) -> Result<f64> {
+        self.conn.get(CMD_GET_SIM, VAR_DELTA_T, "")?.as_f64()
+    }
+
+    fn step(&mut self) -> Result<StepData> {
+        let mut data = StepData {
+            time: f64::NAN,
+            min_expected: 1,
+            loops: Vec::new(),
+        };
+        for s in self.conn.step()? {
+            if s.response == 0xeb {
+                for (var, value) in &s.values {
+                    match *var {
+                        VAR_TIME => data.time = value.as_f64()?,
+                        VAR_MIN_EXPECTED_VEHICLES => data.min_expected = value.as_i32()?,
+                        _ => {}
+                    }
+                }
+            } else {
+                for (_, value) in &s.values {
+                    data.loops.push((s.object.clone(), loop_vehicles(value)?));
+                }
+            }
+        }
+        Ok(data)
+    }
+
+    fn vehicle_speed(&mut self, id: &str) -> Result<f64> {
+        self.conn.get(CMD_GET_VEHICLE, VAR_SPEED, id)?.as_f64()
+    }
+
+    fn vtype(&mut self, id: &str) -> Result<VType> {
+        let vclass = self
+            .conn
+            .get(CMD_GET_VEHICLETYPE, VAR_VEHICLECLASS, id)?
+            .as_str()?
+            .to_string();
+        let mass = self.conn.get(CMD_GET_VEHICLETYPE, VAR_MASS, id)?.as_f64()?;
+        let length_m = self
+            .conn
+            .get(CMD_GET_VEHICLETYPE, VAR_LENGTH, id)?
+            .as_f64()?;
+        Ok(vtype_with_defaults(id, vclass, mass, length_m))
+    }
+}
+
+/// Checks the API version, subscribes to the loops and the clock, and collects the crossings.
 fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<Vec<Crossing>> {
     let (api, sumo) = conn.version()?;
     if api != API_VERSION {
@@ -186,7 +231,6 @@ fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<
             sumo,
         });
     }
-    let step = conn.get(CMD_GET_SIM, VAR_DELTA_T, "")?.as_f64()?;
     for d in detectors {
         conn.subscribe(
             CMD_SUBSCRIBE_INDUCTIONLOOP,
@@ -195,87 +239,5 @@ fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<
         )?;
     }
     conn.subscribe(0xdb, "", &[VAR_TIME, VAR_MIN_EXPECTED_VEHICLES])?;
-    let by_id: HashMap<&str, &Detector> = detectors.iter().map(|d| (d.id.as_str(), d)).collect();
-    let mut seen: HashSet<(String, String, u64)> = HashSet::new();
-    let mut last_pass: HashMap<(String, String), f64> = HashMap::new();
-    let mut vtypes: BTreeMap<String, VType> = BTreeMap::new();
-    let mut out = Vec::new();
-    loop {
-        let subscriptions = conn.step()?;
-        let mut time = f64::NAN;
-        let mut expected = 1;
-        for s in &subscriptions {
-            if s.response == 0xeb {
-                for (var, value) in &s.values {
-                    match *var {
-                        VAR_TIME => time = value.as_f64()?,
-                        VAR_MIN_EXPECTED_VEHICLES => expected = value.as_i32()?,
-                        _ => {}
-                    }
-                }
-                continue;
-            }
-            let Some(detector) = by_id.get(s.object.as_str()) else {
-                continue;
-            };
-            for (_, value) in &s.values {
-                for v in loop_vehicles(value)? {
-                    if !seen.insert((detector.id.clone(), v.id.clone(), v.entry_s.to_bits())) {
-                        continue;
-                    }
-                    // TraCI entry times are one step later than the output files' (SUMO-NOTES).
-                    let time_s = v.entry_s - step;
-                    let pass = (detector.site.clone(), v.id.clone());
-                    if last_pass
-                        .get(&pass)
-                        .is_some_and(|&t| time_s - t <= step + 1e-9)
-                    {
-                        continue; // the same pass seen on a neighbouring lane (a lane change)
-                    }
-                    last_pass.insert(pass, time_s);
-                    let speed = conn.get(CMD_GET_VEHICLE, VAR_SPEED, &v.id)?.as_f64()?;
-                    if !vtypes.contains_key(&v.vtype) {
-                        let vt = vtype(conn, &v.vtype)?;
-                        vtypes.insert(v.vtype.clone(), vt);
-                    }
-                    let vt = &vtypes[&v.vtype];
-                    out.push(Crossing {
-                        site: detector.site.clone(),
-                        lane: detector.lane.clone(),
-                        vehicle_id: v.id,
-                        vtype: v.vtype.clone(),
-                        vclass: vt.vclass.clone(),
-                        gui_shape: None,
-                        mass_kg: vt.mass_kg,
-                        length_m: v.length_m,
-                        speed_mps: speed,
-                        time_s,
-                    });
-                }
-            }
-        }
-        if expected <= 0 || time >= end_s {
-            break;
-        }
-    }
-    out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-    Ok(out)
-}
-
-/// A vType's class and mass, asked once per type.
-fn vtype(conn: &mut Connection, id: &str) -> Result<VType> {
-    let vclass = conn
-        .get(CMD_GET_VEHICLETYPE, VAR_VEHICLECLASS, id)?
-        .as_str()?
-        .to_string();
-    let mass = conn.get(CMD_GET_VEHICLETYPE, VAR_MASS, id)?.as_f64()?;
-    let length = conn.get(CMD_GET_VEHICLETYPE, VAR_LENGTH, id)?.as_f64()?;
-    let (default_mass, _) = vclass_defaults(&vclass);
-    Ok(VType {
-        id: id.to_string(),
-        mass_kg: if mass > 0.0 { mass } else { default_mass },
-        length_m: length,
-        gui_shape: None,
-        vclass,
-    })
+    collect_crossings(&mut TraciStepper { conn }, detectors, end_s)
 }

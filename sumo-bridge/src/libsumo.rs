@@ -1,0 +1,227 @@
+//! libsumo in process (feature `libsumo`): SUMO as a library behind the C++ shim of
+//! `shim/libsumo_shim.cpp`. libsumo is a singleton and not thread-safe: one simulation per
+//! process at a time, which a process-wide lock enforces.
+#![allow(unsafe_code)] // the FFI calls into the shim, each checked below
+
+use crate::detectors::Detector;
+use crate::error::{BridgeError, Result};
+use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
+use crate::sumo::{write, SumoJob};
+use crate::traci::codec::LoopVehicle;
+use crate::vtypes::VType;
+use crate::{Crossing, CrossingSource};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
+
+extern "C" {
+    fn bs_load(argv: *const *const c_char, argc: c_int, err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_step(err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_time(out: *mut f64, err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_delta_t(out: *mut f64, err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_min_expected(out: *mut c_int, err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_loop_vehicles(
+        loop_id: *const c_char,
+        cb: extern "C" fn(*mut c_void, *const c_char, f64, f64, f64, *const c_char),
+        ctx: *mut c_void,
+        err: *mut c_char,
+        errlen: c_int,
+    ) -> c_int;
+    fn bs_vehicle_speed(
+        vehicle: *const c_char,
+        out: *mut f64,
+        err: *mut c_char,
+        errlen: c_int,
+    ) -> c_int;
+    fn bs_vtype(
+        vtype: *const c_char,
+        vclass: *mut c_char,
+        vclasslen: c_int,
+        mass: *mut f64,
+        length: *mut f64,
+        err: *mut c_char,
+        errlen: c_int,
+    ) -> c_int;
+    fn bs_close(err: *mut c_char, errlen: c_int) -> c_int;
+}
+
+static ONE_SIMULATION: Mutex<()> = Mutex::new(());
+const ERR_LEN: usize = 1024;
+
+/// Calls the shim with an error buffer; a non-zero return becomes the message it wrote.
+fn call(what: &str, f: impl FnOnce(*mut c_char, c_int) -> c_int) -> Result<()> {
+    let mut err = vec![0 as c_char; ERR_LEN];
+    if f(err.as_mut_ptr(), ERR_LEN as c_int) == 0 {
+        return Ok(());
+    }
+    // SAFETY: the shim always writes a NUL-terminated message within ERR_LEN on failure.
+    let message = unsafe { CStr::from_ptr(err.as_ptr()) }
+        .to_string_lossy()
+        .into_owned();
+    Err(BridgeError::SumoFailed {
+        status: format!("libsumo {what}"),
+        stderr_tail: message,
+    })
+}
+
+fn c_string(s: &str) -> Result<CString> {
+    CString::new(s).map_err(|_| BridgeError::Protocol(format!("`{s}` contains a NUL byte")))
+}
+
+/// A loaded libsumo simulation, closed when dropped.
+pub struct Libsumo {
+    loops: Vec<CString>,
+    _only_one: MutexGuard<'static, ()>,
+}
+
+impl Libsumo {
+    /// Loads SUMO with `args` (as on SUMO's command line, without the program name).
+    pub fn load(args: &[String], loops: &[String]) -> Result<Self> {
+        let guard = ONE_SIMULATION.lock().unwrap_or_else(|p| p.into_inner());
+        let all: Vec<CString> = args.iter().map(|a| c_string(a)).collect::<Result<_>>()?;
+        let pointers: Vec<*const c_char> = all.iter().map(|a| a.as_ptr()).collect();
+        // SAFETY: `pointers` holds `all.len()` valid C strings that outlive the call.
+        call("load", |e, n| unsafe {
+            bs_load(pointers.as_ptr(), pointers.len() as c_int, e, n)
+        })?;
+        let loops = loops.iter().map(|l| c_string(l)).collect::<Result<_>>()?;
+        Ok(Self {
+            loops,
+            _only_one: guard,
+        })
+    }
+}
+
+impl Drop for Libsumo {
+    fn drop(&mut self) {
+        // SAFETY: no arguments; errors on close are of no use here.
+        let _ = call("close", |e, n| unsafe { bs_close(e, n) });
+    }
+}
+
+extern "C" fn push_vehicle(
+    ctx: *mut c_void,
+    id: *const c_char,
+    length: f64,
+    entry: f64,
+    leave: f64,
+    vtype: *const c_char,
+) {
+    // SAFETY: `ctx` is the `Vec<LoopVehicle>` passed by `step` below; the strings are valid C
+    // strings for the duration of the callback.
+    let (list, id, vtype) = unsafe {
+        (
+            &mut *(ctx as *mut Vec<LoopVehicle>),
+            CStr::from_ptr(id),
+            CStr::from_ptr(vtype),
+        )
+    };
+    list.push(LoopVehicle {
+        id: id.to_string_lossy().into_owned(),
+        length_m: length,
+        entry_s: entry,
+        leave_s: leave,
+        vtype: vtype.to_string_lossy().into_owned(),
+    });
+}
+
+impl Stepper for Libsumo {
+    fn delta_t(&mut self) -> Result<f64> {
+        let mut out = 0.0;
+        // SAFETY: `out` is a valid f64 for the shim to write.
+        call("getDeltaT", |e, n| unsafe { bs_delta_t(&mut out, e, n) })?;
+        Ok(out)
+    }
+
+    fn step(&mut self) -> Result<StepData> {
+        // SAFETY: no arguments besides the error buffer.
+        call("step", |e, n| unsafe { bs_step(e, n) })?;
+        let mut data = StepData::default();
+        // SAFETY: valid out-pointers for the shim to write.
+        call("getTime", |e, n| unsafe { bs_time(&mut data.time, e, n) })?;
+        call("getMinExpectedNumber", |e, n| unsafe {
+            bs_min_expected(&mut data.min_expected, e, n)
+        })?;
+        for loop_id in &self.loops {
+            let mut vehicles: Vec<LoopVehicle> = Vec::new();
+            let ctx = &mut vehicles as *mut Vec<LoopVehicle> as *mut c_void;
+            // SAFETY: `loop_id` is a valid C string; `ctx` points to `vehicles`, alive across the call.
+            call("getVehicleData", |e, n| unsafe {
+                bs_loop_vehicles(loop_id.as_ptr(), push_vehicle, ctx, e, n)
+            })?;
+            data.loops
+                .push((loop_id.to_string_lossy().into_owned(), vehicles));
+        }
+        Ok(data)
+    }
+
+    fn vehicle_speed(&mut self, id: &str) -> Result<f64> {
+        let id = c_string(id)?;
+        let mut out = 0.0;
+        // SAFETY: a valid C string and out-pointer.
+        call("getSpeed", |e, n| unsafe {
+            bs_vehicle_speed(id.as_ptr(), &mut out, e, n)
+        })?;
+        Ok(out)
+    }
+
+    fn vtype(&mut self, id: &str) -> Result<VType> {
+        let c_id = c_string(id)?;
+        let mut class = vec![0 as c_char; 64];
+        let (mut mass, mut length) = (0.0, 0.0);
+        // SAFETY: valid C string, a 64-byte buffer the shim NUL-terminates, valid out-pointers.
+        call("VehicleType", |e, n| unsafe {
+            bs_vtype(
+                c_id.as_ptr(),
+                class.as_mut_ptr(),
+                class.len() as c_int,
+                &mut mass,
+                &mut length,
+                e,
+                n,
+            )
+        })?;
+        // SAFETY: the shim wrote a NUL-terminated string into `class`.
+        let vclass = unsafe { CStr::from_ptr(class.as_ptr()) }
+            .to_string_lossy()
+            .into_owned();
+        Ok(vtype_with_defaults(id, vclass, mass, length))
+    }
+}
+
+/// The `libsumo` source: SUMO in this process with an E1 induction loop per site lane.
+pub struct LibsumoSource {
+    pub job: SumoJob,
+    pub detectors: Vec<Detector>,
+    pub work: PathBuf,
+    pub end_s: f64,
+}
+
+impl CrossingSource for LibsumoSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let additional = self.work.join("bumpyield.e1.xml");
+        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
+        let mut args: Vec<String> = self
+            .job
+            .args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        // libsumo resolves relative paths against the process's folder, not the job's.
+        for a in args.iter_mut() {
+            let candidate = self.job.dir.join(&*a);
+            if !a.starts_with('-') && candidate.exists() {
+                *a = candidate.to_string_lossy().into_owned();
+            }
+        }
+        args.extend([
+            "-a".into(),
+            additional.to_string_lossy().into_owned(),
+            "--no-step-log".into(),
+            "--no-warnings".into(),
+        ]);
+        let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
+        let mut sim = Libsumo::load(&args, &loops)?;
+        collect_crossings(&mut sim, &self.detectors, self.end_s)
+    }
+}

@@ -1,0 +1,100 @@
+//! Collecting crossings from a simulation stepped one step at a time (TraCI or libsumo): the
+//! loops' vehicle data after each step, deduplicated as SUMO-NOTES says, on one clock.
+
+use crate::detectors::Detector;
+use crate::error::Result;
+use crate::traci::codec::LoopVehicle;
+use crate::vtypes::{vclass_defaults, VType};
+use crate::Crossing;
+use std::collections::{BTreeMap, HashMap, HashSet};
+
+/// What one step tells.
+#[derive(Debug, Clone, Default)]
+pub struct StepData {
+    pub time: f64,
+    /// Vehicles still running or yet to depart; 0 when the day is over.
+    pub min_expected: i32,
+    /// Each loop's LAST_STEP_VEHICLE_DATA.
+    pub loops: Vec<(String, Vec<LoopVehicle>)>,
+}
+
+/// A simulation that can be stepped and asked about its vehicles.
+pub trait Stepper {
+    fn delta_t(&mut self) -> Result<f64>;
+    fn step(&mut self) -> Result<StepData>;
+    fn vehicle_speed(&mut self, id: &str) -> Result<f64>;
+    fn vtype(&mut self, id: &str) -> Result<VType>;
+}
+
+/// A vType as SUMO reports it, with SUMO's vClass default mass where it gives none.
+pub fn vtype_with_defaults(id: &str, vclass: String, mass: f64, length_m: f64) -> VType {
+    let (default_mass, _) = vclass_defaults(&vclass);
+    VType {
+        id: id.to_string(),
+        mass_kg: if mass > 0.0 { mass } else { default_mass },
+        length_m,
+        gui_shape: None,
+        vclass,
+    }
+}
+
+/// Steps to the end of the day (or `end_s`) and returns the crossings at the detectors: one per
+/// (site, vehicle, pass), deduplicated by (loop, vehicle, entry time), on the output-file clock
+/// (entry times of stepped clients are one step later, SUMO-NOTES).
+pub fn collect_crossings(
+    sim: &mut dyn Stepper,
+    detectors: &[Detector],
+    end_s: f64,
+) -> Result<Vec<Crossing>> {
+    let step = sim.delta_t()?;
+    let by_id: HashMap<&str, &Detector> = detectors.iter().map(|d| (d.id.as_str(), d)).collect();
+    let mut seen: HashSet<(String, String, u64)> = HashSet::new();
+    let mut last_pass: HashMap<(String, String), f64> = HashMap::new();
+    let mut vtypes: BTreeMap<String, VType> = BTreeMap::new();
+    let mut out = Vec::new();
+    loop {
+        let data = sim.step()?;
+        for (loop_id, vehicles) in data.loops {
+            let Some(detector) = by_id.get(loop_id.as_str()) else {
+                continue;
+            };
+            for v in vehicles {
+                if !seen.insert((detector.id.clone(), v.id.clone(), v.entry_s.to_bits())) {
+                    continue;
+                }
+                let time_s = v.entry_s - step;
+                let pass = (detector.site.clone(), v.id.clone());
+                if last_pass
+                    .get(&pass)
+                    .is_some_and(|&t| time_s - t <= step + 1e-9)
+                {
+                    continue; // the same pass seen on a neighbouring lane (a lane change)
+                }
+                last_pass.insert(pass, time_s);
+                let speed_mps = sim.vehicle_speed(&v.id)?;
+                if !vtypes.contains_key(&v.vtype) {
+                    let vt = sim.vtype(&v.vtype)?;
+                    vtypes.insert(v.vtype.clone(), vt);
+                }
+                let vt = &vtypes[&v.vtype];
+                out.push(Crossing {
+                    site: detector.site.clone(),
+                    lane: detector.lane.clone(),
+                    vehicle_id: v.id,
+                    vtype: v.vtype.clone(),
+                    vclass: vt.vclass.clone(),
+                    gui_shape: None,
+                    mass_kg: vt.mass_kg,
+                    length_m: v.length_m,
+                    speed_mps,
+                    time_s,
+                });
+            }
+        }
+        if data.min_expected <= 0 || data.time >= end_s {
+            break;
+        }
+    }
+    out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    Ok(out)
+}
