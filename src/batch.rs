@@ -92,11 +92,27 @@ pub fn run_units(
     units
         .par_iter()
         .map(|unit| {
-            let rows = run_unit(scenario, unit, &design_for(unit.site));
+            let rows = run_unit_checked(scenario, unit, &design_for(unit.site));
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             rows
         })
         .collect()
+}
+
+fn run_unit_checked(
+    scenario: &Scenario,
+    unit: &Unit,
+    design: &HarvesterDesign,
+) -> Result<Vec<CrossingRow>> {
+    if sumo_bridge::sumo::interrupted() {
+        anyhow::bail!(
+            "interrupted before site-day {} {} replication {}",
+            scenario.sites[unit.site].id,
+            unit.day_type,
+            unit.replication
+        );
+    }
+    run_unit(scenario, unit, design)
 }
 
 fn run_unit(

@@ -176,7 +176,20 @@ pub enum Outcome {
     CheckFailed(String),
 }
 
+/// Ctrl-C ends every SUMO of the run and stops the batch (what was computed is kept, as after
+/// any failure); a second Ctrl-C exits at once.
+fn on_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        if sumo_bridge::sumo::interrupted() {
+            std::process::exit(2);
+        }
+        eprintln!("bumpyield: interrupted, stopping (Ctrl-C again to quit at once)");
+        sumo_bridge::sumo::interrupt();
+    });
+}
+
 pub fn main() -> ExitCode {
+    on_interrupt();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -287,3 +287,48 @@ fn street_grid_compare_ranks_the_placements() {
         assert!(rows.iter().any(|r| &r[vehicle] == model), "no {model}");
     }
 }
+
+#[test]
+fn ctrl_c_ends_sumo_and_keeps_what_was_computed() {
+    if !sumo_available("ctrl_c_ends_sumo_and_keeps_what_was_computed") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "traci");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out"])
+        .current_dir(&folder)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starts");
+    // Wait until SUMO runs for this scenario (its network path is unique to this test).
+    let net = std::fs::canonicalize(folder.join("campus.net.xml")).expect("net");
+    let sumo_running = || {
+        std::process::Command::new("pgrep")
+            .args(["-f", &net.to_string_lossy()])
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false)
+    };
+    let start = std::time::Instant::now();
+    while !sumo_running() && start.elapsed() < std::time::Duration::from_secs(20) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(sumo_running(), "SUMO never started");
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("bumpyield ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    assert!(!sumo_running(), "SUMO is still running after the interrupt");
+    assert!(
+        !folder.join("out/sites_yearly.csv").exists(),
+        "no yearly figures from an interrupted run"
+    );
+}

@@ -45,6 +45,9 @@ pub enum BridgeError {
     },
     #[error("TraCI connection: {0}")]
     Connection(String),
+    /// The run was interrupted (Ctrl-C); SUMO was ended.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 pub type Result<T> = std::result::Result<T, BridgeError>;

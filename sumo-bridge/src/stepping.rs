@@ -53,6 +53,9 @@ pub fn collect_crossings(
     let mut vtypes: BTreeMap<String, VType> = BTreeMap::new();
     let mut out = Vec::new();
     loop {
+        if crate::sumo::interrupted() {
+            return Err(crate::error::BridgeError::Interrupted);
+        }
         let data = sim.step()?;
         for (loop_id, vehicles) in data.loops {
             let Some(detector) = by_id.get(loop_id.as_str()) else {

@@ -10,6 +10,8 @@ use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, Weak};
 
 /// The `sumo` binary: `$SUMO_HOME/bin/sumo` (the real binary, not PyPI's Python wrapper).
 pub fn sumo_binary() -> Result<PathBuf> {
@@ -33,15 +35,41 @@ pub struct SumoJob {
     pub args: Vec<OsString>,
 }
 
-/// A running SUMO, ended when dropped.
+type SharedChild = Arc<Mutex<Option<Child>>>;
+
+/// Every SUMO this process runs, so that an interrupt can end them all.
+static RUNNING: Mutex<Vec<Weak<Mutex<Option<Child>>>>> = Mutex::new(Vec::new());
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Ends every running SUMO and makes every later SUMO step or wait fail with
+/// [`BridgeError::Interrupted`] (for a Ctrl-C handler).
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    let running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
+    for child in running.iter().filter_map(Weak::upgrade) {
+        if let Some(c) = child.lock().unwrap_or_else(|p| p.into_inner()).as_mut() {
+            let _ = c.kill();
+        }
+    }
+}
+
+/// Whether [`interrupt`] was called.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// A running SUMO, ended when dropped (or on [`interrupt`]).
 pub struct SumoProcess {
-    child: Option<Child>,
+    child: SharedChild,
     stderr_file: PathBuf,
 }
 
 impl SumoProcess {
     /// Starts SUMO with the job's arguments and `extra`; its standard error goes to `stderr_file`.
     pub fn start(job: &SumoJob, extra: &[OsString], stderr_file: &Path) -> Result<Self> {
+        if interrupted() {
+            return Err(BridgeError::Interrupted);
+        }
         let bin = sumo_binary()?;
         let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Io {
             file: stderr_file.to_path_buf(),
@@ -60,36 +88,50 @@ impl SumoProcess {
             .map_err(|e| BridgeError::SumoMissing {
                 looked: format!("cannot start {}: {e}", bin.display()),
             })?;
+        let child = Arc::new(Mutex::new(Some(child)));
+        let mut running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
+        running.retain(|w| w.strong_count() > 0);
+        running.push(Arc::downgrade(&child));
         Ok(Self {
-            child: Some(child),
+            child,
             stderr_file: stderr_file.to_path_buf(),
         })
     }
 
+    fn child(&self) -> std::sync::MutexGuard<'_, Option<Child>> {
+        self.child.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     /// Whether SUMO has exited, and with what.
     pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child
+        self.child()
             .as_mut()
             .and_then(|c| c.try_wait().ok().flatten())
     }
 
     /// Waits for SUMO to end; an error carries its stderr tail.
     pub fn wait(mut self) -> Result<()> {
-        let status = match self.child.take() {
-            Some(mut c) => c
-                .wait()
-                .map_err(|e| BridgeError::Connection(e.to_string()))?,
-            None => return Ok(()),
-        };
-        if status.success() {
-            Ok(())
-        } else {
-            Err(self.failure(status.to_string()))
+        loop {
+            if interrupted() {
+                return Err(BridgeError::Interrupted);
+            }
+            if let Some(status) = self.exited() {
+                self.child().take();
+                return if status.success() {
+                    Ok(())
+                } else {
+                    Err(self.failure(status.to_string()))
+                };
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
         }
     }
 
     /// The error for a SUMO that failed, with the last lines it printed.
     pub fn failure(&self, status: String) -> BridgeError {
+        if interrupted() {
+            return BridgeError::Interrupted;
+        }
         let text = std::fs::read_to_string(&self.stderr_file).unwrap_or_default();
         let lines: Vec<&str> = text.lines().collect();
         let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
@@ -106,7 +148,7 @@ impl SumoProcess {
 
 impl Drop for SumoProcess {
     fn drop(&mut self) {
-        if let Some(mut child) = self.child.take() {
+        if let Some(mut child) = self.child().take() {
             let _ = child.kill();
             let _ = child.wait();
         }

@@ -199,3 +199,84 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
     .expect_err("no network");
     assert!(err.to_string().contains("libsumo"), "{err}");
 }
+
+#[test]
+fn joins_a_running_sumo_as_one_of_two_clients() {
+    use sumo_bridge::traci::codec::{VAR_MIN_EXPECTED_VEHICLES, VAR_TIME};
+    use sumo_bridge::traci::{free_port, Connection, TraciClient};
+    if !sumo_available("joins_a_running_sumo_as_one_of_two_clients") {
+        return;
+    }
+    let work = tempfile::tempdir().expect("temp dir");
+    let dets = detectors(&placements());
+    let e1 = work.path().join("e1.xml");
+    std::fs::write(&e1, sumo_bridge::detectors::e1_file(&dets)).expect("write");
+    let port = free_port().expect("port");
+    let extra: Vec<OsString> = [
+        "-a",
+        &e1.to_string_lossy(),
+        "--remote-port",
+        &port.to_string(),
+        "--num-clients",
+        "2",
+    ]
+    .iter()
+    .map(OsString::from)
+    .collect();
+    let sumo =
+        sumo_bridge::sumo::SumoProcess::start(&job(10), &extra, &work.path().join("stderr.txt"))
+            .expect("sumo");
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    // Another client (say, a traffic-light controller) that only steps.
+    let other = std::thread::spawn(move || {
+        let mut conn =
+            Connection::connect(addr, std::time::Duration::from_secs(30), &mut || Ok(()))
+                .expect("connect");
+        conn.set_order(1).expect("order");
+        conn.subscribe(0xdb, "", &[VAR_TIME, VAR_MIN_EXPECTED_VEHICLES])
+            .expect("subscribe");
+        loop {
+            let subs = conn.step().expect("step");
+            let mut done = false;
+            for s in subs.iter().filter(|s| s.response == 0xeb) {
+                for (var, value) in &s.values {
+                    if *var == VAR_MIN_EXPECTED_VEHICLES && value.as_i32().unwrap_or(0) <= 0 {
+                        done = true;
+                    }
+                    if *var == VAR_TIME && value.as_f64().unwrap_or(0.0) >= 36_000.0 {
+                        done = true;
+                    }
+                }
+            }
+            if done {
+                break;
+            }
+        }
+        conn.close().expect("close");
+    });
+    let mut client = TraciClient {
+        addr,
+        order: 2,
+        detectors: dets.clone(),
+        end_s: 36_000.0,
+    };
+    let joined = client.crossings().expect("second client");
+    other.join().expect("other client");
+    sumo.wait().expect("sumo ends");
+    let file = work.path().join("file");
+    std::fs::create_dir_all(&file).expect("dir");
+    let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
+    let from_file = InstantOutputSource {
+        job: job(10),
+        detectors: dets,
+        vtypes,
+        work: file,
+    }
+    .crossings()
+    .expect("file");
+    assert_eq!(joined.len(), from_file.len());
+    assert!(joined
+        .iter()
+        .zip(&from_file)
+        .all(|(a, b)| a.vehicle_id == b.vehicle_id && (a.time_s - b.time_s).abs() <= 1.0));
+}

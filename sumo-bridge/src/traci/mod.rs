@@ -167,6 +167,28 @@ impl CrossingSource for TraciSource {
     }
 }
 
+/// Joins a SUMO that someone else started with `--remote-port PORT --num-clients N` (and this
+/// run's detectors, [`crate::detectors::e1_file`], in its additional files) as client number
+/// `order`: SUMO advances only when every client has stepped.
+pub struct TraciClient {
+    pub addr: SocketAddr,
+    pub order: i32,
+    pub detectors: Vec<Detector>,
+    pub end_s: f64,
+}
+
+impl CrossingSource for TraciClient {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let mut conn = Connection::connect(self.addr, Duration::from_secs(30), &mut || Ok(()))?;
+        conn.set_order(self.order)?;
+        let result = collect(&mut conn, &self.detectors, self.end_s);
+        let closed = conn.close();
+        let crossings = result?;
+        closed?;
+        Ok(crossings)
+    }
+}
+
 /// TraCI as a [`Stepper`]: the loops' vehicle data and the clock arrive with each step, through
 /// the subscriptions made at the start.
 struct TraciStepper<'c> {
