@@ -301,14 +301,12 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
             }
         }
     }
-    let mut designs_used = BTreeMap::new();
+    // The library designs the sites name (checked in resolve_site) join the scenario's own.
+    let mut designs = designs;
     for site in &sites {
-        let design = match designs.get(&site.design) {
-            Some(d) => d.clone(),
-            None => HarvesterDesign::named(&site.design)
-                .with_context(|| format!("site `{}`: key `design`", site.id))?,
-        };
-        designs_used.insert(site.design.clone(), design);
+        if !designs.contains_key(&site.design) {
+            designs.insert(site.design.clone(), HarvesterDesign::named(&site.design)?);
+        }
         for lane in &site.lanes {
             for day_type in &day_types {
                 if !lane.traffic.contains_key(day_type) {
@@ -323,7 +321,6 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
             }
         }
     }
-    designs_used.extend(designs);
     Ok(Scenario {
         name: raw.scenario.name,
         file: file.to_path_buf(),
@@ -336,7 +333,7 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         },
         calendar,
         replications,
-        designs: designs_used,
+        designs,
         vehicles,
         sites,
         defaults,

@@ -2,32 +2,12 @@
 
 mod common;
 
-use common::{bumpyield, here};
+use common::{bumpyield, here, records};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-fn records(text: &str) -> Vec<BTreeMap<String, String>> {
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let header: Vec<String> = reader
-        .headers()
-        .expect("header")
-        .iter()
-        .map(String::from)
-        .collect();
-    reader
-        .records()
-        .map(|r| {
-            header
-                .iter()
-                .cloned()
-                .zip(r.expect("row").iter().map(String::from))
-                .collect()
-        })
-        .collect()
 }
 
 fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{bumpyield, here};
+use common::{bumpyield, here, records};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -39,24 +39,7 @@ fn weekday_copy(dir: &Path, source: &str) -> std::path::PathBuf {
 }
 
 fn crossings(folder: &Path) -> Vec<BTreeMap<String, String>> {
-    let mut reader =
-        csv::Reader::from_path(folder.join("out/crossings.csv")).expect("crossings.csv");
-    let header: Vec<String> = reader
-        .headers()
-        .expect("header")
-        .iter()
-        .map(String::from)
-        .collect();
-    reader
-        .records()
-        .map(|r| {
-            header
-                .iter()
-                .cloned()
-                .zip(r.expect("row").iter().map(String::from))
-                .collect()
-        })
-        .collect()
+    records(&std::fs::read_to_string(folder.join("out/crossings.csv")).expect("crossings.csv"))
 }
 
 fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {

@@ -1,5 +1,6 @@
 //! Runs the `bumpyield` binary for the integration tests.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
@@ -24,4 +25,26 @@ pub fn bumpyield(dir: &Path, args: &[&str]) -> Run {
 
 pub fn here() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The rows of a CSV text as column → value maps.
+#[allow(dead_code)] // not every test crate reads CSV
+pub fn records(text: &str) -> Vec<BTreeMap<String, String>> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    reader
+        .records()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.expect("row").iter().map(String::from))
+                .collect()
+        })
+        .collect()
 }
