@@ -53,7 +53,7 @@ pub fn run_batch(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let mut failures = Vec::new();
+    let mut failures = scenario.traffic_failures.clone();
     let rows = outcomes
         .into_iter()
         .map(|r| {

@@ -147,6 +147,9 @@ pub struct Scenario {
     pub sites: Vec<Site>,
     /// Every default that was applied, as `key = value`.
     pub defaults: Vec<String>,
+    /// Traffic that could not be had (a SUMO run that failed): those days have no vehicles, and
+    /// a run reports them as failures.
+    pub traffic_failures: Vec<String>,
 }
 
 /// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
@@ -274,6 +277,7 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     for (i, r) in raw.recorded.iter().enumerate() {
         attach_recorded(i, r, dir, &mut sites, &vehicles, &calendar)?;
     }
+    let mut traffic_failures = Vec::new();
     if let (Some(sumo), Some(placed)) = (&raw.sumo, &sumo_sites) {
         for day_type in sumo.routes_day_types() {
             check_day_type(&format!("sumo.routes.{day_type}"), day_type, &calendar)?;
@@ -286,9 +290,9 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
             replications,
             seed,
         };
-        for ((site_id, lane_id, day_type), traffic) in
-            crate::sumo_traffic::run_sumo(&runs, &mut default)?
-        {
+        let traffic = crate::sumo_traffic::run_sumo(&runs, &mut default)?;
+        traffic_failures = traffic.failures;
+        for ((site_id, lane_id, day_type), traffic) in traffic.lanes {
             let lane = sites
                 .iter_mut()
                 .filter(|s| s.id == site_id)
@@ -337,6 +341,7 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         vehicles,
         sites,
         defaults,
+        traffic_failures,
     })
 }
 

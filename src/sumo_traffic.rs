@@ -135,10 +135,17 @@ pub struct SumoRuns<'a> {
 
 /// Runs SUMO for every day type of `[sumo.routes]` and replication; returns each lane's traffic
 /// per day type, keyed by (site, lane).
+/// What the SUMO runs gave: each lane's traffic per day type, and the runs that failed (their
+/// days have no vehicles; the message says why, with SUMO's last words).
+pub struct SumoTraffic {
+    pub lanes: BTreeMap<(String, String, String), LaneTraffic>,
+    pub failures: Vec<String>,
+}
+
 pub fn run_sumo(
     runs: &SumoRuns<'_>,
     defaults: &mut dyn FnMut(&str, String),
-) -> Result<BTreeMap<(String, String, String), LaneTraffic>> {
+) -> Result<SumoTraffic> {
     let raw = runs.raw;
     let source = raw.source.unwrap_or_else(|| {
         defaults("sumo.source", "\"sumo-output\"".into());
@@ -216,8 +223,12 @@ pub fn run_sumo(
         .collect();
     let mut out: BTreeMap<(String, String, String), LaneTraffic> = BTreeMap::new();
     let mut days: BTreeMap<(String, String, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
+    let mut failures = Vec::new();
     for ((day_type, rep), result) in jobs.iter().zip(results) {
-        let crossings = result?;
+        let crossings = result.unwrap_or_else(|e| {
+            failures.push(format!("{e:#}"));
+            Vec::new()
+        });
         for d in &dets {
             let day = days
                 .entry((d.site.clone(), d.lane.clone(), day_type.clone()))
@@ -235,7 +246,10 @@ pub fn run_sumo(
     for (key, per_rep) in days {
         out.insert(key, LaneTraffic::Recorded(per_rep));
     }
-    Ok(out)
+    Ok(SumoTraffic {
+        lanes: out,
+        failures,
+    })
 }
 
 #[cfg(feature = "libsumo")]

@@ -315,3 +315,39 @@ fn ctrl_c_ends_sumo_and_keeps_what_was_computed() {
         "no yearly figures from an interrupted run"
     );
 }
+
+#[test]
+fn a_failing_sumo_run_keeps_the_other_days() {
+    if !sumo_available("a_failing_sumo_run_keeps_the_other_days") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "sumo-output");
+    // Saturday's routes name an edge the network does not have: SUMO stops with an error.
+    std::fs::write(
+        folder.join("broken.rou.xml"),
+        "<routes>\n<route id=\"r\" edges=\"nowhere\"/>\n<vehicle id=\"v\" route=\"r\" depart=\"0\"/>\n</routes>\n",
+    )
+    .expect("write");
+    let text = std::fs::read_to_string(folder.join("scenario.toml")).expect("scenario");
+    let text = text.replace(
+        "weekday = \"weekday.rou.xml\"\n",
+        "weekday = \"weekday.rou.xml\"\nsaturday = \"broken.rou.xml\"\n",
+    );
+    std::fs::write(folder.join("scenario.toml"), text).expect("write");
+    let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("saturday") && r.stderr.contains("nowhere"),
+        "SUMO's own words: {}",
+        r.stderr
+    );
+    let kept = crossings(&folder);
+    assert!(
+        kept.len() > 500 && kept.iter().all(|c| c["day_type"] == "weekday"),
+        "{}",
+        kept.len()
+    );
+    let errors = std::fs::read_to_string(folder.join("out/errors.txt")).expect("errors.txt");
+    assert!(errors.contains("broken.rou.xml"), "{errors}");
+}
