@@ -93,6 +93,8 @@ pub struct SolverStats {
 pub struct Step<'a, const D: usize> {
     pub t0: f64,
     pub h: f64,
+    /// The span the continuous extension was built over (h, or more for a step cut at an event).
+    dense_h: f64,
     dense: &'a DenseOutput<D>,
 }
 
@@ -102,7 +104,7 @@ impl<const D: usize> Step<'_, D> {
     }
     /// The state at t in [t0, t0 + h] (4th-order interpolant).
     pub fn state_at(&self, t: f64) -> SVector<f64, D> {
-        self.dense.eval((t - self.t0) / self.h)
+        self.dense.eval((t - self.t0) / self.dense_h)
     }
 }
 
@@ -265,16 +267,15 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         }
         if let Some((t_event, index)) = first_event(sys, &step, t, h, &g0, &mut g_probe) {
             g0_current = false;
-            // Integrate exactly up to the event, so the state there is a true RK step.
-            let to_event = attempt(sys, settings, t, &y, &k1, t_event - t);
-            stats.rhs_evaluations += 6;
+            // The state at the event from the step's continuous extension (4th order).
             sys.on_step(&Step {
                 t0: t,
                 h: t_event - t,
-                dense: &to_event.dense,
+                dense_h: h,
+                dense: &step.dense,
             });
+            y = step.dense.eval((t_event - t) / h);
             t = t_event;
-            y = to_event.y1;
             stats.events += 1;
             sys.on_event(t, &mut y, index)?;
             resolve(sys, t, &mut y, stats, settings)?;
@@ -286,6 +287,7 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         sys.on_step(&Step {
             t0: t,
             h,
+            dense_h: h,
             dense: &step.dense,
         });
         t += h;
