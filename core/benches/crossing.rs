@@ -1,5 +1,5 @@
 //! Crossings per second: class-d at 5 mph, each tyre, one core and all cores, at the solver
-//! tolerance whose energy is converged to 1e-4 (rtol 1e-4 gives 2.3e-5, see the
+//! tolerance whose energy is converged to 1e-4 (rtol 1e-4 gives about 2e-5, see the
 //! `convergence` example). Run: `cargo bench -p bumpyield-core --bench crossing`.
 
 use bumpyield_core::{
