@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::Path;
 use sumo_bridge::detectors::{detectors, Detector};
-use sumo_bridge::net::{read_network, Network, SitePlacement};
+use sumo_bridge::net::{read_network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
@@ -70,9 +70,8 @@ pub enum Source {
     Libsumo,
 }
 
-/// The network and the sites placed on it (on their bump edges when `[sumo] bumps` is given).
+/// The sites placed on the network (on their bump edges when `[sumo] bumps` is given).
 pub struct SumoSites {
-    pub net: Network,
     pub placements: Vec<SitePlacement>,
     /// The network SUMO runs on (absolute), and the folder that holds it when it was prepared.
     net_file: std::path::PathBuf,
@@ -98,7 +97,6 @@ pub fn place_sites(
     let net_file = std::fs::canonicalize(dir.join(&raw.net)).context("key `sumo.net`")?;
     let Some(bumps) = &raw.bumps else {
         return Ok(SumoSites {
-            net,
             placements,
             net_file,
             _prepared: None,
@@ -116,7 +114,6 @@ pub fn place_sites(
     let placements =
         prepare_network(&net_file, &placements, bump, &prepared).context("key `sumo.bumps`")?;
     Ok(SumoSites {
-        net: read_network(&prepared)?,
         placements,
         net_file: prepared,
         _prepared: Some(folder),
