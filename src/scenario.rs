@@ -293,16 +293,8 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         let traffic = crate::sumo_traffic::run_sumo(&runs, &mut default)?;
         traffic_failures = traffic.failures;
         for ((site_id, lane_id, day_type), traffic) in traffic.lanes {
-            let lane = sites
-                .iter_mut()
-                .filter(|s| s.id == site_id)
-                .flat_map(|s| s.lanes.iter_mut())
-                .find(|l| l.id == lane_id);
-            if let Some(lane) = lane {
-                if lane.traffic.insert(day_type.clone(), traffic).is_some() {
-                    bail!("key `sumo.routes.{day_type}`: site `{site_id}` lane `{lane_id}` already has traffic on {day_type}");
-                }
-            }
+            let key = format!("sumo.routes.{day_type}");
+            add_lane_traffic(&mut sites, &site_id, &lane_id, &day_type, traffic, &key)?;
         }
     }
     // The library designs the sites name (checked in resolve_site) join the scenario's own.
@@ -479,20 +471,41 @@ fn attach_traffic(
         check_day_type(&format!("{key}.day_types"), day_type, calendar)?;
     }
     let traffic = LaneTraffic::Synthetic(Box::new(daily_traffic(&key, raw, vehicles, default)?));
+    let lane_id = lane.id.clone();
     for day_type in &raw.day_types {
-        if lane
-            .traffic
-            .insert(day_type.clone(), traffic.clone())
-            .is_some()
-        {
-            bail!(
-                "key `{key}.day_types`: site `{}` lane `{}` already has traffic on {day_type}",
-                raw.site,
-                lane.id
-            );
-        }
+        let key = format!("{key}.day_types");
+        add_lane_traffic(sites, &raw.site, &lane_id, day_type, traffic.clone(), &key)?;
     }
     Ok(())
+}
+
+/// Gives lane `lane_id` of site `site_id` its traffic on `day_type`; one source per lane and day
+/// type (`key` names the scenario key that brought the second).
+fn add_lane_traffic(
+    sites: &mut [Site],
+    site_id: &str,
+    lane_id: &str,
+    day_type: &str,
+    traffic: LaneTraffic,
+    key: &str,
+) -> Result<()> {
+    let lane = sites
+        .iter_mut()
+        .filter(|s| s.id == site_id)
+        .flat_map(|s| s.lanes.iter_mut())
+        .find(|l| l.id == lane_id);
+    match lane {
+        Some(lane) if lane.traffic.contains_key(day_type) => {
+            bail!(
+                "key `{key}`: site `{site_id}` lane `{lane_id}` already has traffic on {day_type}"
+            )
+        }
+        Some(lane) => {
+            lane.traffic.insert(day_type.to_string(), traffic);
+            Ok(())
+        }
+        None => Ok(()),
+    }
 }
 
 fn check_day_type(key: &str, day_type: &str, calendar: &Calendar) -> Result<()> {
@@ -523,23 +536,8 @@ fn attach_recorded(
         .collect();
     let crossings = crate::recorded::read_recorded(&dir.join(&raw.file), &lanes, vehicles)?;
     for ((site_id, lane_id), list) in crossings {
-        let lane = sites
-            .iter_mut()
-            .filter(|s| s.id == site_id)
-            .flat_map(|s| s.lanes.iter_mut())
-            .find(|l| l.id == lane_id);
-        if let Some(lane) = lane {
-            if lane
-                .traffic
-                .insert(raw.day_type.clone(), LaneTraffic::Recorded(vec![list]))
-                .is_some()
-            {
-                bail!(
-                    "key `{key}`: site `{site_id}` lane `{lane_id}` already has traffic on {}",
-                    raw.day_type
-                );
-            }
-        }
+        let traffic = LaneTraffic::Recorded(vec![list]);
+        add_lane_traffic(sites, &site_id, &lane_id, &raw.day_type, traffic, &key)?;
     }
     Ok(())
 }
