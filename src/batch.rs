@@ -58,6 +58,19 @@ impl CrossingRow {
     }
 }
 
+/// Runs `work` on a pool of `threads` workers (the global pool, all cores, when None); results
+/// never depend on the count, because every parallel collect keeps its input order.
+pub fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| anyhow!("--threads {n}: {e}"))?
+            .install(work)),
+        None => Ok(work()),
+    }
+}
+
 /// Every unit of a scenario, in output order: site, lane, day type, replication.
 pub fn units(scenario: &Scenario) -> Vec<Unit> {
     let day_types: Vec<String> = scenario.calendar.weights().keys().cloned().collect();

@@ -1,7 +1,7 @@
 //! `bumpyield run` and `bumpyield compare`: a scenario's year, from its crossings to kWh per
 //! site and day type, and per year with P50/P90 over the replications.
 
-use crate::batch::{run_units, units, CrossingRow, Unit};
+use crate::batch::{on_threads, run_units, units, CrossingRow, Unit};
 use crate::output::{csv_bytes, num, write_atomic};
 use crate::scenario::Scenario;
 use anyhow::{Context, Result};
@@ -42,14 +42,7 @@ pub fn run_batch(
         None => {}
     };
     let work = || run_units(scenario, &units, design_for, &progress);
-    let outcomes = match threads {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .context("--threads")?
-            .install(work),
-        None => work(),
-    };
+    let outcomes = on_threads(threads, work)?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -139,14 +139,7 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
             })
             .collect()
     };
-    let results = match threads {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .context("--threads")?
-            .install(simulate),
-        None => simulate(),
-    };
+    let results = crate::batch::on_threads(threads, simulate)?;
     let axles = spec
         .vehicles
         .iter()
