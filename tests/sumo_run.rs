@@ -244,22 +244,8 @@ fn street_grid_compare_ranks_the_placements() {
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let run_dir = dir.path().join("run");
-    let mut reader = csv::Reader::from_path(run_dir.join("crossings.csv")).expect("crossings");
-    let header: Vec<String> = reader
-        .headers()
-        .expect("header")
-        .iter()
-        .map(String::from)
-        .collect();
-    let (speed, vehicle) = (
-        header.iter().position(|h| h == "speed_mps").expect("speed"),
-        header.iter().position(|h| h == "vehicle").expect("vehicle"),
-    );
-    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
-    let mut speeds: Vec<f64> = rows
-        .iter()
-        .map(|r| r[speed].parse().expect("speed"))
-        .collect();
+    let rows = records(&std::fs::read_to_string(run_dir.join("crossings.csv")).expect("crossings"));
+    let mut speeds: Vec<f64> = rows.iter().map(|r| f(r, "speed_mps")).collect();
     speeds.sort_by(f64::total_cmp);
     assert!(
         speeds[speeds.len() / 2] < 8.0 * 0.44704,
@@ -267,7 +253,7 @@ fn street_grid_compare_ranks_the_placements() {
         speeds[speeds.len() / 2]
     );
     for model in ["class-e", "pickup", "bus", "class-c"] {
-        assert!(rows.iter().any(|r| &r[vehicle] == model), "no {model}");
+        assert!(rows.iter().any(|r| r["vehicle"] == model), "no {model}");
     }
 }
 

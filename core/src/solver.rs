@@ -486,11 +486,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn bouncing_ball_impacts_are_located_to_the_event_tolerance() {
+    /// Drops the ball from 1 m and integrates until `end` (s).
+    fn drop_ball(end: f64) -> (Ball, Result<(f64, SVector<f64, 2>)>) {
         let mut ball = Ball {
             bounces: vec![],
-            end: 1.2,
+            end,
         };
         let settings = SolverSettings {
             rtol: 1e-10,
@@ -499,14 +499,15 @@ mod tests {
             max_switches: 100,
         };
         let mut stats = SolverStats::default();
-        integrate(
-            &mut ball,
-            &settings,
-            0.0,
-            SVector::<f64, 2>::new(1.0, 0.0),
-            &mut stats,
-        )
-        .expect("integrates");
+        let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+        let result = integrate(&mut ball, &settings, 0.0, y0, &mut stats);
+        (ball, result)
+    }
+
+    #[test]
+    fn bouncing_ball_impacts_are_located_to_the_event_tolerance() {
+        let (ball, result) = drop_ball(1.2);
+        result.expect("integrates");
         let t1 = (2.0 / 9.81f64).sqrt();
         let v1 = 9.81 * t1;
         let t2 = t1 + 2.0 * 0.5 * v1 / 9.81;
@@ -525,25 +526,8 @@ mod tests {
     #[test]
     fn zeno_ball_hits_the_switch_cap_instead_of_hanging() {
         // Bounces with restitution 0.5 accumulate at t = 3·sqrt(2/g) ≈ 1.355 s.
-        let mut ball = Ball {
-            bounces: vec![],
-            end: 2.0,
-        };
-        let settings = SolverSettings {
-            rtol: 1e-10,
-            scale: SVector::<f64, 2>::new(1.0, 1.0),
-            initial_step: 1e-3,
-            max_switches: 100,
-        };
-        let mut stats = SolverStats::default();
-        let err = integrate(
-            &mut ball,
-            &settings,
-            0.0,
-            SVector::<f64, 2>::new(1.0, 0.0),
-            &mut stats,
-        )
-        .expect_err("a Zeno system cannot finish");
+        let (_, result) = drop_ball(2.0);
+        let err = result.expect_err("a Zeno system cannot finish");
         match err {
             CoreError::TooManySwitches { cap: 100, t } => {
                 assert!((t - 3.0 * (2.0 / 9.81f64).sqrt()).abs() < 1e-3)
