@@ -7,7 +7,8 @@
 //! co-simulates over TraCI and simulates every crossing; "sumo-output + harvester" reads SUMO's
 //! instant-loop output instead; "libsumo + harvester" (with `--features libsumo`) runs SUMO in
 //! process. The ratios to "sumo alone" are the overheads; "harvester alone" is the share of
-//! them that simulating the day's crossings takes.
+//! them that simulating the day's crossings takes, and "… stepping only" (no detector, no
+//! harvester: the client only steps SUMO to the end of the day) is the floor of each coupling.
 
 use bumpyield_core::{
     vclass_model, CrossingOptions, HarvesterDesign, SiteState, Tyre, VClassModel, Vehicle,
@@ -134,6 +135,18 @@ fn overhead(c: &mut Criterion) {
                 .expect("sumo ran")
         })
     });
+    group.bench_function("traci, stepping only", |b| {
+        b.iter(|| {
+            TraciSource {
+                job: s.job.clone(),
+                detectors: Vec::new(),
+                work: s.work.clone(),
+                end_s: 86_400.0,
+            }
+            .crossings()
+            .expect("traci")
+        })
+    });
     group.bench_function("traci + harvester", |b| {
         b.iter(|| {
             let mut source = TraciSource {
@@ -154,6 +167,19 @@ fn overhead(c: &mut Criterion) {
                 work: s.work.clone(),
             };
             harvest(&source.crossings().expect("sumo-output"))
+        })
+    });
+    #[cfg(feature = "libsumo")]
+    group.bench_function("libsumo, stepping only", |b| {
+        b.iter(|| {
+            sumo_bridge::libsumo::LibsumoSource {
+                job: s.job.clone(),
+                detectors: Vec::new(),
+                work: s.work.clone(),
+                end_s: 86_400.0,
+            }
+            .crossings()
+            .expect("libsumo")
         })
     });
     #[cfg(feature = "libsumo")]

@@ -3,6 +3,7 @@
 
 use crate::design::{HarvesterDesign, G};
 use crate::error::{CoreError, Result};
+use crate::flat_road::{hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
 use crate::harvester::{HarvesterMode, HarvesterState};
 use crate::profile::CoverShape;
 use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step};
@@ -45,6 +46,16 @@ const SETTLE_LIMIT: f64 = 300.0;
 const HOLD_GAP: f64 = 1e-8;
 /// ... and the edge moves with the cover to within this speed (m/s) (MODEL.md §4).
 const HOLD_SPEED_MATCH: f64 = 1e-4;
+/// Longest sample spacing on an exact flat-road stretch (s); the body's peak between samples
+/// comes from a cubic Hermite interpolant (about 1e-4 relative on the ~11 Hz wheel hop).
+const FLAT_SAMPLE_STEP: f64 = 0.005;
+/// Shortest stretch worth advancing exactly (s).
+const FLAT_MIN_STRETCH: f64 = 0.01;
+/// A sampled tyre force below this share of its static load could lift off between samples:
+/// the stretch is then integrated numerically, lift-off as an event.
+const FLAT_MIN_TYRE_SHARE: f64 = 0.5;
+/// After such a refusal, the next try is this much later (s): the wheel hop decays meanwhile.
+const FLAT_RETRY_AFTER: f64 = 0.1;
 
 /// Accuracy and safety settings of one crossing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -53,6 +64,10 @@ pub struct CrossingOptions {
     pub rtol: f64,
     /// Most mode switches in one crossing before it is an error.
     pub max_switches: usize,
+    /// Advance the vehicle exactly where it rides a flat road beside a resting harvester
+    /// (between axles and after the last one; module `flat_road`). false integrates those
+    /// stretches numerically too, to check the shortcut.
+    pub exact_flat_road: bool,
 }
 
 impl Default for CrossingOptions {
@@ -60,6 +75,7 @@ impl Default for CrossingOptions {
         Self {
             rtol: 1e-9,
             max_switches: 5_000,
+            exact_flat_road: true,
         }
     }
 }
@@ -174,6 +190,7 @@ fn run(
         return Err(CoreError::InvalidSpeed(speed_mps));
     }
     let mut sys = CrossingSystem::new(design, vehicle, speed_mps, tyre, start, observer);
+    sys.exact_flat_road = options.exact_flat_road;
     let mut y = State::zeros();
     y[S] = start.s;
     y[V] = start.v;
@@ -377,6 +394,10 @@ struct Forces {
 struct CrossingSystem<'o> {
     rack: Rack,
     body: Body,
+    flat_road: FlatRoad,
+    exact_flat_road: bool,
+    /// After a flat-road stretch was refused (a tyre near lift-off), integrate up to here.
+    flat_road_refused_until: f64,
     speed: f64,
     contact: TyreContact,
     mode: HarvesterMode,
@@ -427,6 +448,9 @@ impl<'o> CrossingSystem<'o> {
         let mut sys = Self {
             rack: Rack::new(design),
             body,
+            flat_road: FlatRoad::new(vehicle),
+            exact_flat_road: true,
+            flat_road_refused_until: f64::NEG_INFINITY,
             speed,
             contact,
             mode: start.mode,
@@ -701,6 +725,95 @@ impl<'o> CrossingSystem<'o> {
         }
     }
 
+    /// The end of the flat-road stretch that starts at t, if one does: the cover pinned at the
+    /// top by its preload, no hold, and every tyre on the road out of the cover's reach until
+    /// the next breakpoint (an axle arriving, the last one gone, the watch over).
+    fn flat_road_until(&self, t: f64) -> Option<f64> {
+        if t < self.flat_road_refused_until {
+            return None;
+        }
+        if !(self.exact_flat_road
+            && self.rack.preload_holds
+            && self.mode == HarvesterMode::PinnedTop)
+            || self.hold.is_some()
+        {
+            return None;
+        }
+        let reach = self.contact.reach();
+        let past = self.contact.shape.length() + reach;
+        let mut end = self.next_breakpoint(t)?;
+        for i in 0..self.body.n {
+            if self.airborne[i] || self.feature[i] != Feature::Road {
+                return None;
+            }
+            let arrival = (-reach - self.body.x_start[i]) / self.speed;
+            if arrival > t + 1e-12 {
+                end = end.min(arrival);
+            } else if self.axle_x(t, i) < past {
+                return None;
+            }
+        }
+        (end - t >= FLAT_MIN_STRETCH).then_some(end)
+    }
+
+    /// Advances a flat-road stretch exactly (module `flat_road`): the vehicle by its matrix
+    /// exponential, sampled for the peaks; the pinned harvester's generator by its exponential
+    /// decay (MODEL.md §2.3). Leaves y alone and returns None where a tyre may lift off.
+    fn ride_flat_road(&mut self, t: f64, y: &mut State) -> Option<f64> {
+        let end = self.flat_road_until(t)?;
+        let r = &self.rack;
+        if !r.mmr && y[U] != 0.0 {
+            return None;
+        }
+        let span = end - t;
+        let decay = (-(r.c_e + r.c_g) / r.m_e * span).exp();
+        let samples = (span / FLAT_SAMPLE_STEP).ceil();
+        let dt = span / samples;
+        let start: VehicleState = y.fixed_rows::<VEHICLE_DIM>(Z).into_owned();
+        let (mut peak_accel, mut peak_tyre) = (self.peak_accel, self.peak_tyre);
+        let mut x = start;
+        let mut sampled = Vec::new();
+        if start != VehicleState::zeros() {
+            let road = &self.flat_road;
+            let step = road.transition(dt);
+            let (mut accel, mut jerk) = (road.heave_accel(&x), road.heave_jerk(&x));
+            for k in 1..=samples as usize {
+                x = step * x;
+                let (accel_next, jerk_next) = (road.heave_accel(&x), road.heave_jerk(&x));
+                peak_accel = peak_accel.max(hermite_peak(accel, jerk, accel_next, jerk_next, dt));
+                (accel, jerk) = (accel_next, jerk_next);
+                for (i, peak) in peak_tyre.iter_mut().enumerate().take(self.body.n) {
+                    let force = self.body.w_static[i] + road.tyre_dynamic(&x, i);
+                    if force < FLAT_MIN_TYRE_SHARE * self.body.w_static[i] {
+                        self.flat_road_refused_until = end.min(t + FLAT_RETRY_AFTER);
+                        return None;
+                    }
+                    *peak = peak.max(force);
+                }
+                if self.observer.is_some() {
+                    sampled.push((t + k as f64 * dt, x));
+                }
+            }
+        }
+        let u0 = y[U];
+        for (tk, xk) in sampled {
+            let mut yk = *y;
+            yk.fixed_rows_mut::<VEHICLE_DIM>(Z).copy_from(&xk);
+            yk[U] = u0 * (-(r.c_e + r.c_g) / r.m_e * (tk - t)).exp();
+            let sample = self.sample(tk, &yk);
+            if let Some(observer) = self.observer.as_deref_mut() {
+                observer.on_sample(&sample);
+            }
+        }
+        y.fixed_rows_mut::<VEHICLE_DIM>(Z).copy_from(&x);
+        y[U] = u0 * decay;
+        // ∫(C_e + c_g)·u² dt of the decay = ½·M_e·(u₀² − u²).
+        y[Q_DAMP] += 0.5 * self.rack.m_e * (u0 * u0 - y[U] * y[U]);
+        self.peak_accel = peak_accel;
+        self.peak_tyre = peak_tyre;
+        Some(end)
+    }
+
     fn result(
         &self,
         start: &HarvesterState,
@@ -916,5 +1029,9 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
 
     fn finished(&self, t: f64, y: &State) -> bool {
         self.settle_timeout || (t >= self.t_gone + WATCH_AFTER - 1e-12 && self.cover_at_rest(y))
+    }
+
+    fn advance_exactly(&mut self, t: f64, y: &mut State) -> Result<Option<f64>> {
+        Ok(self.ride_flat_road(t, y))
     }
 }

@@ -10,6 +10,7 @@
 pub mod crossing;
 pub mod design;
 pub mod error;
+mod flat_road;
 pub mod harvester;
 pub mod profile;
 pub mod site;

@@ -68,6 +68,12 @@ pub trait HybridSystem<const D: usize> {
     fn on_step(&mut self, step: &Step<'_, D>);
     /// Whether the integration is over at (t, y).
     fn finished(&self, t: f64, y: &SVector<f64, D>) -> bool;
+    /// Where the system knows its exact solution from (t, y) over a stretch without events
+    /// (a linear phase, say), it advances y over that stretch and returns the time it reached;
+    /// integration restarts there as at a breakpoint. None: integrate numerically from t.
+    fn advance_exactly(&mut self, _t: f64, _y: &mut SVector<f64, D>) -> Result<Option<f64>> {
+        Ok(None)
+    }
 }
 
 /// Solver settings. The error on component i is held below rtol·(scale_i + |y_i|).
@@ -87,6 +93,8 @@ pub struct SolverStats {
     pub rejected_steps: usize,
     pub rhs_evaluations: usize,
     pub events: usize,
+    /// Stretches the system advanced exactly (see [`HybridSystem::advance_exactly`]).
+    pub exact_stretches: usize,
 }
 
 /// One accepted step [t0, t0 + h] and its continuous extension.
@@ -244,6 +252,16 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
     // The guards at the step start: the last step's end values while nothing changed since.
     let mut g0_current = false;
     while !sys.finished(t, &y) {
+        if let Some(t_reached) = sys.advance_exactly(t, &mut y)? {
+            stats.exact_stretches += 1;
+            t = t_reached;
+            g0_current = false;
+            sys.on_breakpoint(t, &mut y)?;
+            resolve(sys, t, &mut y, stats, settings)?;
+            k1 = sys.rhs(t, &y);
+            stats.rhs_evaluations += 1;
+            continue;
+        }
         let breakpoint = sys.next_breakpoint(t);
         h = h.min(sys.max_step(t));
         let hits_breakpoint = breakpoint.is_some_and(|b| t + h * (1.0 + 1e-9) >= b);
@@ -452,6 +470,8 @@ mod tests {
     struct Ball {
         bounces: Vec<f64>,
         end: f64,
+        /// Free fall from the start is advanced in closed form up to this time (s).
+        exact_to: f64,
     }
 
     impl HybridSystem<2> for Ball {
@@ -484,13 +504,22 @@ mod tests {
         fn finished(&self, t: f64, _y: &SVector<f64, 2>) -> bool {
             t >= self.end
         }
+        fn advance_exactly(&mut self, t: f64, y: &mut SVector<f64, 2>) -> Result<Option<f64>> {
+            if t >= self.exact_to {
+                return Ok(None);
+            }
+            let dt = self.exact_to - t;
+            *y = SVector::<f64, 2>::new(y[0] + y[1] * dt - 4.905 * dt * dt, y[1] - 9.81 * dt);
+            Ok(Some(self.exact_to))
+        }
     }
 
     /// Drops the ball from 1 m and integrates until `end` (s).
-    fn drop_ball(end: f64) -> (Ball, Result<(f64, SVector<f64, 2>)>) {
+    fn drop_ball(end: f64, exact_to: f64) -> (Ball, SolverStats, Result<(f64, SVector<f64, 2>)>) {
         let mut ball = Ball {
             bounces: vec![],
             end,
+            exact_to,
         };
         let settings = SolverSettings {
             rtol: 1e-10,
@@ -501,32 +530,36 @@ mod tests {
         let mut stats = SolverStats::default();
         let y0 = SVector::<f64, 2>::new(1.0, 0.0);
         let result = integrate(&mut ball, &settings, 0.0, y0, &mut stats);
-        (ball, result)
+        (ball, stats, result)
     }
 
     #[test]
     fn bouncing_ball_impacts_are_located_to_the_event_tolerance() {
-        let (ball, result) = drop_ball(1.2);
-        result.expect("integrates");
-        let t1 = (2.0 / 9.81f64).sqrt();
-        let v1 = 9.81 * t1;
-        let t2 = t1 + 2.0 * 0.5 * v1 / 9.81;
-        assert!(
-            (ball.bounces[0] - t1).abs() < 1e-9,
-            "{} vs {t1}",
-            ball.bounces[0]
-        );
-        assert!(
-            (ball.bounces[1] - t2).abs() < 1e-9,
-            "{} vs {t2}",
-            ball.bounces[1]
-        );
+        // Integrated throughout, and with the first 0.3 s of free fall advanced in closed form.
+        for exact_to in [0.0, 0.3] {
+            let (ball, stats, result) = drop_ball(1.2, exact_to);
+            result.expect("integrates");
+            assert_eq!(stats.exact_stretches, usize::from(exact_to > 0.0));
+            let t1 = (2.0 / 9.81f64).sqrt();
+            let v1 = 9.81 * t1;
+            let t2 = t1 + 2.0 * 0.5 * v1 / 9.81;
+            assert!(
+                (ball.bounces[0] - t1).abs() < 1e-9,
+                "{} vs {t1}",
+                ball.bounces[0]
+            );
+            assert!(
+                (ball.bounces[1] - t2).abs() < 1e-9,
+                "{} vs {t2}",
+                ball.bounces[1]
+            );
+        }
     }
 
     #[test]
     fn zeno_ball_hits_the_switch_cap_instead_of_hanging() {
         // Bounces with restitution 0.5 accumulate at t = 3·sqrt(2/g) ≈ 1.355 s.
-        let (_, result) = drop_ball(2.0);
+        let (_, _, result) = drop_ball(2.0, 0.0);
         let err = result.expect_err("a Zeno system cannot finish");
         match err {
             CoreError::TooManySwitches { cap: 100, t } => {

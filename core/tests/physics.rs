@@ -55,6 +55,55 @@ fn energy_balance_closes_for_every_library_vehicle() {
     );
 }
 
+#[test]
+fn exact_flat_road_stretches_agree_with_integrating_them() {
+    // Between axles and after the last one the vehicle is advanced by its matrix exponential;
+    // integrating those stretches numerically instead must give the same crossing.
+    let design = HarvesterDesign::thesis();
+    let start = HarvesterState::at_rest(&design);
+    for name in VEHICLE_NAMES {
+        let vehicle = Vehicle::named(name).expect("library vehicle");
+        for speed in [1.0, 3.0, 8.0] {
+            for tyre in [Tyre::Disc, Tyre::Point] {
+                let run = |exact_flat_road| {
+                    let options = CrossingOptions {
+                        exact_flat_road,
+                        ..CrossingOptions::default()
+                    };
+                    simulate_crossing(&design, &vehicle, speed, tyre, &start, &options)
+                        .expect("crossing runs")
+                };
+                let (exact, numeric) = (run(true), run(false));
+                let case = format!("{name} {speed} m/s {tyre:?}");
+                assert!(exact.solver.exact_stretches > 0, "{case}: no exact stretch");
+                assert_eq!(numeric.solver.exact_stretches, 0);
+                let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= rel * b.abs().max(1e-9);
+                assert!(
+                    close(exact.energy_load_j, numeric.energy_load_j, 1e-6),
+                    "{case}: {} vs {} J",
+                    exact.energy_load_j,
+                    numeric.energy_load_j
+                );
+                assert!(close(exact.duration_s, numeric.duration_s, 1e-12), "{case}");
+                assert!(
+                    close(exact.peak_body_accel_g, numeric.peak_body_accel_g, 2e-3),
+                    "{case}: peak {} vs {} g",
+                    exact.peak_body_accel_g,
+                    numeric.peak_body_accel_g
+                );
+                for (a, b) in exact
+                    .peak_tyre_force_n
+                    .iter()
+                    .zip(&numeric.peak_tyre_force_n)
+                {
+                    assert!(close(*a, *b, 2e-3), "{case}: tyre peak {a} vs {b} N");
+                }
+                assert_eq!(exact.liftoff, numeric.liftoff, "{case}");
+            }
+        }
+    }
+}
+
 /// A harvester no vehicle can move: a preload far above any wheel load.
 fn immovable() -> HarvesterDesign {
     HarvesterDesign {

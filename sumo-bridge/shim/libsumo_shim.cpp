@@ -32,10 +32,13 @@ int guarded(char* err, int errlen, F f) {
     }
     return -1;
 }
+
+// The induction loops that bs_step_loops reads, set once after loading.
+std::vector<std::string> loops;
 }  // namespace
 
 extern "C" {
-typedef void (*bs_vehicle_cb)(void* ctx, const char* id, double length, double entry, double leave, const char* type);
+typedef void (*bs_vehicle_cb)(void* ctx, int loop, const char* id, double length, double entry, double leave, const char* type);
 
 int bs_load(const char** argv, int argc, char* err, int errlen) {
     return guarded(err, errlen, [&] {
@@ -44,26 +47,26 @@ int bs_load(const char** argv, int argc, char* err, int errlen) {
     });
 }
 
-int bs_step(char* err, int errlen) {
-    return guarded(err, errlen, [] { libsumo::Simulation::step(); });
-}
-
-int bs_time(double* out, char* err, int errlen) {
-    return guarded(err, errlen, [&] { *out = libsumo::Simulation::getTime(); });
+int bs_set_loops(const char** ids, int n, char* err, int errlen) {
+    return guarded(err, errlen, [&] { loops.assign(ids, ids + n); });
 }
 
 int bs_delta_t(double* out, char* err, int errlen) {
     return guarded(err, errlen, [&] { *out = libsumo::Simulation::getDeltaT(); });
 }
 
-int bs_min_expected(int* out, char* err, int errlen) {
-    return guarded(err, errlen, [&] { *out = libsumo::Simulation::getMinExpectedNumber(); });
-}
-
-int bs_loop_vehicles(const char* loop, bs_vehicle_cb cb, void* ctx, char* err, int errlen) {
+// One simulation step, then its time, getMinExpectedNumber and every loop's vehicle data
+// (loop index into bs_set_loops' list) in the same call: on a light day a call per loop and
+// step cost as much as SUMO's step itself.
+int bs_step_loops(bs_vehicle_cb cb, void* ctx, double* time, int* min_expected, char* err, int errlen) {
     return guarded(err, errlen, [&] {
-        for (const auto& v : libsumo::InductionLoop::getVehicleData(loop)) {
-            cb(ctx, v.id.c_str(), v.length, v.entryTime, v.leaveTime, v.typeID.c_str());
+        libsumo::Simulation::step();
+        *time = libsumo::Simulation::getTime();
+        *min_expected = libsumo::Simulation::getMinExpectedNumber();
+        for (size_t i = 0; i < loops.size(); ++i) {
+            for (const auto& v : libsumo::InductionLoop::getVehicleData(loops[i])) {
+                cb(ctx, static_cast<int>(i), v.id.c_str(), v.length, v.entryTime, v.leaveTime, v.typeID.c_str());
+            }
         }
     });
 }

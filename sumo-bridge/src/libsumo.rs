@@ -14,16 +14,19 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
+/// A vehicle record of one loop: (loop index, id, length, entry time, leave time, vType id).
+type VehicleCallback =
+    extern "C" fn(*mut c_void, c_int, *const c_char, f64, f64, f64, *const c_char);
+
 extern "C" {
     fn bs_load(argv: *const *const c_char, argc: c_int, err: *mut c_char, errlen: c_int) -> c_int;
-    fn bs_step(err: *mut c_char, errlen: c_int) -> c_int;
-    fn bs_time(out: *mut f64, err: *mut c_char, errlen: c_int) -> c_int;
+    fn bs_set_loops(ids: *const *const c_char, n: c_int, err: *mut c_char, errlen: c_int) -> c_int;
     fn bs_delta_t(out: *mut f64, err: *mut c_char, errlen: c_int) -> c_int;
-    fn bs_min_expected(out: *mut c_int, err: *mut c_char, errlen: c_int) -> c_int;
-    fn bs_loop_vehicles(
-        loop_id: *const c_char,
-        cb: extern "C" fn(*mut c_void, *const c_char, f64, f64, f64, *const c_char),
+    fn bs_step_loops(
+        cb: VehicleCallback,
         ctx: *mut c_void,
+        time: *mut f64,
+        min_expected: *mut c_int,
         err: *mut c_char,
         errlen: c_int,
     ) -> c_int;
@@ -50,7 +53,7 @@ const ERR_LEN: usize = 1024;
 
 /// Calls the shim with an error buffer; a non-zero return becomes the message it wrote.
 fn call(what: &str, f: impl FnOnce(*mut c_char, c_int) -> c_int) -> Result<()> {
-    let mut err = vec![0 as c_char; ERR_LEN];
+    let mut err = [0 as c_char; ERR_LEN];
     if f(err.as_mut_ptr(), ERR_LEN as c_int) == 0 {
         return Ok(());
     }
@@ -70,7 +73,8 @@ fn c_string(s: &str) -> Result<CString> {
 
 /// A loaded libsumo simulation, closed when dropped.
 pub struct Libsumo {
-    loops: Vec<CString>,
+    /// The loops read after every step, as the shim indexes them.
+    loops: Vec<String>,
     _only_one: MutexGuard<'static, ()>,
 }
 
@@ -84,9 +88,15 @@ impl Libsumo {
         call("load", |e, n| unsafe {
             bs_load(pointers.as_ptr(), pointers.len() as c_int, e, n)
         })?;
-        let loops = loops.iter().map(|l| c_string(l)).collect::<Result<_>>()?;
+        let ids: Vec<CString> = loops.iter().map(|l| c_string(l)).collect::<Result<_>>()?;
+        let pointers: Vec<*const c_char> = ids.iter().map(|a| a.as_ptr()).collect();
+        // SAFETY: `pointers` holds `ids.len()` valid C strings that outlive the call (the shim
+        // copies them).
+        call("loops", |e, n| unsafe {
+            bs_set_loops(pointers.as_ptr(), pointers.len() as c_int, e, n)
+        })?;
         Ok(Self {
-            loops,
+            loops: loops.to_vec(),
             _only_one: guard,
         })
     }
@@ -101,28 +111,32 @@ impl Drop for Libsumo {
 
 extern "C" fn push_vehicle(
     ctx: *mut c_void,
+    loop_index: c_int,
     id: *const c_char,
     length: f64,
     entry: f64,
     leave: f64,
     vtype: *const c_char,
 ) {
-    // SAFETY: `ctx` is the `Vec<LoopVehicle>` passed by `step` below; the strings are valid C
-    // strings for the duration of the callback.
+    // SAFETY: `ctx` is the `Vec<(usize, LoopVehicle)>` passed by `step` below; the strings
+    // are valid C strings for the duration of the callback.
     let (list, id, vtype) = unsafe {
         (
-            &mut *(ctx as *mut Vec<LoopVehicle>),
+            &mut *(ctx as *mut Vec<(usize, LoopVehicle)>),
             CStr::from_ptr(id),
             CStr::from_ptr(vtype),
         )
     };
-    list.push(LoopVehicle {
-        id: id.to_string_lossy().into_owned(),
-        length_m: length,
-        entry_s: entry,
-        leave_s: leave,
-        vtype: vtype.to_string_lossy().into_owned(),
-    });
+    list.push((
+        loop_index as usize,
+        LoopVehicle {
+            id: id.to_string_lossy().into_owned(),
+            length_m: length,
+            entry_s: entry,
+            leave_s: leave,
+            vtype: vtype.to_string_lossy().into_owned(),
+        },
+    ));
 }
 
 impl Stepper for Libsumo {
@@ -134,23 +148,26 @@ impl Stepper for Libsumo {
     }
 
     fn step(&mut self) -> Result<StepData> {
-        // SAFETY: no arguments besides the error buffer.
-        call("step", |e, n| unsafe { bs_step(e, n) })?;
         let mut data = StepData::default();
-        // SAFETY: valid out-pointers for the shim to write.
-        call("getTime", |e, n| unsafe { bs_time(&mut data.time, e, n) })?;
-        call("getMinExpectedNumber", |e, n| unsafe {
-            bs_min_expected(&mut data.min_expected, e, n)
+        let mut records: Vec<(usize, LoopVehicle)> = Vec::new();
+        let ctx = &mut records as *mut Vec<(usize, LoopVehicle)> as *mut c_void;
+        // SAFETY: `ctx` points to `records`, alive across the call; valid out-pointers.
+        call("step", |e, n| unsafe {
+            bs_step_loops(
+                push_vehicle,
+                ctx,
+                &mut data.time,
+                &mut data.min_expected,
+                e,
+                n,
+            )
         })?;
-        for loop_id in &self.loops {
-            let mut vehicles: Vec<LoopVehicle> = Vec::new();
-            let ctx = &mut vehicles as *mut Vec<LoopVehicle> as *mut c_void;
-            // SAFETY: `loop_id` is a valid C string; `ctx` points to `vehicles`, alive across the call.
-            call("getVehicleData", |e, n| unsafe {
-                bs_loop_vehicles(loop_id.as_ptr(), push_vehicle, ctx, e, n)
-            })?;
-            data.loops
-                .push((loop_id.to_string_lossy().into_owned(), vehicles));
+        for (index, vehicle) in records {
+            let id = &self.loops[index];
+            match data.loops.iter_mut().find(|(l, _)| l == id) {
+                Some((_, list)) => list.push(vehicle),
+                None => data.loops.push((id.clone(), vec![vehicle])),
+            }
         }
         Ok(data)
     }

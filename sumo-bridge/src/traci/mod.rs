@@ -10,7 +10,7 @@ use crate::vtypes::VType;
 use crate::{Crossing, CrossingSource};
 use codec::*;
 use std::ffi::OsString;
-use std::io::{Read, Write};
+use std::io::{BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -18,9 +18,11 @@ use std::time::{Duration, Instant};
 /// The TraCI API version of SUMO 1.28.0.
 pub const API_VERSION: i32 = 22;
 
-/// One TraCI connection.
+/// One TraCI connection. Answers are read through a buffer: one system call per answer,
+/// not one for its length and one for its body (a day has 86 400 of them).
 pub struct Connection {
     stream: TcpStream,
+    answers: BufReader<TcpStream>,
 }
 
 impl Connection {
@@ -35,7 +37,13 @@ impl Connection {
             match TcpStream::connect_timeout(&addr, Duration::from_millis(200)) {
                 Ok(stream) => {
                     stream.set_nodelay(true).ok();
-                    return Ok(Self { stream });
+                    let answers = stream
+                        .try_clone()
+                        .map_err(|e| BridgeError::Connection(e.to_string()))?;
+                    return Ok(Self {
+                        stream,
+                        answers: BufReader::with_capacity(1 << 16, answers),
+                    });
                 }
                 Err(e) if start.elapsed() > timeout => {
                     return Err(BridgeError::Connection(format!(
@@ -55,7 +63,7 @@ impl Connection {
         let io = |e: std::io::Error| BridgeError::Connection(e.to_string());
         self.stream.write_all(&message(commands)).map_err(io)?;
         let mut length = [0u8; 4];
-        self.stream.read_exact(&mut length).map_err(io)?;
+        self.answers.read_exact(&mut length).map_err(io)?;
         let length = i32::from_be_bytes(length);
         let body_len = usize::try_from(length - 4)
             .map_err(|_| protocol(format!("message length {length}")))?;
@@ -63,7 +71,7 @@ impl Connection {
             return Err(protocol(format!("message of {body_len} bytes")));
         }
         let mut body = vec![0u8; body_len];
-        self.stream.read_exact(&mut body).map_err(io)?;
+        self.answers.read_exact(&mut body).map_err(io)?;
         Ok(body)
     }
 
@@ -217,7 +225,10 @@ impl Stepper for TraciStepper<'_> {
                 }
             } else {
                 for (_, value) in &s.values {
-                    data.loops.push((s.object.clone(), loop_vehicles(value)?));
+                    let vehicles = loop_vehicles(value)?;
+                    if !vehicles.is_empty() {
+                        data.loops.push((s.object.clone(), vehicles));
+                    }
                 }
             }
         }
