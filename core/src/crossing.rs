@@ -3,7 +3,7 @@
 
 use crate::design::{HarvesterDesign, G};
 use crate::error::{CoreError, Result};
-use crate::flat_road::{hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
+use crate::flat_road::{self, hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
 use crate::harvester::{HarvesterMode, HarvesterState};
 use crate::profile::CoverShape;
 use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step};
@@ -20,13 +20,15 @@ type State = SVector<f64, DIM>;
 const S: usize = 0;
 const V: usize = 1;
 const U: usize = 2;
-const Z: usize = 3;
-const TH: usize = 4;
-const ZD: usize = 5;
-const THD: usize = 6;
-const W: usize = 7;
-const WD: usize = 7 + MAX_AXLES;
-const Q_DAMP: usize = 7 + 2 * MAX_AXLES;
+/// The vehicle's block, laid out as `flat_road` lays out the vehicle's own state.
+const VEHICLE: usize = 3;
+const Z: usize = VEHICLE + flat_road::Z;
+const TH: usize = VEHICLE + flat_road::TH;
+const ZD: usize = VEHICLE + flat_road::ZD;
+const THD: usize = VEHICLE + flat_road::THD;
+const W: usize = VEHICLE + flat_road::W;
+const WD: usize = VEHICLE + flat_road::WD;
+const Q_DAMP: usize = VEHICLE + VEHICLE_DIM;
 const Q_TYRE: usize = Q_DAMP + 1;
 const Q_GUIDE: usize = Q_DAMP + 2;
 
@@ -769,7 +771,7 @@ impl<'o> CrossingSystem<'o> {
         let decay = (-(r.c_e + r.c_g) / r.m_e * span).exp();
         let samples = (span / FLAT_SAMPLE_STEP).ceil();
         let dt = span / samples;
-        let start: VehicleState = y.fixed_rows::<VEHICLE_DIM>(Z).into_owned();
+        let start: VehicleState = y.fixed_rows::<VEHICLE_DIM>(VEHICLE).into_owned();
         let (mut peak_accel, mut peak_tyre) = (self.peak_accel, self.peak_tyre);
         let mut x = start;
         let mut sampled = Vec::new();
@@ -798,14 +800,14 @@ impl<'o> CrossingSystem<'o> {
         let u0 = y[U];
         for (tk, xk) in sampled {
             let mut yk = *y;
-            yk.fixed_rows_mut::<VEHICLE_DIM>(Z).copy_from(&xk);
+            yk.fixed_rows_mut::<VEHICLE_DIM>(VEHICLE).copy_from(&xk);
             yk[U] = u0 * (-(r.c_e + r.c_g) / r.m_e * (tk - t)).exp();
             let sample = self.sample(tk, &yk);
             if let Some(observer) = self.observer.as_deref_mut() {
                 observer.on_sample(&sample);
             }
         }
-        y.fixed_rows_mut::<VEHICLE_DIM>(Z).copy_from(&x);
+        y.fixed_rows_mut::<VEHICLE_DIM>(VEHICLE).copy_from(&x);
         y[U] = u0 * decay;
         // ∫(C_e + c_g)·u² dt of the decay = ½·M_e·(u₀² − u²).
         y[Q_DAMP] += 0.5 * self.rack.m_e * (u0 * u0 - y[U] * y[U]);

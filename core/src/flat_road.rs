@@ -13,12 +13,12 @@ pub(crate) type VehicleState = SVector<f64, VEHICLE_DIM>;
 type Matrix = SMatrix<f64, VEHICLE_DIM, VEHICLE_DIM>;
 type Row = SMatrix<f64, 1, VEHICLE_DIM>;
 
-const Z: usize = 0;
-const TH: usize = 1;
-const ZD: usize = 2;
-const THD: usize = 3;
-const W: usize = 4;
-const WD: usize = 4 + MAX_AXLES;
+pub(crate) const Z: usize = 0;
+pub(crate) const TH: usize = 1;
+pub(crate) const ZD: usize = 2;
+pub(crate) const THD: usize = 3;
+pub(crate) const W: usize = 4;
+pub(crate) const WD: usize = 4 + MAX_AXLES;
 
 /// A = ∂ẋ/∂x of the vehicle on a flat road, and the linear read-outs a crossing watches.
 pub(crate) struct FlatRoad {
