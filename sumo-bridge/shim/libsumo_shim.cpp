@@ -56,8 +56,7 @@ int bs_delta_t(double* out, char* err, int errlen) {
 }
 
 // One simulation step, then its time, getMinExpectedNumber and every loop's vehicle data
-// (loop index into bs_set_loops' list) in the same call: on a light day a call per loop and
-// step cost as much as SUMO's step itself.
+// (loop index into bs_set_loops' list): one call per step rather than one per query.
 int bs_step_loops(bs_vehicle_cb cb, void* ctx, double* time, int* min_expected, char* err, int errlen) {
     return guarded(err, errlen, [&] {
         libsumo::Simulation::step();

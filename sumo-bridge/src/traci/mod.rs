@@ -18,8 +18,8 @@ use std::time::{Duration, Instant};
 /// The TraCI API version of SUMO 1.28.0.
 pub const API_VERSION: i32 = 22;
 
-/// One TraCI connection. Answers are read through a buffer: one system call per answer,
-/// not one for its length and one for its body (a day has 86 400 of them).
+/// One TraCI connection. Answers are read through a buffer (one read for an answer's length
+/// and body rather than two).
 pub struct Connection {
     stream: TcpStream,
     answers: BufReader<TcpStream>,
