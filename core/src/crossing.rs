@@ -541,8 +541,16 @@ impl<'o> CrossingSystem<'o> {
         (r.m_e * sigma * net + r.m_c * (r.c_e + r.c_g) * u) / (r.m_c + r.m_e)
     }
 
-    /// Visits every guard of the current mode with what it watches, in a fixed order.
-    fn each_guard(&self, t: f64, y: &State, visit: &mut dyn FnMut(Watch, f64)) {
+    /// Visits the guards of the current mode with what each watches, in a fixed order, up to
+    /// guard number `last` (the axles' contact guards after it are not evaluated).
+    fn each_guard(&self, t: f64, y: &State, last: usize, visit: &mut dyn FnMut(Watch, f64)) {
+        let count = std::cell::Cell::new(0);
+        let mut visit = |watch: Watch, g: f64| {
+            if count.get() <= last {
+                visit(watch, g);
+            }
+            count.set(count.get() + 1);
+        };
         let f = self.forces(t, y);
         let (s, v, u) = (y[S], y[V], y[U]);
         let s_max = self.rack.s_max;
@@ -576,6 +584,9 @@ impl<'o> CrossingSystem<'o> {
             HarvesterMode::PinnedBottom => visit(Watch::PinRelease, f.net),
         }
         for i in 0..self.body.n {
+            if count.get() > last {
+                return;
+            }
             let raw = f.tyre_raw[i];
             visit(Watch::Axle(i), if self.airborne[i] { -raw } else { raw });
             if f.hold.is_some_and(|h| h.axle == i) {
@@ -590,7 +601,7 @@ impl<'o> CrossingSystem<'o> {
     fn watch_of(&self, t: f64, y: &State, index: usize) -> Option<Watch> {
         let mut found = None;
         let mut k = 0;
-        self.each_guard(t, y, &mut |watch, _| {
+        self.each_guard(t, y, index, &mut |watch, _| {
             if k == index {
                 found = Some(watch);
             }
@@ -937,7 +948,13 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
 
     fn guards(&self, t: f64, y: &State, out: &mut Guards) {
         out.clear();
-        self.each_guard(t, y, &mut |_, g| out.push(g));
+        self.each_guard(t, y, usize::MAX, &mut |_, g| out.push(g));
+    }
+
+    fn guard(&self, t: f64, y: &State, index: usize) -> f64 {
+        let mut value = 0.0;
+        self.each_guard(t, y, index, &mut |_, g| value = g);
+        value
     }
 
     fn on_event(&mut self, t: f64, y: &mut State, index: usize) -> Result<bool> {

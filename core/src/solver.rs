@@ -55,6 +55,13 @@ pub trait HybridSystem<const D: usize> {
     fn rhs(&self, t: f64, y: &SVector<f64, D>) -> SVector<f64, D>;
     /// Guard functions of the current mode, in a fixed order for a given mode.
     fn guards(&self, t: f64, y: &SVector<f64, D>, out: &mut Guards);
+    /// Guard `index` alone, as `guards` gives it (root finding asks for one guard many times;
+    /// a system may evaluate it alone). 0 where there is no such guard.
+    fn guard(&self, t: f64, y: &SVector<f64, D>, index: usize) -> f64 {
+        let mut out = Guards::default();
+        self.guards(t, y, &mut out);
+        out.as_slice().get(index).copied().unwrap_or(0.0)
+    }
     /// Guard `index` has fallen through zero at (t, y): switch the mode and reset y as the
     /// physics says. Returns whether anything changed.
     fn on_event(&mut self, t: f64, y: &mut SVector<f64, D>, index: usize) -> Result<bool>;
@@ -180,58 +187,68 @@ const DENSE: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
+/// One step attempt: the stages, the 5th-order result, the error estimate and the continuous
+/// extension, written in place (a kilobyte or so: not worth copying every step).
 struct Attempt<const D: usize> {
+    k: [SVector<f64, D>; 7],
     y1: SVector<f64, D>,
-    k7: SVector<f64, D>,
     error: f64,
     dense: DenseOutput<D>,
 }
 
-fn attempt<const D: usize, S: HybridSystem<D>>(
-    sys: &S,
-    settings: &SolverSettings<D>,
-    t: f64,
-    y: &SVector<f64, D>,
-    k1: &SVector<f64, D>,
-    h: f64,
-) -> Attempt<D> {
-    let mut k = [*k1; 7];
-    for i in 1..7 {
-        let mut yi = *y;
-        for (j, kj) in k.iter().enumerate().take(i) {
-            if A[i][j] != 0.0 {
-                yi += kj * (h * A[i][j]);
+impl<const D: usize> Attempt<D> {
+    fn new() -> Self {
+        let zero = SVector::<f64, D>::zeros();
+        Self {
+            k: [zero; 7],
+            y1: zero,
+            error: 0.0,
+            dense: DenseOutput { r: [zero; 5] },
+        }
+    }
+
+    /// Takes the step of length h from (t, y) whose first stage is k1.
+    fn take<S: HybridSystem<D>>(
+        &mut self,
+        sys: &S,
+        settings: &SolverSettings<D>,
+        (t, y, k1): (f64, &SVector<f64, D>, &SVector<f64, D>),
+        h: f64,
+    ) {
+        let k = &mut self.k;
+        k[0] = *k1;
+        for i in 1..7 {
+            let mut yi = *y;
+            for j in 0..i {
+                if A[i][j] != 0.0 {
+                    yi += k[j] * (h * A[i][j]);
+                }
+            }
+            k[i] = sys.rhs(t + C[i] * h, &yi);
+        }
+        let mut y1 = *y;
+        let mut err_vec = SVector::<f64, D>::zeros();
+        let mut dense4 = SVector::<f64, D>::zeros();
+        for i in 0..7 {
+            if A[6].get(i).is_some_and(|&a| a != 0.0) {
+                y1 += k[i] * (h * A[6][i]);
+            }
+            err_vec += k[i] * (h * E[i]);
+            if DENSE[i] != 0.0 {
+                dense4 += k[i] * (h * DENSE[i]);
             }
         }
-        k[i] = sys.rhs(t + C[i] * h, &yi);
-    }
-    let mut y1 = *y;
-    let mut err_vec = SVector::<f64, D>::zeros();
-    let mut dense4 = SVector::<f64, D>::zeros();
-    for i in 0..7 {
-        if A[6].get(i).is_some_and(|&a| a != 0.0) {
-            y1 += k[i] * (h * A[6][i]);
+        let mut error: f64 = 0.0;
+        for i in 0..D {
+            let tol = settings.rtol * (settings.scale[i] + y[i].abs().max(y1[i].abs()));
+            error = error.max(err_vec[i].abs() / tol);
         }
-        err_vec += k[i] * (h * E[i]);
-        if DENSE[i] != 0.0 {
-            dense4 += k[i] * (h * DENSE[i]);
-        }
-    }
-    let mut error: f64 = 0.0;
-    for i in 0..D {
-        let tol = settings.rtol * (settings.scale[i] + y[i].abs().max(y1[i].abs()));
-        error = error.max(err_vec[i].abs() / tol);
-    }
-    let r1 = y1 - y;
-    let r2 = k[0] * h - r1;
-    let r3 = r1 - k[6] * h - r2;
-    Attempt {
-        y1,
-        k7: k[6],
-        error,
-        dense: DenseOutput {
-            r: [*y, r1, r2, r3, dense4],
-        },
+        let r1 = y1 - y;
+        let r2 = k[0] * h - r1;
+        let r3 = r1 - k[6] * h - r2;
+        self.dense.r = [*y, r1, r2, r3, dense4];
+        self.y1 = y1;
+        self.error = error;
     }
 }
 
@@ -249,6 +266,7 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
     stats.rhs_evaluations += 1;
     let mut h = settings.initial_step;
     let (mut g0, mut g_probe) = (Guards::default(), Guards::default());
+    let mut step = Attempt::new();
     // The guards at the step start: the last step's end values while nothing changed since.
     let mut g0_current = false;
     while !sys.finished(t, &y) {
@@ -268,7 +286,7 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         if let Some(b) = breakpoint.filter(|_| hits_breakpoint) {
             h = b - t;
         }
-        let step = attempt(sys, settings, t, &y, &k1, h);
+        step.take(sys, settings, (t, &y, &k1), h);
         stats.rhs_evaluations += 6;
         if step.error > 1.0 {
             stats.rejected_steps += 1;
@@ -310,7 +328,7 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         });
         t += h;
         y = step.y1;
-        k1 = step.k7;
+        k1 = step.k[6];
         // first_event probed the step's end last: those are the next step's start guards.
         std::mem::swap(&mut g0, &mut g_probe);
         g0_current = !hits_breakpoint;
@@ -386,14 +404,12 @@ fn first_event<const D: usize, S: HybridSystem<D>>(
             step.dense.eval(theta)
         };
         sys.guards(ts, &ys, probe);
-        let crossed: Vec<usize> = (0..probe.as_slice().len().min(g0.as_slice().len()))
+        let first = (0..probe.as_slice().len().min(g0.as_slice().len()))
             .filter(|&i| active(i) && probe.as_slice()[i] < 0.0)
-            .collect();
-        if !crossed.is_empty() {
-            return crossed
-                .into_iter()
-                .map(|i| (locate_root(sys, step, t, h, i, bracket_lo, ts), i))
-                .min_by(|a, b| a.0.total_cmp(&b.0));
+            .map(|i| (locate_root(sys, step, t, h, i, bracket_lo, ts), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if first.is_some() {
+            return first;
         }
         bracket_lo = ts;
     }
@@ -411,11 +427,7 @@ fn locate_root<const D: usize, S: HybridSystem<D>>(
     lo: f64,
     hi: f64,
 ) -> f64 {
-    let mut guards = Guards::default();
-    let mut value = |ts: f64| {
-        sys.guards(ts, &step.dense.eval((ts - t) / h), &mut guards);
-        guards.as_slice().get(index).copied().unwrap_or(0.0)
-    };
+    let value = |ts: f64| sys.guard(ts, &step.dense.eval((ts - t) / h), index);
     let (mut a, mut b) = (lo, hi);
     let (mut fa, mut fb) = (value(a), value(b));
     if fa < 0.0 {
