@@ -12,7 +12,7 @@ use bumpyield_core::{
     Tyre,
 };
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -36,6 +36,32 @@ enum Command {
     Run(RunArgs),
     /// Rank a scenario's candidates (its sites, or its designs on the same traffic).
     Compare(CompareArgs),
+    /// Helpers for running a scenario's SUMO yourself.
+    #[command(subcommand)]
+    Sumo(SumoCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum SumoCommand {
+    /// Write the scenario's SUMO network (with the bumps of `[sumo] bumps` written in) and its
+    /// detectors into a folder, and print SUMO's arguments per day type, as `run` would start
+    /// it: to look at the sites in sumo-gui, or to run SUMO for `[sumo] join`.
+    Prepare(PrepareArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PrepareArgs {
+    /// Scenario folder (with scenario.toml) or file.
+    scenario: PathBuf,
+    /// Output folder (default: bumpyield-out/<scenario folder name>/sumo).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of SUMO's runs, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Print what was written as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -203,6 +229,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep(&args),
         Command::Run(args) => run(&args),
         Command::Compare(args) => compare(&args),
+        Command::Sumo(SumoCommand::Prepare(args)) => sumo_prepare(&args),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
@@ -390,14 +417,39 @@ fn sweep(args: &SweepArgs) -> Result<Outcome> {
 
 fn load_scenario(args: &RunArgs) -> Result<(crate::scenario::Scenario, PathBuf)> {
     let scenario = crate::scenario::Scenario::load(&args.scenario, args.seed)?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        let name = std::fs::canonicalize(&args.scenario)
-            .ok()
-            .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
-            .unwrap_or_else(|| "scenario".into());
-        PathBuf::from("bumpyield-out").join(name)
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.scenario));
     Ok((scenario, out))
+}
+
+fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.scenario).join("sumo"));
+    let prepared = crate::scenario::prepare_sumo(&args.scenario, args.seed, &out)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&prepared)?);
+        return Ok(Outcome::Ok);
+    }
+    println!("network:   {}", prepared.net.display());
+    println!("detectors: {}", prepared.detectors.display());
+    println!("SUMO as `run` starts it, per day type (add --remote-port PORT --num-clients N for [sumo] join):");
+    for (day_type, sumo_args) in &prepared.sumo_args {
+        println!("  {day_type}: sumo {}", sumo_args.join(" "));
+    }
+    Ok(Outcome::Ok)
+}
+
+/// bumpyield-out/<scenario folder or file name>.
+fn default_out(scenario: &Path) -> PathBuf {
+    let name = std::fs::canonicalize(scenario)
+        .ok()
+        .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "scenario".into());
+    PathBuf::from("bumpyield-out").join(name)
 }
 
 fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {

@@ -159,25 +159,53 @@ impl Scenario {
     /// Loads `path`: a scenario folder (with `scenario.toml`) or the file itself; `seed`, when
     /// given, replaces the scenario's (it drives synthetic traffic and SUMO's runs alike).
     pub fn load(path: &Path, seed: Option<u64>) -> Result<Self> {
-        let file = if path.is_dir() {
-            path.join("scenario.toml")
-        } else {
-            path.to_path_buf()
-        };
-        let bytes = std::fs::read(&file)
-            .with_context(|| format!("cannot read scenario {}", file.display()))?;
-        let text = String::from_utf8(bytes.clone())
-            .map_err(|_| anyhow!("{}: not UTF-8 text", file.display()))?;
-        let raw: RawScenario = toml::from_str(&text)
-            .map_err(|e| anyhow!("{}: {}", file.display(), e.to_string().trim_end()))?;
+        let (file, bytes, raw) = read_raw(path, seed)?;
         let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let mut raw = raw;
-        if seed.is_some() {
-            raw.scenario.seed = seed;
-        }
         resolve(raw, &file, &dir, hex(&Sha256::digest(&bytes)))
             .with_context(|| file.display().to_string())
     }
+}
+
+/// Reads a scenario file (or a folder's scenario.toml) as written; `seed` replaces its seed.
+fn read_raw(path: &Path, seed: Option<u64>) -> Result<(PathBuf, Vec<u8>, RawScenario)> {
+    let file = if path.is_dir() {
+        path.join("scenario.toml")
+    } else {
+        path.to_path_buf()
+    };
+    let bytes =
+        std::fs::read(&file).with_context(|| format!("cannot read scenario {}", file.display()))?;
+    let text = String::from_utf8(bytes.clone())
+        .map_err(|_| anyhow!("{}: not UTF-8 text", file.display()))?;
+    let mut raw: RawScenario = toml::from_str(&text)
+        .map_err(|e| anyhow!("{}: {}", file.display(), e.to_string().trim_end()))?;
+    if seed.is_some() {
+        raw.scenario.seed = seed;
+    }
+    Ok((file, bytes, raw))
+}
+
+/// `bumpyield sumo prepare`: the scenario's SUMO network (with its bumps) and detectors in
+/// `out`, and SUMO's arguments per day type, without running SUMO.
+pub fn prepare_sumo(
+    path: &Path,
+    seed: Option<u64>,
+    out: &Path,
+) -> Result<crate::sumo_traffic::PreparedSumo> {
+    let (file, _, raw) = read_raw(path, seed)?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let sumo = raw
+        .sumo
+        .as_ref()
+        .ok_or_else(|| anyhow!("{}: no [sumo] table to prepare", file.display()))?;
+    let sites: Vec<_> = raw
+        .site
+        .iter()
+        .map(|s| (s.id.clone(), s.sumo.clone()))
+        .collect();
+    let seed = raw.scenario.seed.unwrap_or(0);
+    crate::sumo_traffic::prepare_files(sumo, &sites, dir, out, seed)
+        .with_context(|| file.display().to_string())
 }
 
 fn hex(bytes: &[u8]) -> String {

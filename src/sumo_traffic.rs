@@ -6,15 +6,16 @@ use crate::traffic::{LaneTraffic, RecordedCrossing};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{vclass_model, VClassModel, Vehicle};
 use rayon::prelude::*;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::ffi::OsString;
-use std::path::Path;
-use sumo_bridge::detectors::{detectors, Detector};
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use sumo_bridge::detectors::{detectors, e1_file, Detector};
 use sumo_bridge::net::{read_network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
-use sumo_bridge::traci::TraciSource;
+use sumo_bridge::traci::{TraciClient, TraciSource};
 use sumo_bridge::vtypes::read_vtypes;
 use sumo_bridge::{Crossing, CrossingSource};
 
@@ -32,6 +33,25 @@ pub struct RawSumo {
     scale_mass: Option<bool>,
     end_s: Option<f64>,
     bumps: Option<RawBumps>,
+    join: Option<RawJoin>,
+}
+
+/// `[sumo] join = { address, order, day_type }`: that day type's traffic comes from a SUMO
+/// someone else runs (with `--remote-port` and `--num-clients`, and the detectors that
+/// `bumpyield sumo prepare` writes), joined over TraCI as client number `order`.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct RawJoin {
+    address: String,
+    order: i32,
+    day_type: String,
+}
+
+/// A checked `[sumo] join`.
+struct Join {
+    addr: SocketAddr,
+    order: i32,
+    day_type: String,
 }
 
 /// `[sumo] bumps = { length_m, speed }`: write a bump edge into the network at every site.
@@ -120,6 +140,62 @@ pub fn place_sites(
     })
 }
 
+/// What `bumpyield sumo prepare` wrote, for running a scenario's SUMO outside bumpyield (to
+/// look at the bumps in sumo-gui, or to run it with `[sumo] join`).
+#[derive(Serialize, Debug)]
+pub struct PreparedSumo {
+    /// The network SUMO runs: the scenario's, or a copy with the bumps written in.
+    pub net: PathBuf,
+    /// An E1 induction loop per site lane, as a bumpyield TraCI client expects them.
+    pub detectors: PathBuf,
+    /// Per day type, SUMO's arguments as a bumpyield run gives them (replication 0).
+    pub sumo_args: BTreeMap<String, Vec<String>>,
+}
+
+/// Places the sites (and writes the bumps in) as a run would, and writes the network and the
+/// detectors into `out`.
+pub fn prepare_files(
+    raw: &RawSumo,
+    sites: &[(String, Option<RawPlacement>)],
+    dir: &Path,
+    out: &Path,
+    seed: u64,
+) -> Result<PreparedSumo> {
+    let placed = place_sites(raw, sites, dir)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let absolute =
+        |p: &Path| std::fs::canonicalize(p).with_context(|| format!("cannot find {}", p.display()));
+    let net = if placed._prepared.is_some() {
+        let copy = out.join("bumps.net.xml");
+        let bytes = std::fs::read(&placed.net_file).context("the prepared network")?;
+        crate::output::write_atomic(&copy, &bytes)?;
+        absolute(&copy)?
+    } else {
+        placed.net_file.clone()
+    };
+    let detectors_file = out.join("bumpyield.e1.xml");
+    let loops = e1_file(&detectors(&placed.placements));
+    crate::output::write_atomic(&detectors_file, loops.as_bytes())?;
+    let detectors_file = absolute(&detectors_file)?;
+    let end_s = raw.end_s.unwrap_or(86_400.0);
+    let mut sumo_args_of = BTreeMap::new();
+    for (day_type, routes) in &raw.routes {
+        let routes =
+            absolute(&dir.join(routes)).with_context(|| format!("key `sumo.routes.{day_type}`"))?;
+        let mut args: Vec<String> = sumo_args(&net, &routes.to_string_lossy(), seed, end_s)
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        args.extend(["-a".into(), detectors_file.to_string_lossy().into_owned()]);
+        sumo_args_of.insert(day_type.clone(), args);
+    }
+    Ok(PreparedSumo {
+        net,
+        detectors: detectors_file,
+        sumo_args: sumo_args_of,
+    })
+}
+
 /// Everything a SUMO traffic run needs from the scenario.
 pub struct SumoRuns<'a> {
     pub raw: &'a RawSumo,
@@ -139,11 +215,38 @@ pub struct SumoTraffic {
     pub failures: Vec<String>,
 }
 
+fn check_join(raw: &RawSumo, replications: u32) -> Result<Option<Join>> {
+    let Some(join) = &raw.join else {
+        return Ok(None);
+    };
+    let addr = join.address.parse().map_err(|_| {
+        anyhow!(
+            "key `sumo.join.address`: expected host:port such as \"127.0.0.1:8813\", got `{}`",
+            join.address
+        )
+    })?;
+    if !raw.routes.contains_key(&join.day_type) {
+        bail!(
+            "key `sumo.join.day_type`: `{}` has no route file in [sumo.routes] (its vTypes come from there)",
+            join.day_type
+        );
+    }
+    if replications != 1 {
+        bail!("key `sumo.join`: a joined SUMO is one run of its day type: set calendar.replications = 1 (it is {replications})");
+    }
+    Ok(Some(Join {
+        addr,
+        order: join.order,
+        day_type: join.day_type.clone(),
+    }))
+}
+
 pub fn run_sumo(
     runs: &SumoRuns<'_>,
     defaults: &mut dyn FnMut(&str, String),
 ) -> Result<SumoTraffic> {
     let raw = runs.raw;
+    let join = check_join(raw, runs.replications)?;
     let source = raw.source.unwrap_or_else(|| {
         defaults("sumo.source", "\"sumo-output\"".into());
         Source::SumoOutput
@@ -186,23 +289,31 @@ pub fn run_sumo(
                     end_s,
                 ),
             };
-            let crossings = match source {
-                Source::SumoOutput => InstantOutputSource {
+            let joined = join.as_ref().filter(|j| &j.day_type == day_type);
+            let crossings = match (joined, source) {
+                (Some(j), _) => TraciClient {
+                    addr: j.addr,
+                    order: j.order,
+                    detectors: dets.clone(),
+                    end_s,
+                }
+                .crossings(),
+                (None, Source::SumoOutput) => InstantOutputSource {
                     job,
                     detectors: dets.clone(),
                     vtypes: vtypes.clone(),
                     work: work.path().into(),
                 }
                 .crossings(),
-                Source::SumoOutputSocket => LiveOutputSource {
+                (None, Source::SumoOutputSocket) => LiveOutputSource {
                     job,
                     detectors: dets.clone(),
                     vtypes: vtypes.clone(),
                     work: work.path().into(),
                 }
                 .crossings(),
-                Source::Libsumo => libsumo_source(job, &dets, work.path(), end_s),
-                Source::Traci => TraciSource {
+                (None, Source::Libsumo) => libsumo_source(job, &dets, work.path(), end_s),
+                (None, Source::Traci) => TraciSource {
                     job,
                     detectors: dets.clone(),
                     work: work.path().into(),

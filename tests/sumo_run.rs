@@ -337,3 +337,99 @@ fn a_failing_sumo_run_keeps_the_other_days() {
     let errors = std::fs::read_to_string(folder.join("out/errors.txt")).expect("errors.txt");
     assert!(errors.contains("broken.rou.xml"), "{errors}");
 }
+
+/// The weekday copy set to join a SUMO on `port` as client 2 instead of spawning one.
+fn joining_copy(dir: &Path, port: u16) -> std::path::PathBuf {
+    let folder = weekday_copy(dir, "traci");
+    let joined = dir.join("joined");
+    std::fs::rename(&folder, &joined).expect("rename");
+    let text = std::fs::read_to_string(joined.join("scenario.toml")).expect("scenario");
+    let text = text.replace(
+        "net = \"campus.net.xml\"\n",
+        &format!("net = \"campus.net.xml\"\njoin = {{ address = \"127.0.0.1:{port}\", order = 2, day_type = \"weekday\" }}\n"),
+    );
+    std::fs::write(joined.join("scenario.toml"), text).expect("write");
+    joined
+}
+
+#[test]
+fn a_joined_sumo_gives_the_crossings_of_a_spawned_one() {
+    if !sumo_available("a_joined_sumo_gives_the_crossings_of_a_spawned_one") {
+        return;
+    }
+    use sumo_bridge::traci::{free_port, TraciClient};
+    use sumo_bridge::CrossingSource;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = free_port().expect("port");
+    let joined = joining_copy(dir.path(), port);
+    // Someone else's SUMO, started as `sumo prepare` says, with a controller of its own as
+    // client 1 (here one that only steps).
+    let prepared = bumpyield(
+        &joined,
+        &["sumo", "prepare", ".", "--out", "prepared", "--json"],
+    );
+    assert_eq!(prepared.code, 0, "{}", prepared.stderr);
+    let json: serde_json::Value = serde_json::from_str(&prepared.stdout).expect("json");
+    let args: Vec<String> =
+        serde_json::from_value(json["sumo_args"]["weekday"].clone()).expect("weekday's arguments");
+    let home = std::env::var_os("SUMO_HOME").expect("SUMO_HOME");
+    let mut sumo = std::process::Command::new(Path::new(&home).join("bin/sumo"))
+        .args(&args)
+        .args(["--remote-port", &port.to_string(), "--num-clients", "2"])
+        .args(["--no-step-log", "--no-warnings"])
+        .current_dir(&joined)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("sumo starts");
+    let controller = std::thread::spawn(move || {
+        TraciClient {
+            addr: ([127, 0, 0, 1], port).into(),
+            order: 1,
+            detectors: Vec::new(),
+            end_s: 86_400.0,
+        }
+        .crossings()
+    });
+    run(&joined);
+    controller
+        .join()
+        .expect("controller")
+        .expect("controller stepped the day");
+    assert!(sumo.wait().expect("sumo ends").success());
+
+    let spawned = weekday_copy(dir.path(), "traci");
+    run(&spawned);
+    let (a, b) = (crossings(&spawned), crossings(&joined));
+    assert!(a.len() > 500, "{} weekday crossings", a.len());
+    assert_eq!(a, b, "the same SUMO day, joined or spawned");
+}
+
+#[test]
+fn joining_a_sumo_is_checked_before_any_sumo_runs() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let joined = joining_copy(dir.path(), 8813);
+    let scenario = joined.join("scenario.toml");
+    let text = std::fs::read_to_string(&scenario).expect("scenario");
+    for (from, to, expected) in [
+        (
+            "replications = 1",
+            "replications = 3",
+            "key `sumo.join`: a joined SUMO is one run of its day type: set calendar.replications = 1 (it is 3)",
+        ),
+        (
+            "day_type = \"weekday\" }",
+            "day_type = \"sunday\" }",
+            "key `sumo.join.day_type`: `sunday` has no route file in [sumo.routes]",
+        ),
+        (
+            "127.0.0.1:8813",
+            "localhost",
+            "key `sumo.join.address`: expected host:port such as \"127.0.0.1:8813\", got `localhost`",
+        ),
+    ] {
+        std::fs::write(&scenario, text.replace(from, to)).expect("write");
+        let r = bumpyield(&joined, &["run", "."]);
+        assert_eq!(r.code, 2, "{}", r.stderr);
+        assert!(r.stderr.contains(expected), "{}", r.stderr);
+    }
+}
