@@ -321,11 +321,15 @@ pub fn run_sumo(
                 }
                 .crossings(),
             };
-            crossings.with_context(|| {
-                format!(
+            crossings.with_context(|| match joined {
+                Some(j) => format!(
+                    "key `sumo.join`: the SUMO at {} for {day_type} (it must run with --remote-port, --num-clients and the detectors of `bumpyield sumo prepare`)",
+                    j.addr
+                ),
+                None => format!(
                     "SUMO on {day_type} (replication {rep}, routes {})",
                     raw.routes[day_type]
-                )
+                ),
             })
         })
         .collect();

@@ -433,3 +433,44 @@ fn joining_a_sumo_is_checked_before_any_sumo_runs() {
         assert!(r.stderr.contains(expected), "{}", r.stderr);
     }
 }
+
+#[test]
+fn joining_a_sumo_without_the_detectors_says_what_it_needs() {
+    if !sumo_available("joining_a_sumo_without_the_detectors_says_what_it_needs") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let port = sumo_bridge::traci::free_port().expect("port");
+    let joined = joining_copy(dir.path(), port);
+    let text = std::fs::read_to_string(joined.join("scenario.toml")).expect("scenario");
+    std::fs::write(
+        joined.join("scenario.toml"),
+        text.replace("order = 2", "order = 1"),
+    )
+    .expect("write");
+    let home = std::env::var_os("SUMO_HOME").expect("SUMO_HOME");
+    let mut sumo = std::process::Command::new(Path::new(&home).join("bin/sumo"))
+        .args([
+            "-n",
+            "campus.net.xml",
+            "-r",
+            "weekday.rou.xml",
+            "--end",
+            "600",
+        ])
+        .args(["--remote-port", &port.to_string(), "--no-step-log"])
+        .current_dir(&joined)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("sumo starts");
+    let r = bumpyield(&joined, &["run", "."]);
+    let _ = sumo.kill();
+    let _ = sumo.wait();
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&format!("key `sumo.join`: the SUMO at 127.0.0.1:{port} for weekday (it must run with --remote-port, --num-clients and the detectors of `bumpyield sumo prepare`)")),
+        "{}",
+        r.stderr
+    );
+}
