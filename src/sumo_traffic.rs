@@ -19,6 +19,9 @@ use sumo_bridge::traci::{TraciClient, TraciSource};
 use sumo_bridge::vtypes::read_vtypes;
 use sumo_bridge::{Crossing, CrossingSource};
 
+/// A day: SUMO runs until then unless `[sumo] end_s` says otherwise (s).
+const DEFAULT_END_S: f64 = 86_400.0;
+
 /// `[sumo]`.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
@@ -93,9 +96,10 @@ pub enum Source {
 /// The sites placed on the network (on their bump edges when `[sumo] bumps` is given).
 pub struct SumoSites {
     pub placements: Vec<SitePlacement>,
-    /// The network SUMO runs on (absolute), and the folder that holds it when it was prepared.
+    /// The network SUMO runs on (absolute).
     net_file: std::path::PathBuf,
-    _prepared: Option<tempfile::TempDir>,
+    /// The temporary folder of the network with the bumps written in, if they were.
+    bumps_folder: Option<tempfile::TempDir>,
 }
 
 pub fn place_sites(
@@ -119,7 +123,7 @@ pub fn place_sites(
         return Ok(SumoSites {
             placements,
             net_file,
-            _prepared: None,
+            bumps_folder: None,
         });
     };
     let bump = Bump {
@@ -136,7 +140,7 @@ pub fn place_sites(
     Ok(SumoSites {
         placements,
         net_file: prepared,
-        _prepared: Some(folder),
+        bumps_folder: Some(folder),
     })
 }
 
@@ -165,7 +169,7 @@ pub fn prepare_files(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let absolute =
         |p: &Path| std::fs::canonicalize(p).with_context(|| format!("cannot find {}", p.display()));
-    let net = if placed._prepared.is_some() {
+    let net = if placed.bumps_folder.is_some() {
         let copy = out.join("bumps.net.xml");
         let bytes = std::fs::read(&placed.net_file).context("the prepared network")?;
         crate::output::write_atomic(&copy, &bytes)?;
@@ -177,7 +181,7 @@ pub fn prepare_files(
     let loops = e1_file(&detectors(&placed.placements));
     crate::output::write_atomic(&detectors_file, loops.as_bytes())?;
     let detectors_file = absolute(&detectors_file)?;
-    let end_s = raw.end_s.unwrap_or(86_400.0);
+    let end_s = raw.end_s.unwrap_or(DEFAULT_END_S);
     let mut sumo_args_of = BTreeMap::new();
     for (day_type, routes) in &raw.routes {
         let routes =
@@ -252,8 +256,8 @@ pub fn run_sumo(
         Source::SumoOutput
     });
     let end_s = raw.end_s.unwrap_or_else(|| {
-        defaults("sumo.end_s", "86400".into());
-        86_400.0
+        defaults("sumo.end_s", format!("{DEFAULT_END_S}"));
+        DEFAULT_END_S
     });
     let scale_mass = raw.scale_mass.unwrap_or_else(|| {
         defaults("sumo.scale_mass", "false".into());
