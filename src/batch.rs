@@ -2,7 +2,7 @@
 //! crossings with the harvester carried between them (MODEL.md §5), run in parallel; results
 //! come back in a fixed order, so they do not depend on the thread count.
 
-use crate::scenario::{Direction, Scenario};
+use crate::scenario::{Direction, Lane, Scenario, Site};
 use crate::traffic::{stream_seed, RecordedCrossing};
 use anyhow::{anyhow, Result};
 use bumpyield_core::{HarvesterDesign, SiteState};
@@ -92,8 +92,31 @@ pub fn units(scenario: &Scenario) -> Vec<Unit> {
     out
 }
 
-/// Runs every unit on the current rayon pool. `design_for(site)` picks each site's design (the
-/// scenario's own, or a candidate's in `compare`). `progress` is called after each unit. A unit
+/// Arrivals at least this far apart (s) split a unit into stretches that run at the same time,
+/// each from a harvester at rest: MODEL.md §5 makes a crossing independent of the earlier ones
+/// once the cover is at rest and the generator holds under 1e-9 J, which a minute of spin-down
+/// gives almost always (the thesis design needs about 25 s from its fastest). Each such gap is
+/// checked once its stretch has run; where it did not hold, the next stretch runs again from
+/// the harvester the earlier one left. The split depends on the arrivals only, so results do
+/// not depend on the thread count.
+const STRETCH_GAP_S: f64 = 60.0;
+/// Generator energy under which the next crossing is independent of the earlier ones (J, §5).
+const INDEPENDENT_ENERGY_J: f64 = 1e-9;
+
+/// One unit's arrivals and the harvester it runs on, split into stretches at long gaps.
+struct UnitPlan<'s> {
+    site: &'s Site,
+    lane: &'s Lane,
+    design: HarvesterDesign,
+    stretches: Vec<Vec<RecordedCrossing>>,
+}
+
+/// What one stretch gave: its rows and the harvester it left.
+type StretchRun = Result<(Vec<CrossingRow>, SiteState)>;
+
+/// Runs every unit on the current rayon pool, every stretch of every unit at once (see
+/// [`STRETCH_GAP_S`]). `design_for(site)` picks each site's design (the scenario's own, or a
+/// candidate's in `compare`). `progress` is called as each unit's stretches are done. A unit
 /// that fails does not stop the others: its error comes back in its place.
 pub fn run_units(
     scenario: &Scenario,
@@ -101,68 +124,157 @@ pub fn run_units(
     design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
     progress: &(dyn Fn(usize) + Sync),
 ) -> Vec<Result<Vec<CrossingRow>>> {
-    let done = AtomicUsize::new(0);
-    units
+    let plans: Vec<UnitPlan<'_>> = units
         .par_iter()
-        .map(|unit| {
-            let rows = run_unit_checked(scenario, unit, &design_for(unit.site));
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            rows
+        .map(|unit| plan_unit(scenario, unit, design_for(unit.site)))
+        .collect();
+    let jobs: Vec<(usize, usize)> = plans
+        .iter()
+        .enumerate()
+        .flat_map(|(u, p)| (0..p.stretches.len()).map(move |k| (u, k)))
+        .collect();
+    let left: Vec<AtomicUsize> = plans
+        .iter()
+        .map(|p| AtomicUsize::new(p.stretches.len()))
+        .collect();
+    let done = AtomicUsize::new(0);
+    let runs: Vec<StretchRun> = jobs
+        .par_iter()
+        .map(|&(u, k)| {
+            let plan = &plans[u];
+            let start = SiteState::new(plan.design.clone());
+            let run = run_stretch_checked(scenario, &units[u], plan, &plan.stretches[k], start);
+            if left[u].fetch_sub(1, Ordering::Relaxed) == 1 {
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            }
+            run
+        })
+        .collect();
+    let mut runs = runs.into_iter();
+    units
+        .iter()
+        .zip(&plans)
+        .map(|(unit, plan)| {
+            if plan.stretches.is_empty() {
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            }
+            let ran: Vec<StretchRun> = runs.by_ref().take(plan.stretches.len()).collect();
+            join_stretches(scenario, unit, plan, ran)
         })
         .collect()
 }
 
-fn run_unit_checked(
+/// A unit's rows from its stretches, in order: a stretch that did not start after an
+/// independent gap runs again from the harvester the one before it left.
+fn join_stretches(
     scenario: &Scenario,
     unit: &Unit,
-    design: &HarvesterDesign,
+    plan: &UnitPlan<'_>,
+    ran: Vec<StretchRun>,
 ) -> Result<Vec<CrossingRow>> {
+    let mut rows = Vec::new();
+    let mut carried: Option<SiteState> = None;
+    for (k, mut run) in ran.into_iter().enumerate() {
+        if let Some(before) = carried.take() {
+            let first = plan.stretches[k][0].time_s;
+            let independent = before.clear_s() <= first
+                && before.generator_energy_at(first)? < INDEPENDENT_ENERGY_J;
+            if !independent {
+                run = run_stretch_checked(scenario, unit, plan, &plan.stretches[k], before);
+            }
+        }
+        let (stretch_rows, after) = run?;
+        rows.extend(stretch_rows);
+        carried = Some(after);
+    }
+    Ok(rows)
+}
+
+/// The unit's arrivals, split at gaps of STRETCH_GAP_S or more.
+fn plan_unit<'s>(scenario: &'s Scenario, unit: &Unit, design: HarvesterDesign) -> UnitPlan<'s> {
+    let site = &scenario.sites[unit.site];
+    let lane = &site.lanes[unit.lane];
+    let design = match lane.direction {
+        Direction::Forward => design,
+        Direction::Reverse => design.mirrored(),
+    };
+    let arrivals = lane
+        .traffic
+        .get(&unit.day_type)
+        .map(|traffic| {
+            let seed = stream_seed(
+                scenario.seed,
+                &[
+                    unit.site as u64,
+                    unit.lane as u64,
+                    day_index(scenario, &unit.day_type),
+                    u64::from(unit.replication),
+                ],
+            );
+            traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id), unit.replication)
+        })
+        .unwrap_or_default();
+    let mut stretches: Vec<Vec<RecordedCrossing>> = Vec::new();
+    for arrival in arrivals {
+        match stretches.last_mut() {
+            Some(stretch)
+                if arrival.time_s - stretch.last().map_or(f64::NEG_INFINITY, |a| a.time_s)
+                    < STRETCH_GAP_S =>
+            {
+                stretch.push(arrival)
+            }
+            _ => stretches.push(vec![arrival]),
+        }
+    }
+    UnitPlan {
+        site,
+        lane,
+        design,
+        stretches,
+    }
+}
+
+fn day_index(scenario: &Scenario, day_type: &str) -> u64 {
+    scenario
+        .calendar
+        .weights()
+        .keys()
+        .position(|d| d == day_type)
+        .unwrap_or(0) as u64
+}
+
+fn run_stretch_checked(
+    scenario: &Scenario,
+    unit: &Unit,
+    plan: &UnitPlan<'_>,
+    arrivals: &[RecordedCrossing],
+    harvester: SiteState,
+) -> StretchRun {
     if sumo_bridge::sumo::interrupted() {
         anyhow::bail!(
             "interrupted before site-day {} {} replication {}",
-            scenario.sites[unit.site].id,
+            plan.site.id,
             unit.day_type,
             unit.replication
         );
     }
-    run_unit(scenario, unit, design)
+    run_stretch(scenario, unit, plan, arrivals, harvester)
 }
 
-fn run_unit(
+/// Crosses the arrivals in time order from `harvester`, carrying it from one to the next.
+fn run_stretch(
     scenario: &Scenario,
     unit: &Unit,
-    design: &HarvesterDesign,
-) -> Result<Vec<CrossingRow>> {
-    let site = &scenario.sites[unit.site];
-    let lane = &site.lanes[unit.lane];
-    let Some(traffic) = lane.traffic.get(&unit.day_type) else {
-        return Ok(Vec::new());
-    };
-    let day_index = scenario
-        .calendar
-        .weights()
-        .keys()
-        .position(|d| d == &unit.day_type)
-        .unwrap_or(0) as u64;
-    let seed = stream_seed(
-        scenario.seed,
-        &[
-            unit.site as u64,
-            unit.lane as u64,
-            day_index,
-            u64::from(unit.replication),
-        ],
-    );
-    let design = match lane.direction {
-        Direction::Forward => design.clone(),
-        Direction::Reverse => design.mirrored(),
-    };
-    let mut harvester = SiteState::new(design);
+    plan: &UnitPlan<'_>,
+    arrivals: &[RecordedCrossing],
+    mut harvester: SiteState,
+) -> StretchRun {
+    let (site, lane) = (plan.site, plan.lane);
     let mut rows = Vec::new();
-    for arrival in traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id), unit.replication) {
+    for arrival in arrivals {
         let Some(class) = &arrival.vehicle else {
             // Counted, too light to move the cover (MODEL.md §3.1).
-            rows.push(CrossingRow::not_simulated(&arrival));
+            rows.push(CrossingRow::not_simulated(arrival));
             continue;
         };
         let vehicle = match arrival.mass_kg {
@@ -193,8 +305,8 @@ fn run_unit(
         rows.push(CrossingRow {
             time_s,
             waited_s: time_s - arrival.time_s,
-            vehicle_id: arrival.vehicle_id,
-            vehicle: arrival.label,
+            vehicle_id: arrival.vehicle_id.clone(),
+            vehicle: arrival.label.clone(),
             speed_mps: arrival.speed_mps,
             energy_load_j: r.energy_load_j,
             energy_gen_j: r.energy_gen_j,
@@ -205,5 +317,75 @@ fn run_unit(
             tyre_work_j: r.tyre_work_j,
         });
     }
-    Ok(rows)
+    Ok((rows, harvester))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bumpyield_core::{Tyre, Vehicle};
+
+    /// class-d at 5 mph at these times on one lane (the last one a minute and more after the
+    /// one before: a stretch of its own), on the thesis design with load resistance `r_o`.
+    const TIMES: [f64; 3] = [28_800.0, 28_803.0, 28_864.0];
+
+    fn scenario(dir: &std::path::Path, r_o: f64) -> Scenario {
+        let toml = format!(
+            "[scenario]\nname = \"stretches\"\nrtol = 1e-9\n[calendar]\nyear = 2027\n\
+             [designs.d]\nr_o = {r_o:?}\n[[site]]\nid = \"gate\"\ndesign = \"d\"\n\
+             lanes = [{{ id = \"in\" }}]\n[[recorded]]\nfile = \"c.csv\"\nday_type = \"weekday\"\n"
+        );
+        let mut csv = String::from("time_s,site,lane,vehicle_id,vehicle,speed_mps\n");
+        for (i, t) in TIMES.iter().enumerate() {
+            csv.push_str(&format!("{t},gate,in,car{i},class-d,2.2352\n"));
+        }
+        std::fs::write(dir.join("scenario.toml"), toml).expect("write");
+        std::fs::write(dir.join("c.csv"), csv).expect("write");
+        Scenario::load(dir, None).expect("scenario")
+    }
+
+    /// The batch's energies, and those of crossing the arrivals with the harvester carried
+    /// throughout.
+    fn batch_and_carried(scenario: &Scenario) -> (Vec<f64>, Vec<f64>) {
+        let design = scenario.designs["d"].clone();
+        let all = units(scenario);
+        let weekday: Vec<Unit> = all
+            .into_iter()
+            .filter(|u| u.day_type == "weekday")
+            .collect();
+        let rows = run_units(scenario, &weekday, &|_| design.clone(), &|_| {})
+            .remove(0)
+            .expect("the weekday runs");
+        let vehicle = Vehicle::named("class-d").expect("library vehicle");
+        let mut site = SiteState::new(design);
+        let carried = TIMES
+            .iter()
+            .map(|&t| {
+                let t = t.max(site.clear_s());
+                site.cross(t, &vehicle, 2.2352, Tyre::Disc, &scenario.options)
+                    .expect("crossing")
+                    .energy_load_j
+            })
+            .collect();
+        (rows.iter().map(|r| r.energy_load_j).collect(), carried)
+    }
+
+    #[test]
+    fn a_stretch_after_a_long_gap_matches_carrying_the_harvester_throughout() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        // The thesis load: a minute later the generator holds far less than 1e-9 J, so the last
+        // stretch runs from rest, as MODEL.md §5 allows.
+        let (batch, carried) = batch_and_carried(&scenario(dir.path(), 103.0));
+        for (b, c) in batch.iter().zip(&carried) {
+            assert!((b - c).abs() < 1e-9, "{b} vs {c} J");
+        }
+        // An almost open circuit: the generator is still spinning a minute later, so the gap
+        // is not independent and the stretch runs again from the carried harvester.
+        let (batch, carried) = batch_and_carried(&scenario(dir.path(), 1e6));
+        assert_eq!(batch, carried);
+        assert!(
+            carried[2] != carried[0],
+            "the carried spin changes the last crossing"
+        );
+    }
 }
