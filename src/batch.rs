@@ -95,7 +95,8 @@ pub fn units(scenario: &Scenario) -> Vec<Unit> {
 /// Arrivals at least this far apart (s) split a unit into stretches that run at the same time,
 /// each from a harvester at rest: MODEL.md §5 makes a crossing independent of the earlier ones
 /// once the cover is at rest and the generator holds under 1e-9 J, which a minute of spin-down
-/// gives almost always (the thesis design needs about 25 s from its fastest). Each such gap is
+/// gives almost always (the thesis design needs about 22 s from a generator at 2 m/s: §2.3's
+/// λ = C_e/M_e = 0.65 /s). Each such gap is
 /// checked once its stretch has run; where it did not hold, the next stretch runs again from
 /// the harvester the earlier one left. The split depends on the arrivals only, so results do
 /// not depend on the thread count.
