@@ -212,7 +212,9 @@ impl<const D: usize> Attempt<D> {
         &mut self,
         sys: &S,
         settings: &SolverSettings<D>,
-        (t, y, k1): (f64, &SVector<f64, D>, &SVector<f64, D>),
+        t: f64,
+        y: &SVector<f64, D>,
+        k1: &SVector<f64, D>,
         h: f64,
     ) {
         let k = &mut self.k;
@@ -286,7 +288,7 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         if let Some(b) = breakpoint.filter(|_| hits_breakpoint) {
             h = b - t;
         }
-        step.take(sys, settings, (t, &y, &k1), h);
+        step.take(sys, settings, t, &y, &k1, h);
         stats.rhs_evaluations += 6;
         if step.error > 1.0 {
             stats.rejected_steps += 1;
