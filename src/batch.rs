@@ -216,14 +216,12 @@ fn plan_unit<'s>(scenario: &'s Scenario, unit: &Unit, design: HarvesterDesign) -
         })
         .unwrap_or_default();
     let mut stretches: Vec<Vec<RecordedCrossing>> = Vec::new();
+    let mut last_time = f64::NEG_INFINITY;
     for arrival in arrivals {
+        let gap = arrival.time_s - last_time;
+        last_time = arrival.time_s;
         match stretches.last_mut() {
-            Some(stretch)
-                if arrival.time_s - stretch.last().map_or(f64::NEG_INFINITY, |a| a.time_s)
-                    < STRETCH_GAP_S =>
-            {
-                stretch.push(arrival)
-            }
+            Some(stretch) if gap < STRETCH_GAP_S => stretch.push(arrival),
             _ => stretches.push(vec![arrival]),
         }
     }

@@ -185,6 +185,17 @@ fn read_raw(path: &Path, seed: Option<u64>) -> Result<(PathBuf, Vec<u8>, RawScen
     Ok((file, bytes, raw))
 }
 
+/// The seed of a scenario that names none.
+const DEFAULT_SEED: u64 = 0;
+
+/// Each site's id and its place on the SUMO network, as the scenario gives them.
+fn sumo_placements(sites: &[RawSite]) -> Vec<(String, Option<crate::sumo_traffic::RawPlacement>)> {
+    sites
+        .iter()
+        .map(|s| (s.id.clone(), s.sumo.clone()))
+        .collect()
+}
+
 /// `bumpyield sumo prepare`: the scenario's SUMO network (with its bumps) and detectors in
 /// `out`, and SUMO's arguments per day type, without running SUMO.
 pub fn prepare_sumo(
@@ -198,13 +209,8 @@ pub fn prepare_sumo(
         .sumo
         .as_ref()
         .ok_or_else(|| anyhow!("{}: no [sumo] table to prepare", file.display()))?;
-    let sites: Vec<_> = raw
-        .site
-        .iter()
-        .map(|s| (s.id.clone(), s.sumo.clone()))
-        .collect();
-    let seed = raw.scenario.seed.unwrap_or(0);
-    crate::sumo_traffic::prepare_files(sumo, &sites, dir, out, seed)
+    let seed = raw.scenario.seed.unwrap_or(DEFAULT_SEED);
+    crate::sumo_traffic::prepare_files(sumo, &sumo_placements(&raw.site), dir, out, seed)
         .with_context(|| file.display().to_string())
 }
 
@@ -216,8 +222,8 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     let mut defaults = Vec::new();
     let mut default = |key: &str, value: String| defaults.push(format!("{key} = {value}"));
     let seed = raw.scenario.seed.unwrap_or_else(|| {
-        default("scenario.seed", "0".into());
-        0
+        default("scenario.seed", DEFAULT_SEED.to_string());
+        DEFAULT_SEED
     });
     let comfort_threshold_g = raw.scenario.comfort_threshold_g.unwrap_or_else(|| {
         default("scenario.comfort_threshold_g", "0.5".into());
@@ -267,12 +273,7 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     }
     let sumo_sites = match &raw.sumo {
         Some(sumo) => {
-            let placements: Vec<(String, Option<crate::sumo_traffic::RawPlacement>)> = raw
-                .site
-                .iter()
-                .map(|s| (s.id.clone(), s.sumo.clone()))
-                .collect();
-            let placed = crate::sumo_traffic::place_sites(sumo, &placements, dir)?;
+            let placed = crate::sumo_traffic::place_sites(sumo, &sumo_placements(&raw.site), dir)?;
             for (i, (site, placement)) in sites.iter_mut().zip(&placed.placements).enumerate() {
                 if raw.site[i].lanes.is_some() {
                     bail!("key `site[{i}].lanes`: with [sumo] a site's lanes come from the network (site[{i}].sumo)");

@@ -191,8 +191,7 @@ fn run(
     if !(speed_mps > 0.0 && speed_mps.is_finite()) {
         return Err(CoreError::InvalidSpeed(speed_mps));
     }
-    let mut sys = CrossingSystem::new(design, vehicle, speed_mps, tyre, start, observer);
-    sys.exact_flat_road = options.exact_flat_road;
+    let mut sys = CrossingSystem::new(design, vehicle, speed_mps, tyre, start, options, observer);
     let mut y = State::zeros();
     y[S] = start.s;
     y[V] = start.v;
@@ -268,6 +267,7 @@ struct Rack {
     load_share: f64,
     preload_holds: bool,
     s_eq: f64,
+    spin_down_rate: f64,
 }
 
 impl Rack {
@@ -287,6 +287,7 @@ impl Rack {
             load_share: d.load_share(),
             preload_holds: d.preload_holds_cover(),
             s_eq: d.rest_stroke(),
+            spin_down_rate: d.spin_down_rate(),
         }
     }
 
@@ -298,6 +299,11 @@ impl Rack {
         } else {
             0.0
         }
+    }
+
+    /// The generator's speed after spinning down freely from u for dt: u·e^(−λ·dt) (§2.3).
+    fn spun_down(&self, u: f64, dt: f64) -> f64 {
+        u * (-self.spin_down_rate * dt).exp()
     }
 
     /// Generator energy still to come from speed u with nothing else happening (MODEL.md §2.3, T → ∞).
@@ -431,6 +437,7 @@ impl<'o> CrossingSystem<'o> {
         speed: f64,
         tyre: Tyre,
         start: &HarvesterState,
+        options: &CrossingOptions,
         observer: Option<&'o mut dyn CrossingObserver>,
     ) -> Self {
         let shape = CoverShape::new(&design.profile);
@@ -451,7 +458,7 @@ impl<'o> CrossingSystem<'o> {
             rack: Rack::new(design),
             body,
             flat_road: FlatRoad::new(vehicle),
-            exact_flat_road: true,
+            exact_flat_road: options.exact_flat_road,
             flat_road_refused_until: f64::NEG_INFINITY,
             speed,
             contact,
@@ -779,7 +786,6 @@ impl<'o> CrossingSystem<'o> {
             return None;
         }
         let span = end - t;
-        let decay = (-(r.c_e + r.c_g) / r.m_e * span).exp();
         let samples = (span / FLAT_SAMPLE_STEP).ceil();
         let dt = span / samples;
         let start: VehicleState = y.fixed_rows::<VEHICLE_DIM>(VEHICLE).into_owned();
@@ -812,14 +818,14 @@ impl<'o> CrossingSystem<'o> {
         for (tk, xk) in sampled {
             let mut yk = *y;
             yk.fixed_rows_mut::<VEHICLE_DIM>(VEHICLE).copy_from(&xk);
-            yk[U] = u0 * (-(r.c_e + r.c_g) / r.m_e * (tk - t)).exp();
+            yk[U] = r.spun_down(u0, tk - t);
             let sample = self.sample(tk, &yk);
             if let Some(observer) = self.observer.as_deref_mut() {
                 observer.on_sample(&sample);
             }
         }
         y.fixed_rows_mut::<VEHICLE_DIM>(VEHICLE).copy_from(&x);
-        y[U] = u0 * decay;
+        y[U] = r.spun_down(u0, span);
         // ∫(C_e + c_g)·u² dt of the decay = ½·M_e·(u₀² − u²).
         y[Q_DAMP] += 0.5 * self.rack.m_e * (u0 * u0 - y[U] * y[U]);
         self.peak_accel = peak_accel;

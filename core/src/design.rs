@@ -125,6 +125,11 @@ impl HarvesterDesign {
         self.k_t * self.k_e * self.n * self.n / (self.r * self.r * (self.r_i + self.r_o))
     }
 
+    /// λ = (C_e + c_g)/M_e, the rate at which a free generator spins down (1/s, MODEL.md §2.3).
+    pub fn spin_down_rate(&self) -> f64 {
+        (self.electrical_damping() + self.c_g) / self.generator_mass()
+    }
+
     /// Share of the generated power that reaches the external load, R_o / (R_i + R_o).
     pub fn load_share(&self) -> f64 {
         self.r_o / (self.r_i + self.r_o)

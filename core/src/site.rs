@@ -51,9 +51,7 @@ impl SiteState {
         }
         let mut state = self.state;
         if self.end_s.is_finite() && state.u != 0.0 && self.design.mmr {
-            let lambda =
-                (self.design.electrical_damping() + self.design.c_g) / self.design.generator_mass();
-            state.u *= (-lambda * (t_s - self.end_s)).exp();
+            state.u *= (-self.design.spin_down_rate() * (t_s - self.end_s)).exp();
         }
         Ok(state)
     }
