@@ -1,18 +1,23 @@
-//! bumpyield: speed-bump energy harvesters on real traffic. The binary's commands, the input
-//! files and units at the edges, and the reports; the physics lives in `bumpyield-core`.
+//! bumpyield: speed-bump energy harvesters on real traffic. The physics lives in
+//! `bumpyield-core`; this crate is the pipeline around it, one module per stage:
+//!
+//! ```text
+//! scenario::Scenario::load   parse + check only: no process started, no file written
+//! traffic::materialize       every lane-day's vehicles (synthetic, recorded, SUMO)
+//! batch::run                 the crossings, harvester carried, in parallel, deterministic
+//! year::YearAccumulator      site-days, years, P50/P90, tallies: computed once, as they come
+//! report::*                  CSV, JSON, HTML and plots, each from the year, in one output set
+//! ```
+//!
+//! `cli` drives the stages; `output` writes safely; `units` parses what users type.
 
 pub mod batch;
-pub mod calendar;
+pub mod cancel;
 pub mod cli;
-pub mod html_report;
-pub mod inputs;
 pub mod output;
-pub mod plots;
-pub mod recorded;
 pub mod report;
-pub mod run;
 pub mod scenario;
-pub mod sumo_traffic;
 pub mod sweep;
 pub mod traffic;
 pub mod units;
+pub mod year;

@@ -1,9 +1,9 @@
 //! `bumpyield sweep`: a grid of crossings run in parallel, one CSV row per point, in grid order
 //! whatever the thread count.
 
-use crate::inputs::{set_design_key, NamedDesign};
 use crate::output::num;
-use crate::report::CrossingReport;
+use crate::report::crossing::CrossingReport;
+use crate::scenario::inputs::{set_design_key, NamedDesign};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{simulate_crossing, CrossingOptions, HarvesterState, Tyre, Vehicle};
 use rayon::prelude::*;
@@ -75,6 +75,9 @@ fn variants(spec: &SweepSpec) -> Result<Vec<Variant>> {
             param_cells: vec![],
         }];
         for param in &spec.params {
+            if partial.len().saturating_mul(param.values.len()) > MAX_SWEEP_POINTS {
+                bail!("--param: the parameter grid has more than {MAX_SWEEP_POINTS} designs");
+            }
             let mut next = Vec::new();
             for v in &partial {
                 for value in &param.values {
@@ -98,14 +101,21 @@ fn variants(spec: &SweepSpec) -> Result<Vec<Variant>> {
     Ok(out)
 }
 
+/// Most crossings one sweep runs (about an hour on one core).
+const MAX_SWEEP_POINTS: usize = 1_000_000;
+
 pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcome> {
     if spec.speeds.is_empty() {
         bail!("--speeds: no speeds to sweep");
     }
-    if let Some(&bad) = spec.speeds.iter().find(|s| s.is_nan() || **s <= 0.0) {
-        bail!("--speeds: {bad} m/s, expected speeds above 0");
+    for &speed in &spec.speeds {
+        crate::units::check_crossing_speed(speed, "--speeds")?;
     }
     let variants = variants(spec)?;
+    let grid = spec.vehicles.len() * variants.len() * spec.tyres.len() * spec.speeds.len();
+    if grid > MAX_SWEEP_POINTS {
+        bail!("the sweep has {grid} points (vehicles × designs × parameter values × tyres × speeds), at most {MAX_SWEEP_POINTS}");
+    }
     let mut points = Vec::new();
     for vehicle in &spec.vehicles {
         for variant in &variants {
@@ -193,11 +203,11 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
 
 /// The study's picture: energy and peak power against the swept speed, or against the swept
 /// parameter when there is one speed; one series per combination of everything else.
-pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::plots::StudyFigure {
+pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::report::plots::StudyFigure {
     let swept_param = (spec.speeds.len() == 1)
         .then(|| spec.params.iter().position(|p| p.values.len() > 1))
         .flatten();
-    let mut series: Vec<(String, Vec<crate::plots::StudyPoint>)> = Vec::new();
+    let mut series: Vec<(String, Vec<crate::report::plots::StudyPoint>)> = Vec::new();
     for (report, params) in outcome.reports.iter().zip(&outcome.report_params) {
         let mut label = vec![report.vehicle.clone()];
         if spec.designs.len() > 1 {
@@ -216,7 +226,7 @@ pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::plots::S
             None => report.speed_mph,
         };
         let label = label.join(", ");
-        let point = crate::plots::StudyPoint {
+        let point = crate::report::plots::StudyPoint {
             x,
             energy_j: report.result.energy_load_j,
             peak_w: report.result.peak_power_gen_w,
@@ -244,7 +254,7 @@ pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::plots::S
         }
         None => ("crossing speed (mph)".to_string(), false),
     };
-    crate::plots::StudyFigure {
+    crate::report::plots::StudyFigure {
         title: format!(
             "Energy and peak power per crossing ({} points)",
             outcome.reports.len()

@@ -34,22 +34,67 @@ pub fn speed_unit(unit: &str) -> Option<f64> {
     }
 }
 
-/// Parses a speed such as `5mph`, `8kmh`, `8km/h` or `2.2` (bare = m/s) into m/s.
-pub fn parse_speed(text: &str) -> Result<f64> {
+/// Seconds in a day: a day's arrivals are seconds since midnight, from 0 to under this.
+pub const DAY_S: f64 = 86_400.0;
+
+/// The crossing speeds the model is run for (m/s): from a crawl to 144 km/h. A vehicle slower
+/// than the lower end is counted as stopped on the bump, not simulated (its wheels roll over
+/// the cover quasi-statically and it makes no energy worth the name); no vehicle is faster
+/// than the upper end at a speed bump, and a source reporting one is in error.
+pub const MIN_CROSSING_SPEED_MPS: f64 = 0.1;
+pub const MAX_CROSSING_SPEED_MPS: f64 = 40.0;
+
+/// Most points along one axis of a sweep grid.
+pub const MAX_GRID_POINTS: usize = 10_000;
+
+/// The one speed parser: `5mph`, `8kmh`, `8km/h`, `3 m/s` or a bare number (m/s) into m/s, at
+/// least 0 and finite. `what` names the flag or key for errors.
+pub fn parse_speed_at_least_zero(text: &str, what: &str) -> Result<f64> {
     let (number, unit) = split_unit(text);
     let factor = speed_unit(unit).ok_or_else(|| {
-        anyhow!(
-            "speed `{text}`: unknown unit `{unit}`, expected mph, kmh (km/h) or m/s (bare number)"
-        )
+        anyhow!("{what}: `{text}`: unknown unit `{unit}`, expected mph, kmh (km/h) or m/s (bare number)")
     })?;
     let value: f64 = number.parse().map_err(|_| {
-        anyhow!("speed `{text}`: expected a number with an optional unit (5mph, 8kmh, 2.2)")
+        anyhow!("{what}: `{text}`: expected a number with an optional unit (5mph, 8kmh, 2.2)")
     })?;
     let speed = value * factor;
-    if !(speed > 0.0 && speed.is_finite()) {
-        bail!("speed `{text}`: expected a speed above 0");
+    if !(speed >= 0.0 && speed.is_finite()) {
+        bail!("{what}: `{text}`: expected a speed of at least 0");
     }
     Ok(speed)
+}
+
+/// A crossing speed: as [`parse_speed_at_least_zero`], within the model's range.
+pub fn parse_speed(text: &str, what: &str) -> Result<f64> {
+    let speed = parse_speed_at_least_zero(text, what)?;
+    check_crossing_speed(speed, what)?;
+    Ok(speed)
+}
+
+/// A crossing speed must lie in [MIN_CROSSING_SPEED_MPS, MAX_CROSSING_SPEED_MPS].
+pub fn check_crossing_speed(speed_mps: f64, what: &str) -> Result<()> {
+    if !(MIN_CROSSING_SPEED_MPS..=MAX_CROSSING_SPEED_MPS).contains(&speed_mps) {
+        bail!(
+            "{what}: {speed_mps} m/s is outside the crossing speeds the model runs for, {MIN_CROSSING_SPEED_MPS} to {MAX_CROSSING_SPEED_MPS} m/s"
+        );
+    }
+    Ok(())
+}
+
+/// A speed in a scenario file: a string with its unit ("7mph", "12kmh", "3 m/s") or a bare
+/// number in m/s, at least 0.
+pub fn speed_value(key: &str, value: &toml::Value) -> Result<f64> {
+    let what = format!("key `{key}`");
+    match value {
+        toml::Value::String(s) => parse_speed_at_least_zero(s, &what),
+        toml::Value::Float(_) | toml::Value::Integer(_) => {
+            parse_speed_at_least_zero(&value.to_string(), &what)
+        }
+        other => bail!(
+            "{what}: expected a speed such as \"7mph\" or a number in m/s, got {}",
+            other.type_str()
+        ),
+    }
 }
 
 /// A set of values: `A..B:STEP` (linear, inclusive), `A..B:linN` or `A..B:logN` (N points),
@@ -73,6 +118,9 @@ pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Ve
         let b: f64 = b_num
             .parse()
             .with_context(|| format!("`{text}`: range end `{b_num}` is not a number"))?;
+        if !(a.is_finite() && b.is_finite()) {
+            bail!("`{text}`: expected a range of finite numbers");
+        }
         if b < a {
             bail!("`{text}`: the range end {b} is below its start {a}");
         }
@@ -81,6 +129,12 @@ pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Ve
     }
     let items: Vec<&str> = text.split(',').map(str::trim).collect();
     let (_, list_unit) = split_unit(items.last().copied().unwrap_or(""));
+    if items.len() > MAX_GRID_POINTS {
+        bail!(
+            "`{text}`: {} values, at most {MAX_GRID_POINTS}",
+            items.len()
+        );
+    }
     items
         .iter()
         .map(|item| {
@@ -89,7 +143,9 @@ pub fn parse_values(text: &str, unit: &dyn Fn(&str) -> Option<f64>) -> Result<Ve
             let factor = unit(u).ok_or_else(|| bad_unit(u))?;
             let v: f64 = num
                 .parse()
-                .with_context(|| format!("`{text}`: `{item}` is not a number"))?;
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| anyhow!("`{text}`: `{item}` is not a finite number"))?;
             Ok(v * factor)
         })
         .collect()
@@ -100,8 +156,8 @@ fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
         let n: usize = n
             .parse()
             .with_context(|| format!("`{text}`: `{spec}` needs a whole number of points"))?;
-        if n < 2 {
-            bail!("`{text}`: `{spec}` needs at least 2 points");
+        if !(2..=MAX_GRID_POINTS).contains(&n) {
+            bail!("`{text}`: `{spec}`: expected 2 to {MAX_GRID_POINTS} points");
         }
         Ok(n)
     };
@@ -127,10 +183,11 @@ fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
     if step.is_nan() || step <= 0.0 {
         bail!("`{text}`: the step must be above 0");
     }
-    let n = ((b - a) / step + 1e-9).floor() as usize + 1;
-    if n > 1_000_000 {
-        bail!("`{text}`: {n} points is too many");
+    let n = ((b - a) / step + 1e-9).floor() + 1.0;
+    if !(n <= MAX_GRID_POINTS as f64) {
+        bail!("`{text}`: {n} points, at most {MAX_GRID_POINTS}");
     }
+    let n = n as usize;
     Ok((0..n).map(|i| a + step * i as f64).collect())
 }
 
@@ -140,13 +197,23 @@ mod tests {
 
     #[test]
     fn speeds_carry_their_units() {
-        assert!((parse_speed("5mph").unwrap() - 2.2352).abs() < 1e-12);
-        assert!((parse_speed("36kmh").unwrap() - 10.0).abs() < 1e-12);
-        assert!((parse_speed("36 km/h").unwrap() - 10.0).abs() < 1e-12);
-        assert!((parse_speed("2.2").unwrap() - 2.2).abs() < 1e-12);
-        assert!(parse_speed("5 furlongs").is_err());
-        assert!(parse_speed("-3").is_err());
-        assert!(parse_speed("0mph").is_err());
+        let speed = |t| parse_speed(t, "--speed");
+        assert!((speed("5mph").unwrap() - 2.2352).abs() < 1e-12);
+        assert!((speed("36kmh").unwrap() - 10.0).abs() < 1e-12);
+        assert!((speed("36 km/h").unwrap() - 10.0).abs() < 1e-12);
+        assert!((speed("2.2").unwrap() - 2.2).abs() < 1e-12);
+        assert!(speed("5 furlongs").is_err());
+        assert!(speed("-3").is_err());
+        assert!(speed("0mph").is_err());
+        assert!(
+            speed("1e-9").is_err(),
+            "a crawl is outside the crossing range"
+        );
+        assert!(speed("200kmh").is_err());
+        assert_eq!(parse_speed_at_least_zero("0mph", "sd").unwrap(), 0.0);
+        let toml_speed = |v: toml::Value| speed_value("k", &v).unwrap();
+        assert_eq!(toml_speed(toml::Value::Integer(3)), 3.0);
+        assert!((toml_speed(toml::Value::String("7mph".into())) - 7.0 * MPH).abs() < 1e-12);
     }
 
     #[test]
@@ -165,5 +232,15 @@ mod tests {
         assert!((v[0] - 2.0 * MPH).abs() < 1e-12);
         assert!(parse_values("5..1:1", &plain).is_err());
         assert!(parse_values("1..5", &plain).is_err());
+    }
+
+    #[test]
+    fn grid_sizes_are_bounded() {
+        let plain = |u: &str| u.is_empty().then_some(1.0);
+        assert!(parse_values("1..2:log18446744073709551615", &plain).is_err());
+        assert!(parse_values("1..2:lin20000", &plain).is_err());
+        assert!(parse_values("0..1e300:1", &plain).is_err());
+        assert!(parse_values("0..1e400:lin3", &plain).is_err());
+        assert!(parse_values("1..2:lin10000", &plain).is_ok());
     }
 }

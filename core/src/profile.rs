@@ -61,32 +61,43 @@ impl Profile {
 
     /// Checks the dimensions; the error names the profile key.
     pub fn validate(&self) -> Result<()> {
+        const MAX_HEIGHT_M: f64 = 0.3;
+        const MAX_LENGTH_M: f64 = 20.0;
         let bad = |key: &str, value: f64, expected: &'static str| CoreError::InvalidParameter {
             what: "profile",
             key: key.to_string(),
             value,
             expected,
         };
-        let positive = |key: &str, value: f64| {
-            if value > 0.0 && value.is_finite() {
+        // Speed bumps, humps and tables: at most 0.3 m high and 20 m long, the bounds of the
+        // model's road-profile geometry (MODEL.md §3.2) with room to spare.
+        let height = |key: &str, value: f64| {
+            if value > 0.0 && value <= MAX_HEIGHT_M {
                 Ok(())
             } else {
-                Err(bad(key, value, "a length above 0 m"))
+                Err(bad(key, value, "a height above 0 m, at most 0.3 m"))
+            }
+        };
+        let length = |key: &str, value: f64, zero_ok: bool| {
+            if (value > 0.0 || (zero_ok && value == 0.0)) && value <= MAX_LENGTH_M {
+                Ok(())
+            } else if zero_ok {
+                Err(bad(key, value, "a length of at least 0 m, at most 20 m"))
+            } else {
+                Err(bad(key, value, "a length above 0 m, at most 20 m"))
             }
         };
         match *self {
             Profile::FlatTop { h, l1, l2, l3 } => {
-                positive("h", h)?;
-                positive("l1", l1)?;
-                positive("l3", l3)?;
-                if !(l2 >= 0.0 && l2.is_finite()) {
-                    return Err(bad("l2", l2, "a length of at least 0 m"));
-                }
+                height("h", h)?;
+                length("l1", l1, false)?;
+                length("l3", l3, false)?;
+                length("l2", l2, true)?;
                 Ok(())
             }
             Profile::Circular { h, l } => {
-                positive("h", h)?;
-                positive("l", l)?;
+                height("h", h)?;
+                length("l", l, false)?;
                 if h > l / 2.0 {
                     return Err(bad(
                         "h",
@@ -97,8 +108,8 @@ impl Profile {
                 Ok(())
             }
             Profile::Parabolic { h, l } => {
-                positive("h", h)?;
-                positive("l", l)
+                height("h", h)?;
+                length("l", l, false)
             }
         }
     }

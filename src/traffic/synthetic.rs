@@ -74,6 +74,8 @@ pub struct SpeedDistribution {
 
 impl SpeedDistribution {
     pub fn validate(&self, key: &str) -> Result<()> {
+        crate::units::check_crossing_speed(self.min, &format!("key `{key}.min`"))?;
+        crate::units::check_crossing_speed(self.max, &format!("key `{key}.max`"))?;
         if !(self.min > 0.0
             && self.min <= self.mean
             && self.mean <= self.max
@@ -245,58 +247,6 @@ mod tests {
         for (name, _) in PROFILES {
             let p = named_profile(name).unwrap();
             assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{name}");
-        }
-    }
-}
-
-/// A crossing read from a file of recorded crossings (or, later, from SUMO).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecordedCrossing {
-    pub time_s: f64,
-    pub vehicle_id: String,
-    /// Key into the scenario's vehicle set; None for a vehicle that is counted, not simulated.
-    pub vehicle: Option<String>,
-    /// What the record called it (vehicle name or vClass).
-    pub label: String,
-    pub speed_mps: f64,
-    /// Total mass to scale the vehicle to, if the record gives one.
-    pub mass_kg: Option<f64>,
-}
-
-/// Where a lane's vehicles come from on one day type.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LaneTraffic {
-    Synthetic(Box<DailyTraffic>),
-    /// One day per replication (or one for all), each in time order.
-    Recorded(Vec<Vec<RecordedCrossing>>),
-}
-
-impl LaneTraffic {
-    /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them;
-    /// a recording with one day per replication gives that replication's day.
-    pub fn arrivals(&self, seed: u64, id_prefix: &str, replication: u32) -> Vec<RecordedCrossing> {
-        match self {
-            LaneTraffic::Recorded(days) => days
-                .get(replication as usize)
-                .or(days.first())
-                .cloned()
-                .unwrap_or_default(),
-            LaneTraffic::Synthetic(t) => t
-                .arrivals(seed)
-                .into_iter()
-                .enumerate()
-                .map(|(n, a)| {
-                    let class = t.mix[a.class].0.clone();
-                    RecordedCrossing {
-                        time_s: a.time_s,
-                        vehicle_id: format!("{id_prefix}/{n}"),
-                        vehicle: Some(class.clone()),
-                        label: class,
-                        speed_mps: a.speed_mps,
-                        mass_kg: None,
-                    }
-                })
-                .collect(),
         }
     }
 }

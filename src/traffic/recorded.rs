@@ -2,12 +2,26 @@
 //! (a vehicle of the scenario) or vclass (SUMO's, mapped by MODEL.md §3.1), speed_mps and an
 //! optional mass_kg.
 
+use crate::traffic::vehicle_map::{by_vclass, Resolved};
 use crate::traffic::RecordedCrossing;
+use crate::units::{DAY_S, MAX_CROSSING_SPEED_MPS};
 use anyhow::{anyhow, bail, Result};
-use bumpyield_core::{vclass_model, VClassModel, Vehicle};
+use bumpyield_core::Vehicle;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// The columns a recording may have.
+const COLUMNS: &[&str] = &[
+    "time_s",
+    "site",
+    "lane",
+    "vehicle_id",
+    "vehicle",
+    "vclass",
+    "speed_mps",
+    "mass_kg",
+];
 
 #[derive(Deserialize)]
 struct Row {
@@ -40,6 +54,12 @@ pub fn read_recorded(
         .iter()
         .map(String::from)
         .collect();
+    if let Some(unknown) = columns.iter().find(|c| !COLUMNS.contains(&c.as_str())) {
+        bail!(
+            "{file}, line 1: unknown column `{unknown}`: expected {}",
+            COLUMNS.join(", ")
+        );
+    }
     let mut out: BTreeMap<(String, String), Vec<RecordedCrossing>> = BTreeMap::new();
     for (i, record) in reader.deserialize::<Row>().enumerate() {
         let line = i + 2;
@@ -52,36 +72,32 @@ pub fn read_recorded(
                 row.lane, row.site
             )));
         }
-        if !(row.time_s.is_finite() && row.time_s >= 0.0) {
+        if !(row.time_s.is_finite() && (0.0..DAY_S).contains(&row.time_s)) {
             return Err(at(format!(
-                "time_s = {}: expected seconds since midnight, at least 0",
+                "time_s = {}: expected seconds since midnight, from 0 to under {DAY_S}",
                 row.time_s
             )));
         }
-        if !(row.speed_mps.is_finite() && row.speed_mps > 0.0) {
+        // Slower than the crossing range: counted as stopped on the bump by the batch.
+        if !(row.speed_mps.is_finite() && (0.0..=MAX_CROSSING_SPEED_MPS).contains(&row.speed_mps)) {
             return Err(at(format!(
-                "speed_mps = {}: expected a speed above 0 m/s",
+                "speed_mps = {}: expected a speed from 0 to {MAX_CROSSING_SPEED_MPS} m/s",
                 row.speed_mps
             )));
         }
-        let (vehicle, label) = match (&row.vehicle, &row.vclass) {
+        let Resolved { vehicle, label } = match (&row.vehicle, &row.vclass) {
             (Some(v), _) if !v.is_empty() => {
                 if !vehicles.contains_key(v) {
                     return Err(at(format!(
                         "vehicle `{v}` is not a vehicle of the scenario"
                     )));
                 }
-                (Some(v.clone()), v.clone())
-            }
-            (_, Some(c)) if !c.is_empty() => match vclass_model(c) {
-                Some(VClassModel::Library(name)) => (Some(name.to_string()), c.clone()),
-                Some(VClassModel::NotSimulated) => (None, c.clone()),
-                None => {
-                    return Err(at(format!(
-                        "vclass `{c}` has no vehicle model; give a `vehicle` column"
-                    )))
+                Resolved {
+                    vehicle: Some(v.clone()),
+                    label: v.clone(),
                 }
-            },
+            }
+            (_, Some(c)) if !c.is_empty() => by_vclass(c).map_err(|e| at(e.to_string()))?,
             _ => return Err(at("expected a `vehicle` or a `vclass`".into())),
         };
         if let (Some(mass), Some(v)) = (row.mass_kg, &vehicle) {

@@ -3,8 +3,10 @@
 //! (DejaVu Sans), colours of distinct lightness plus dashes and markers so that series stay
 //! apart when printed in grey.
 
+use crate::output::write_file;
 use anyhow::{anyhow, bail, Result};
 use bumpyield_core::CrossingSample;
+use image::ImageEncoder;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -55,45 +57,43 @@ pub fn svg_string<F: Figure>(figure: &F) -> Result<String> {
     Ok(svg)
 }
 
-/// Writes the figure to `path` (`.svg` or `.png`), atomically.
-pub fn save<F: Figure>(figure: &F, path: &Path) -> Result<()> {
+/// Writes the figure to `path` (`.svg` or `.png`), atomically (see [`write_file`]); `flag`
+/// names the option for errors.
+pub fn save<F: Figure>(figure: &F, path: &Path, flag: &str) -> Result<()> {
     fonts();
-    match path
+    let bytes = match path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("svg") => crate::output::write_atomic(path, svg_string(figure)?.as_bytes()),
-        Some("png") => {
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
-            let drawn = (|| -> Result<()> {
-                let area = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
-                figure
-                    .draw(&area)
-                    .map_err(|e| anyhow!("cannot draw the figure: {e}"))?;
-                area.present()
-                    .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
-                Ok(())
-            })();
-            let result = drawn.and_then(|()| {
-                std::fs::rename(&tmp, path)
-                    .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))
-            });
-            if result.is_err() {
-                let _ = std::fs::remove_file(&tmp);
-            }
-            result
-        }
+        Some("svg") => svg_string(figure)?.into_bytes(),
+        Some("png") => png_bytes(figure)?,
         _ => bail!(
-            "{}: expected a file name ending in .svg or .png",
+            "{flag} {}: expected a file name ending in .svg or .png",
             path.display()
         ),
+    };
+    write_file(path, &bytes, flag)
+}
+
+/// The figure as PNG bytes: drawn into memory, then encoded.
+fn png_bytes<F: Figure>(figure: &F) -> Result<Vec<u8>> {
+    let (w, h) = figure.size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        figure
+            .draw(&area)
+            .map_err(|e| anyhow!("cannot draw the figure: {e}"))?;
+        area.present()
+            .map_err(|e| anyhow!("cannot draw the figure: {e}"))?;
     }
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| anyhow!("cannot encode the PNG: {e}"))?;
+    Ok(png)
 }
 
 /// Bounds of the values with a margin, never empty.

@@ -2,14 +2,23 @@
 //! vehicles, traffic per site and day type, and the calendar. Every key and default is in
 //! `scenarios/README.md`; every default applied is recorded for `summary.json`.
 
-use crate::calendar::{Calendar, BUILT_IN_DAY_TYPES};
-use crate::inputs::{design_from_table, load_design, load_vehicle, vehicle_from_table};
-use crate::traffic::{
-    named_profile, normalised, DailyTraffic, LaneTraffic, SpeedDistribution, PROFILES,
+//!
+//! Stage 1: [`Scenario::load`] parses and checks, and nothing else: no process is started and
+//! no file is written (SUMO runs in the traffic stage).
+
+pub mod calendar;
+pub mod inputs;
+
+use crate::traffic::sumo::{check_sumo, RawPlacement, RawSumo, SumoInputs, SumoSetup};
+use crate::traffic::synthetic::{
+    named_profile, normalised, DailyTraffic, SpeedDistribution, PROFILES,
 };
-use crate::units::speed_unit;
+use crate::traffic::LaneTraffic;
+use crate::units::speed_value;
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
+use calendar::{Calendar, BUILT_IN_DAY_TYPES};
+use inputs::{design_from_table, load_design, load_vehicle, vehicle_from_table};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -29,7 +38,7 @@ struct RawScenario {
     traffic: Vec<RawTraffic>,
     #[serde(default)]
     recorded: Vec<RawRecorded>,
-    sumo: Option<crate::sumo_traffic::RawSumo>,
+    sumo: Option<RawSumo>,
 }
 
 #[derive(Deserialize)]
@@ -68,7 +77,7 @@ struct RawSite {
     design: Option<String>,
     tyre: Option<Tyre>,
     lanes: Option<Vec<RawLane>>,
-    sumo: Option<crate::sumo_traffic::RawPlacement>,
+    sumo: Option<RawPlacement>,
 }
 
 #[derive(Deserialize)]
@@ -116,7 +125,21 @@ struct RawSpeed {
 pub struct Lane {
     pub id: String,
     pub direction: Direction,
+    /// Synthetic and recorded traffic per day type (SUMO's comes in the traffic stage).
     pub traffic: BTreeMap<String, LaneTraffic>,
+    /// What gives the lane its vehicles per day type, in words (for warnings).
+    pub sources: BTreeMap<String, String>,
+}
+
+impl Lane {
+    fn new(id: String, direction: Direction) -> Self {
+        Self {
+            id,
+            direction,
+            traffic: BTreeMap::new(),
+            sources: BTreeMap::new(),
+        }
+    }
 }
 
 /// A place with harvesters, one per lane.
@@ -147,9 +170,11 @@ pub struct Scenario {
     pub sites: Vec<Site>,
     /// Every default that was applied, as `key = value`.
     pub defaults: Vec<String>,
-    /// Traffic that could not be had (a SUMO run that failed): those days have no vehicles, and
-    /// a run reports them as failures.
-    pub traffic_failures: Vec<String>,
+    /// What was accepted but deserves a look (said on standard error, kept in summary.json;
+    /// `--strict` makes them fail the run).
+    pub warnings: Vec<String>,
+    /// The `[sumo]` table, checked; SUMO runs in the traffic stage.
+    pub sumo: Option<SumoSetup>,
 }
 
 /// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
@@ -189,37 +214,31 @@ fn read_raw(path: &Path, seed: Option<u64>) -> Result<(PathBuf, Vec<u8>, RawScen
 const DEFAULT_SEED: u64 = 0;
 
 /// Each site's id and its place on the SUMO network, as the scenario gives them.
-fn sumo_placements(sites: &[RawSite]) -> Vec<(String, Option<crate::sumo_traffic::RawPlacement>)> {
+fn sumo_placements(sites: &[RawSite]) -> Vec<(String, Option<RawPlacement>)> {
     sites
         .iter()
         .map(|s| (s.id.clone(), s.sumo.clone()))
         .collect()
 }
 
-/// `bumpyield sumo prepare`: the scenario's SUMO network (with its bumps) and detectors in
-/// `out`, and SUMO's arguments per day type, without running SUMO.
-pub fn prepare_sumo(
-    path: &Path,
-    seed: Option<u64>,
-    out: &Path,
-) -> Result<crate::sumo_traffic::PreparedSumo> {
-    let (file, _, raw) = read_raw(path, seed)?;
-    let dir = file.parent().unwrap_or(Path::new("."));
-    let sumo = raw
-        .sumo
-        .as_ref()
-        .ok_or_else(|| anyhow!("{}: no [sumo] table to prepare", file.display()))?;
-    let seed = raw.scenario.seed.unwrap_or(DEFAULT_SEED);
-    crate::sumo_traffic::prepare_files(sumo, &sumo_placements(&raw.site), dir, out, seed)
-        .with_context(|| file.display().to_string())
-}
-
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// Largest volumes accepted: a lane carries at most about 2 400 vehicles an hour; these bounds
+/// leave room for any real count and stop a typo (1e20) from exhausting memory.
+const MAX_VEHICLES_PER_DAY: f64 = 100_000.0;
+const MAX_VEHICLES_PER_HOUR: f64 = 10_000.0;
+const MAX_REPLICATIONS: u32 = 1_000;
+const MAX_HEADWAY_S: f64 = 3_600.0;
+const YEARS: std::ops::RangeInclusive<i32> = 1900..=2200;
+const MAX_MONTHLY_FACTOR: f64 = 10.0;
+/// The name of the all-vehicles row of site_days.csv: no vehicle may take it.
+pub const ALL_VEHICLES: &str = "all";
+
 fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
     let mut defaults = Vec::new();
+    let mut warnings = Vec::new();
     let mut default = |key: &str, value: String| defaults.push(format!("{key} = {value}"));
     let seed = raw.scenario.seed.unwrap_or_else(|| {
         default("scenario.seed", DEFAULT_SEED.to_string());
@@ -239,12 +258,20 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     if !(rtol > 0.0 && rtol < 1.0) {
         bail!("key `scenario.rtol`: expected a tolerance between 0 and 1, got {rtol}");
     }
+    if !YEARS.contains(&raw.calendar.year) {
+        bail!(
+            "key `calendar.year`: expected a year from {} to {}, got {}",
+            YEARS.start(),
+            YEARS.end(),
+            raw.calendar.year
+        );
+    }
     let replications = raw.calendar.replications.unwrap_or_else(|| {
         default("calendar.replications", "1".into());
         1
     });
-    if replications == 0 {
-        bail!("key `calendar.replications`: expected at least 1");
+    if !(1..=MAX_REPLICATIONS).contains(&replications) {
+        bail!("key `calendar.replications`: expected 1 to {MAX_REPLICATIONS}, got {replications}");
     }
     let factors = match raw.calendar.monthly_factors {
         None => {
@@ -258,6 +285,12 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
             )
         })?,
     };
+    if let Some(bad) = factors
+        .iter()
+        .find(|f| !(f.is_finite() && (0.0..=MAX_MONTHLY_FACTOR).contains(*f)))
+    {
+        bail!("key `calendar.monthly_factors`: expected factors from 0 to {MAX_MONTHLY_FACTOR}, got {bad}");
+    }
     let calendar = Calendar::new(
         raw.calendar.year,
         &raw.calendar.holidays,
@@ -269,26 +302,39 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
     let day_types: Vec<String> = calendar.weights().keys().cloned().collect();
     let mut sites = Vec::new();
     for (i, s) in raw.site.iter().enumerate() {
+        if let Some(first) = raw.site[..i].iter().position(|o| o.id == s.id) {
+            bail!(
+                "key `site[{i}].id`: `{}` is already the id of site[{first}]",
+                s.id
+            );
+        }
         sites.push(resolve_site(i, s, &designs, &mut default)?);
     }
-    let sumo_sites = match &raw.sumo {
+    // SUMO's defaults are recorded after the traffic's, where its traffic is attached.
+    let mut sumo_defaults: Vec<(String, String)> = Vec::new();
+    let sumo = match &raw.sumo {
         Some(sumo) => {
-            let placed = crate::sumo_traffic::place_sites(sumo, &sumo_placements(&raw.site), dir)?;
-            for (i, (site, placement)) in sites.iter_mut().zip(&placed.placements).enumerate() {
+            let inputs = SumoInputs {
+                raw: sumo,
+                sites: &sumo_placements(&raw.site),
+                dir,
+                vehicles: &vehicles,
+                replications,
+                seed,
+            };
+            let mut record = |k: &str, v: String| sumo_defaults.push((k.to_string(), v));
+            let setup = check_sumo(&inputs, &mut record, &mut warnings)?;
+            for (i, (site, placement)) in sites.iter_mut().zip(&setup.placements).enumerate() {
                 if raw.site[i].lanes.is_some() {
                     bail!("key `site[{i}].lanes`: with [sumo] a site's lanes come from the network (site[{i}].sumo)");
                 }
                 site.lanes = placement
                     .lanes
                     .iter()
-                    .map(|l| Lane {
-                        id: l.clone(),
-                        direction: Direction::Forward,
-                        traffic: BTreeMap::new(),
-                    })
+                    .map(|l| Lane::new(l.clone(), Direction::Forward))
                     .collect();
             }
-            Some(placed)
+            Some(setup)
         }
         None => {
             if let Some(i) = raw.site.iter().position(|s| s.sumo.is_some()) {
@@ -301,29 +347,36 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         bail!("key `site`: expected at least one [[site]]");
     }
     for (i, t) in raw.traffic.iter().enumerate() {
-        attach_traffic(i, t, &mut sites, &vehicles, &calendar, &mut default)?;
+        attach_traffic(
+            i,
+            t,
+            &mut sites,
+            &vehicles,
+            &calendar,
+            &mut default,
+            &mut warnings,
+        )?;
     }
     for (i, r) in raw.recorded.iter().enumerate() {
-        attach_recorded(i, r, dir, &mut sites, &vehicles, &calendar)?;
+        attach_recorded(i, r, dir, &mut sites, &vehicles, &calendar, &mut warnings)?;
     }
-    let mut traffic_failures = Vec::new();
-    if let (Some(sumo), Some(placed)) = (&raw.sumo, &sumo_sites) {
-        for day_type in sumo.routes_day_types() {
-            check_day_type(&format!("sumo.routes.{day_type}"), day_type, &calendar)?;
-        }
-        let runs = crate::sumo_traffic::SumoRuns {
-            raw: sumo,
-            dir,
-            sites: placed,
-            vehicles: &vehicles,
-            replications,
-            seed,
-        };
-        let traffic = crate::sumo_traffic::run_sumo(&runs, &mut default)?;
-        traffic_failures = traffic.failures;
-        for ((site_id, lane_id, day_type), traffic) in traffic.lanes {
-            let key = format!("sumo.routes.{day_type}");
-            add_lane_traffic(&mut sites, &site_id, &lane_id, &day_type, traffic, &key)?;
+    for (k, v) in sumo_defaults {
+        default(&k, v);
+    }
+    if let Some(setup) = &sumo {
+        for day_type in setup.day_types() {
+            check_day_type(
+                &format!("sumo.routes.{day_type}"),
+                day_type,
+                &calendar,
+                &mut warnings,
+            )?;
+            for site in &mut sites {
+                for lane in &mut site.lanes {
+                    let source = format!("SUMO (key `sumo.routes.{day_type}`)");
+                    lane.sources.insert(day_type.to_string(), source);
+                }
+            }
         }
     }
     // The library designs the sites name (checked in resolve_site) join the scenario's own.
@@ -334,7 +387,7 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         }
         for lane in &site.lanes {
             for day_type in &day_types {
-                if !lane.traffic.contains_key(day_type) {
+                if !lane.sources.contains_key(day_type) {
                     default(
                         &format!(
                             "traffic of site `{}` lane `{}` on {day_type}",
@@ -362,7 +415,8 @@ fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Sc
         vehicles,
         sites,
         defaults,
-        traffic_failures,
+        warnings,
+        sumo,
     })
 }
 
@@ -403,6 +457,9 @@ fn resolve_vehicles(
         .collect::<bumpyield_core::Result<_>>()?;
     for (name, table) in raw {
         let key = format!("vehicles.{name}");
+        if name == ALL_VEHICLES {
+            bail!("key `{key}`: `{ALL_VEHICLES}` names the row of all vehicles in site_days.csv: choose another name");
+        }
         let mut vehicle = match table.get("file") {
             Some(toml::Value::String(f)) if table.len() == 1 => {
                 load_vehicle(&dir.join(f).to_string_lossy())?
@@ -446,21 +503,23 @@ fn resolve_site(
     let lanes = match &raw.lanes {
         None => {
             default(&format!("{key}.lanes"), "one lane \"1\", forward".into());
-            vec![Lane {
-                id: "1".into(),
-                direction: Direction::Forward,
-                traffic: BTreeMap::new(),
-            }]
+            vec![Lane::new("1".into(), Direction::Forward)]
         }
         Some(lanes) if lanes.is_empty() => bail!("key `{key}.lanes`: expected at least one lane"),
-        Some(lanes) => lanes
-            .iter()
-            .map(|l| Lane {
-                id: l.id.clone(),
-                direction: l.direction.unwrap_or(Direction::Forward),
-                traffic: BTreeMap::new(),
-            })
-            .collect(),
+        Some(lanes) => {
+            for (j, lane) in lanes.iter().enumerate() {
+                if lanes[..j].iter().any(|o| o.id == lane.id) {
+                    bail!(
+                        "key `{key}.lanes[{j}].id`: lane `{}` is given twice",
+                        lane.id
+                    );
+                }
+            }
+            lanes
+                .iter()
+                .map(|l| Lane::new(l.id.clone(), l.direction.unwrap_or(Direction::Forward)))
+                .collect()
+        }
     };
     Ok(Site {
         id: raw.id.clone(),
@@ -478,6 +537,7 @@ fn attach_traffic(
     vehicles: &BTreeMap<String, Vehicle>,
     calendar: &Calendar,
     default: &mut dyn FnMut(&str, String),
+    warnings: &mut Vec<String>,
 ) -> Result<()> {
     let key = format!("traffic[{i}]");
     let site = sites
@@ -497,13 +557,22 @@ fn attach_traffic(
             ),
         };
     for day_type in &raw.day_types {
-        check_day_type(&format!("{key}.day_types"), day_type, calendar)?;
+        check_day_type(&format!("{key}.day_types"), day_type, calendar, warnings)?;
     }
     let traffic = LaneTraffic::Synthetic(Box::new(daily_traffic(&key, raw, vehicles, default)?));
     let lane_id = lane.id.clone();
     for day_type in &raw.day_types {
+        let source = format!("key `{key}`");
         let key = format!("{key}.day_types");
-        add_lane_traffic(sites, &raw.site, &lane_id, day_type, traffic.clone(), &key)?;
+        add_lane_traffic(
+            sites,
+            &raw.site,
+            &lane_id,
+            day_type,
+            traffic.clone(),
+            &key,
+            source,
+        )?;
     }
     Ok(())
 }
@@ -517,6 +586,7 @@ fn add_lane_traffic(
     day_type: &str,
     traffic: LaneTraffic,
     key: &str,
+    source: String,
 ) -> Result<()> {
     let lane = sites
         .iter_mut()
@@ -531,21 +601,39 @@ fn add_lane_traffic(
         }
         Some(lane) => {
             lane.traffic.insert(day_type.to_string(), traffic);
+            lane.sources.insert(day_type.to_string(), source);
             Ok(())
         }
         None => Ok(()),
     }
 }
 
-fn check_day_type(key: &str, day_type: &str, calendar: &Calendar) -> Result<()> {
+/// A day type must be one of the calendar's; a built-in one the calendar has no day of (no
+/// holidays listed, say) is accepted with a warning: its traffic is not used.
+fn check_day_type(
+    key: &str,
+    day_type: &str,
+    calendar: &Calendar,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
     let known: Vec<String> = calendar.weights().keys().cloned().collect();
-    if !known.iter().any(|k| k == day_type) && !BUILT_IN_DAY_TYPES.contains(&day_type) {
-        bail!(
-            "key `{key}`: `{day_type}` is not a day type of the calendar: expected one of {}",
-            known.join(", ")
-        );
+    if known.iter().any(|k| k == day_type) {
+        return Ok(());
     }
-    Ok(())
+    if BUILT_IN_DAY_TYPES.contains(&day_type) {
+        let warning = format!(
+            "key `{key}`: the calendar of {} has no {day_type}: its traffic is not used",
+            calendar.year
+        );
+        if !warnings.contains(&warning) {
+            warnings.push(warning);
+        }
+        return Ok(());
+    }
+    bail!(
+        "key `{key}`: `{day_type}` is not a day type of the calendar: expected one of {}",
+        known.join(", ")
+    );
 }
 
 /// `[[recorded]]`: a file of recorded crossings gives its lanes' traffic on one day type.
@@ -556,17 +644,33 @@ fn attach_recorded(
     sites: &mut [Site],
     vehicles: &BTreeMap<String, Vehicle>,
     calendar: &Calendar,
+    warnings: &mut Vec<String>,
 ) -> Result<()> {
     let key = format!("recorded[{i}]");
-    check_day_type(&format!("{key}.day_type"), &raw.day_type, calendar)?;
+    check_day_type(
+        &format!("{key}.day_type"),
+        &raw.day_type,
+        calendar,
+        warnings,
+    )?;
     let lanes: Vec<(String, String)> = sites
         .iter()
         .flat_map(|s| s.lanes.iter().map(|l| (s.id.clone(), l.id.clone())))
         .collect();
-    let crossings = crate::recorded::read_recorded(&dir.join(&raw.file), &lanes, vehicles)?;
+    let crossings =
+        crate::traffic::recorded::read_recorded(&dir.join(&raw.file), &lanes, vehicles)?;
     for ((site_id, lane_id), list) in crossings {
-        let traffic = LaneTraffic::Recorded(vec![list]);
-        add_lane_traffic(sites, &site_id, &lane_id, &raw.day_type, traffic, &key)?;
+        let traffic = LaneTraffic::Recorded(std::sync::Arc::new(vec![list]));
+        let source = format!("key `{key}` ({})", raw.file);
+        add_lane_traffic(
+            sites,
+            &site_id,
+            &lane_id,
+            &raw.day_type,
+            traffic,
+            &key,
+            source,
+        )?;
     }
     Ok(())
 }
@@ -589,14 +693,17 @@ fn daily_traffic(
                     c.len()
                 )
             })?;
-            if counts.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
-                bail!("key `{key}.hourly`: expected counts of at least 0");
+            if counts
+                .iter()
+                .any(|c| !(c.is_finite() && (0.0..=MAX_VEHICLES_PER_HOUR).contains(c)))
+            {
+                bail!("key `{key}.hourly`: expected counts from 0 to {MAX_VEHICLES_PER_HOUR} vehicles an hour");
             }
             (counts.iter().sum(), normalised(&counts))
         }
         (None, Some(n), profile) => {
-            if !(n.is_finite() && n >= 0.0) {
-                bail!("key `{key}.vehicles_per_day`: expected a number of at least 0, got {n}");
+            if !(n.is_finite() && (0.0..=MAX_VEHICLES_PER_DAY).contains(&n)) {
+                bail!("key `{key}.vehicles_per_day`: expected 0 to {MAX_VEHICLES_PER_DAY} vehicles a day, got {n}");
             }
             let name = profile.clone().unwrap_or_else(|| {
                 default(&format!("{key}.profile"), "\"flat\"".into());
@@ -617,11 +724,16 @@ fn daily_traffic(
         default(&format!("{key}.min_headway_s"), "1.0".into());
         1.0
     });
-    if !(min_headway_s.is_finite() && min_headway_s >= 0.0) {
-        bail!("key `{key}.min_headway_s`: expected seconds of at least 0");
+    if !(min_headway_s.is_finite() && (0.0..=MAX_HEADWAY_S).contains(&min_headway_s)) {
+        bail!(
+            "key `{key}.min_headway_s`: expected 0 to {MAX_HEADWAY_S} seconds, got {min_headway_s}"
+        );
+    }
+    if let Some((class, share)) = raw.mix.iter().find(|(_, s)| !(s.is_finite() && **s >= 0.0)) {
+        bail!("key `{key}.mix.{class}`: expected a share of at least 0, got {share}");
     }
     let total: f64 = raw.mix.values().sum();
-    if raw.mix.is_empty() || (total - 1.0).abs() > 1e-6 || raw.mix.values().any(|s| *s < 0.0) {
+    if raw.mix.is_empty() || (total - 1.0).abs() > 1e-6 {
         bail!(
             "key `{key}.mix`: expected shares of at least 0 that sum to 1, got a sum of {total:.6}"
         );
@@ -668,35 +780,4 @@ fn speed_distribution(key: &str, raw: &RawSpeed) -> Result<SpeedDistribution> {
     };
     d.validate(key)?;
     Ok(d)
-}
-
-/// A speed: a string with its unit ("7mph", "12kmh", "3 m/s") or a bare number in m/s.
-pub fn speed_value(key: &str, value: &toml::Value) -> Result<f64> {
-    let (number, factor) = match value {
-        toml::Value::Float(f) => (*f, 1.0),
-        toml::Value::Integer(i) => (*i as f64, 1.0),
-        toml::Value::String(s) => {
-            let text = s.trim();
-            let split = text
-                .find(|c: char| c.is_ascii_alphabetic() || c == '/')
-                .unwrap_or(text.len());
-            let (num, unit) = text.split_at(split);
-            let factor = speed_unit(unit.trim()).ok_or_else(|| {
-                anyhow!("key `{key}`: `{s}`: unknown unit, expected mph, kmh (km/h) or m/s")
-            })?;
-            let n: f64 = num
-                .trim()
-                .parse()
-                .map_err(|_| anyhow!("key `{key}`: `{s}` is not a speed such as \"7mph\""))?;
-            (n, factor)
-        }
-        other => bail!(
-            "key `{key}`: expected a speed such as \"7mph\" or a number in m/s, got {}",
-            other.type_str()
-        ),
-    };
-    if !(number.is_finite() && number >= 0.0) {
-        bail!("key `{key}`: expected a speed of at least 0");
-    }
-    Ok(number * factor)
 }

@@ -95,13 +95,26 @@ fn base_name<'t>(table: &'t Table, origin: &str) -> Result<Option<&'t str>> {
 
 /// Reads `path` and returns its `[section]` table; any other top-level key is an error.
 fn read_section(path: &Path, section: &str) -> Result<Table> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::InvalidData => {
+            anyhow!(
+                "{}: not a {section} TOML file (not UTF-8 text)",
+                path.display()
+            )
+        }
+        _ => anyhow!("cannot read {}: {e}", path.display()),
+    })?;
+    // The error names the line but never quotes it: the file may not be what it was said to
+    // be, and its contents are not echoed.
     let mut doc: Table = text.parse().map_err(|e: toml::de::Error| {
+        let line = e
+            .span()
+            .map(|span| text[..span.start.min(text.len())].matches('\n').count() + 1);
         anyhow!(
-            "{}: invalid TOML: {}",
+            "{}: not a {section} TOML file (line {}: {})",
             path.display(),
-            e.to_string().trim_end()
+            line.map_or("?".into(), |l| l.to_string()),
+            e.message()
         )
     })?;
     if let Some(key) = doc.keys().find(|k| k.as_str() != section) {

@@ -1,9 +1,9 @@
 //! `bumpyield run --report`: one self-contained HTML file (inline SVG, no network) with the
 //! scenario's year in pictures, rendered from a template.
 
-use crate::plots::{svg_string, BarFigure, ColumnFigure};
-use crate::run::{Candidate, RunResults, SiteYear};
+use crate::report::plots::{svg_string, BarFigure, ColumnFigure};
 use crate::scenario::Scenario;
+use crate::year::{Candidate, Year, SPEED_BIN_KMH};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -18,48 +18,17 @@ struct ClassRow {
     comfort: String,
 }
 
-/// Weighted tallies over the year: each simulated crossing of day type d stands for
-/// weighted_days(d) / replications crossings.
-#[derive(Default)]
-struct Tally {
-    crossings: f64,
-    energy_j: f64,
-    over_comfort: f64,
-}
-
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
 
-/// Renders the report of a run.
-pub fn render(
-    scenario: &Scenario,
-    results: &RunResults,
-    years: &[SiteYear],
-    ranking: &[Candidate],
-) -> Result<String> {
+/// Renders the report of a run from its year.
+pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result<String> {
     let weights = scenario.calendar.weights();
-    let reps = f64::from(scenario.replications);
-    let mut classes: BTreeMap<String, Tally> = BTreeMap::new();
-    let mut hourly = [(0.0f64, 0.0f64); 24];
-    let mut speeds: BTreeMap<i64, f64> = BTreeMap::new();
-    const SPEED_BIN_KMH: f64 = 1.0;
-    for (unit, rows) in results.units.iter().zip(&results.rows) {
-        let w = weights.get(&unit.day_type).map_or(0.0, |w| w.weighted_days) / reps;
-        for r in rows {
-            let c = classes.entry(r.vehicle.clone()).or_default();
-            c.crossings += w;
-            c.energy_j += w * r.energy_load_j;
-            c.over_comfort +=
-                w * f64::from(u8::from(r.peak_body_accel_g > scenario.comfort_threshold_g));
-            let hour = ((r.time_s / 3600.0).floor() as usize).min(23);
-            hourly[hour].0 += w / 365.0;
-            hourly[hour].1 += w * r.energy_load_j / 365.0;
-            *speeds
-                .entry((r.speed_mps * 3.6 / SPEED_BIN_KMH).floor() as i64)
-                .or_default() += w;
-        }
-    }
+    let classes = &year.classes;
+    let hourly = &year.hourly;
+    let speeds = &year.speeds;
+    let years = &year.site_years;
     let class_rows: Vec<ClassRow> = classes
         .iter()
         .map(|(name, t)| ClassRow {

@@ -1,0 +1,283 @@
+//! Command line. Parsing validates and never does; each command runs the pipeline's stages.
+//! Exit codes: 0 ok; 1 a failed check (an energy balance over its tolerance, a site-day that
+//! failed while others ran, a warning under `--strict`); 2 bad input (or an error such as a
+//! full disk); 130 interrupted (Ctrl-C or SIGTERM).
+
+mod crossing;
+mod progress;
+mod run;
+
+use crate::cancel::{on_interrupt, Cancel};
+use anyhow::{bail, Result};
+use bumpyield_core::{CrossingOptions, Tyre};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "bumpyield",
+    version,
+    about = "Energy from speed-bump harvesters, per crossing, site and year"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// One vehicle over one harvester (MODEL.md §5–6).
+    Crossing(CrossingArgs),
+    /// A grid of crossings (speeds × vehicles × designs × parameters), in parallel, to CSV.
+    Sweep(SweepArgs),
+    /// A scenario's year: energy per crossing, per site and day, and per year.
+    Run(RunArgs),
+    /// Rank a scenario's candidates (its sites, or its designs on the same traffic).
+    Compare(CompareArgs),
+    /// Helpers for running a scenario's SUMO yourself.
+    #[command(subcommand)]
+    Sumo(SumoCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum SumoCommand {
+    /// Write the scenario's SUMO network (with the bumps of `[sumo] bumps` written in) and its
+    /// detectors into a folder, and print SUMO's arguments per day type, as `run` would start
+    /// it: to look at the sites in sumo-gui, or to run SUMO for `[sumo] join`.
+    Prepare(PrepareArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PrepareArgs {
+    /// Scenario folder (with scenario.toml) or file.
+    scenario: PathBuf,
+    /// Output folder (default: bumpyield-out/<scenario folder name>-sumo).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of SUMO's runs, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Print what was written as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Default of `--balance-tol`.
+const DEFAULT_BALANCE_TOL: f64 = 1e-6;
+
+#[derive(clap::Args, Debug)]
+struct ScenarioArgs {
+    /// Scenario folder (with scenario.toml) or file.
+    scenario: PathBuf,
+    /// Output folder (default: bumpyield-out/<scenario folder name>, for compare
+    /// bumpyield-out/<scenario folder name>-compare). A run replaces it as a whole, or leaves
+    /// it as it was and puts what it computed in DIR.partial.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed of the traffic streams, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Largest energy-balance residual of a crossing, relative to the work on the cover (else
+    /// the run fails with exit 1, naming the crossing).
+    #[arg(long, default_value_t = DEFAULT_BALANCE_TOL)]
+    balance_tol: f64,
+    /// Warnings (a source with no vehicles, traffic past midnight, ...) fail the run (exit 1).
+    #[arg(long)]
+    strict: bool,
+    /// No progress on standard error.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    #[command(flatten)]
+    common: ScenarioArgs,
+    /// Also write DIR/report.html: the year in pictures (with the design ranking when the
+    /// scenario has several designs).
+    #[arg(long)]
+    report: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum CompareBy {
+    Site,
+    Design,
+}
+
+#[derive(clap::Args, Debug)]
+struct CompareArgs {
+    #[command(flatten)]
+    run: ScenarioArgs,
+    /// What to rank: the sites as placed, or every design of the scenario on all its sites.
+    #[arg(long, value_enum, default_value = "design")]
+    by: CompareBy,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum TyreArg {
+    Disc,
+    Point,
+}
+
+impl From<TyreArg> for Tyre {
+    fn from(t: TyreArg) -> Self {
+        match t {
+            TyreArg::Disc => Tyre::Disc,
+            TyreArg::Point => Tyre::Point,
+        }
+    }
+}
+
+/// Settings shared by the commands that simulate crossings.
+#[derive(clap::Args, Debug)]
+struct SolverArgs {
+    /// Relative tolerance of the Runge–Kutta solver.
+    #[arg(long, default_value_t = CrossingOptions::default().rtol)]
+    rtol: f64,
+    /// Largest energy-balance residual accepted, relative to the work on the cover (else exit 1).
+    #[arg(long, default_value_t = DEFAULT_BALANCE_TOL)]
+    balance_tol: f64,
+}
+
+impl SolverArgs {
+    fn options(&self) -> Result<CrossingOptions> {
+        if !(self.rtol > 0.0 && self.rtol < 1.0) {
+            bail!("--rtol {}: expected a tolerance between 0 and 1", self.rtol);
+        }
+        checked_balance_tol(self.balance_tol)?;
+        Ok(CrossingOptions {
+            rtol: self.rtol,
+            ..CrossingOptions::default()
+        })
+    }
+}
+
+#[derive(clap::Args, Debug)]
+struct CrossingArgs {
+    /// Library vehicle (class-d, bus, ...) or a vehicle TOML file.
+    #[arg(long)]
+    vehicle: String,
+    /// Crossing speed: 5mph, 8kmh (km/h) or a bare number in m/s.
+    #[arg(long, allow_hyphen_values = true)]
+    speed: String,
+    /// Library design (thesis, thesis-direct) or a design TOML file.
+    #[arg(long, default_value = "thesis")]
+    design: String,
+    /// Tyre model (MODEL.md §4).
+    #[arg(long, value_enum, default_value = "disc")]
+    tyre: TyreArg,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write the time history to this CSV file.
+    #[arg(long)]
+    series: Option<PathBuf>,
+    /// Draw the crossing (stroke, speeds, power, body acceleration) to this .svg or .png file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// Vehicles, comma separated or repeated (library names or TOML files).
+    #[arg(long, required = true, value_delimiter = ',')]
+    vehicle: Vec<String>,
+    /// Designs, comma separated or repeated.
+    #[arg(long, default_value = "thesis", value_delimiter = ',')]
+    design: Vec<String>,
+    /// Speeds: 1..20mph:1 (step), 2..10kmh:lin5, or a list 2,5,10mph; bare numbers are m/s.
+    #[arg(long)]
+    speeds: String,
+    /// A design key and its values, e.g. r_o=5..500:log20, i_f=0,0.001,0.01, mmr=true,false,
+    /// profile.h=0.05..0.1:lin6. Repeat for a grid.
+    #[arg(long)]
+    param: Vec<String>,
+    /// Tyre models, comma separated.
+    #[arg(long, value_enum, default_value = "disc", value_delimiter = ',')]
+    tyre: Vec<TyreArg>,
+    /// Write the CSV here (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Draw the study (energy and peak power against speed or the swept parameter) to this
+    /// .svg or .png file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+/// The outcome of a command that ran to the end.
+pub enum Outcome {
+    Ok,
+    /// A check failed; the message says which.
+    CheckFailed(String),
+    /// Ctrl-C or SIGTERM: every SUMO ended, temporaries removed, partial results kept apart.
+    Interrupted,
+}
+
+/// Most worker threads accepted.
+const MAX_THREADS: usize = 1024;
+
+fn checked_threads(threads: Option<usize>) -> Result<Option<usize>> {
+    match threads {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => {
+            bail!("--threads {n}: expected 1 to {MAX_THREADS}")
+        }
+        other => Ok(other),
+    }
+}
+
+fn checked_balance_tol(tol: f64) -> Result<f64> {
+    if !(tol > 0.0 && tol < 1.0) {
+        bail!("--balance-tol {tol}: expected a share of the cover work between 0 and 1");
+    }
+    Ok(tol)
+}
+
+use crate::batch::on_threads;
+
+pub fn main() -> ExitCode {
+    let cancel = Cancel::default();
+    on_interrupt(&cancel);
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Crossing(args) => crossing::crossing(&args),
+        Command::Sweep(args) => crossing::sweep(&args),
+        Command::Run(args) => run::run(&args, &cancel),
+        Command::Compare(args) => run::compare(&args, &cancel),
+        Command::Sumo(SumoCommand::Prepare(args)) => run::sumo_prepare(&args),
+    };
+    match result {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::CheckFailed(msg)) => {
+            eprintln!("bumpyield: check failed: {msg}");
+            ExitCode::from(1)
+        }
+        Ok(Outcome::Interrupted) => ExitCode::from(130),
+        Err(_) if cancel.is_cancelled() => {
+            eprintln!("bumpyield: interrupted");
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            eprintln!("bumpyield: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

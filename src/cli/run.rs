@@ -1,0 +1,351 @@
+//! `bumpyield run`, `bumpyield compare` and `bumpyield sumo prepare`: the pipeline's stages in
+//! order — load, traffic, batch, year, report — for a scenario.
+
+use super::progress::Progress;
+use super::{CompareArgs, CompareBy, Outcome, PrepareArgs, RunArgs};
+use crate::batch::{self, BatchSettings, CrossingRow, Unit, UnitFailure};
+use crate::cancel::Cancel;
+use crate::output::{partial_of, remove_set, write_file, OutputSet};
+use crate::report::summary::{summary, RunSettings};
+use crate::report::{self, RunWriter};
+use crate::scenario::Scenario;
+use crate::traffic::{self, TrafficPlan};
+use crate::year::{ranked, Candidate, Year, YearAccumulator};
+use anyhow::{bail, Result};
+use bumpyield_core::HarvesterDesign;
+use std::path::{Path, PathBuf};
+
+/// bumpyield-out/<scenario folder or file name><suffix>.
+fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
+    let name = std::fs::canonicalize(scenario)
+        .ok()
+        .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "scenario".into());
+    PathBuf::from("bumpyield-out").join(format!("{name}{suffix}"))
+}
+
+/// Everything the batch needs from the command line.
+struct Context<'a> {
+    threads: Option<usize>,
+    balance_tol: f64,
+    quiet: bool,
+    cancel: &'a Cancel,
+}
+
+/// What a batch left undone: failed units (one line each) and whether it was interrupted.
+#[derive(Default)]
+struct Undone {
+    failures: Vec<String>,
+    checks_failed: usize,
+    interrupted: bool,
+}
+
+impl Undone {
+    fn is_empty(&self) -> bool {
+        self.failures.is_empty() && !self.interrupted
+    }
+}
+
+/// Runs the batch of `scenario` on `plan` with each site's design from `design_for`, handing
+/// every unit that ran to `sink` in order.
+fn simulate(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+    ctx: &Context<'_>,
+    stage: &str,
+    sink: &mut (dyn FnMut(&Unit, &[CrossingRow]) -> Result<()> + Send),
+) -> Result<Undone> {
+    let units = batch::units(scenario);
+    let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet);
+    let settings = BatchSettings {
+        balance_tol: ctx.balance_tol,
+        cancel: ctx.cancel,
+        progress: &|done| progress.set(done),
+    };
+    let mut undone = Undone {
+        failures: plan.failures.clone(),
+        ..Undone::default()
+    };
+    let work = || {
+        batch::run(
+            scenario,
+            plan,
+            &units,
+            design_for,
+            &settings,
+            &mut |unit, outcome| {
+                match outcome {
+                    Ok(rows) => return sink(unit, &rows),
+                    Err(UnitFailure::Interrupted) => undone.interrupted = true,
+                    Err(UnitFailure::CheckFailed(m)) => {
+                        undone.checks_failed += 1;
+                        undone.failures.push(m);
+                    }
+                    Err(UnitFailure::Failed(m)) => undone.failures.push(m),
+                }
+                Ok(())
+            },
+        )
+    };
+    super::on_threads(ctx.threads, work)??;
+    progress.finish();
+    undone.interrupted |= ctx.cancel.is_cancelled();
+    Ok(undone)
+}
+
+fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
+    serde_json::json!({
+        "run_time_s": started.elapsed().as_secs_f64(),
+        "threads": threads.unwrap_or_else(rayon::current_num_threads),
+    })
+}
+
+pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let args = &run_args.common;
+    let ctx = Context {
+        threads: super::checked_threads(args.threads)?,
+        balance_tol: super::checked_balance_tol(args.balance_tol)?,
+        quiet: args.quiet,
+        cancel,
+    };
+    let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.scenario, ""));
+    let set = OutputSet::begin(&out, "--out")?;
+    let plan = traffic::materialize(&scenario, cancel)?;
+    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let mut writer = RunWriter::new(&scenario, set, true)?;
+    let undone = simulate(
+        &scenario,
+        &plan,
+        &design_of,
+        &ctx,
+        "batch",
+        &mut |unit, rows| writer.add_unit(unit, rows),
+    )?;
+    let (set, year) = writer.finish()?;
+    if !undone.is_empty() {
+        return keep_partial(set, &undone, batch::units(&scenario).len());
+    }
+    let mut warnings = scenario.warnings.clone();
+    warnings.extend(year.warnings.iter().cloned());
+    for w in &warnings {
+        eprintln!("bumpyield: warning: {w}");
+    }
+    let settings = RunSettings {
+        balance_tol: ctx.balance_tol,
+    };
+    let timing = timing(started, ctx.threads);
+    let record = summary(&scenario, &plan, &year, &settings, &warnings, timing);
+    report::write_year(&set, &scenario, &year, &record)?;
+    if run_args.report {
+        let ranking = if scenario.designs.len() > 1 {
+            match rank_designs(&scenario, &plan, &ctx, Some(&year))? {
+                Ok(ranking) => ranking,
+                Err(undone) => return keep_partial(set, &undone, batch::units(&scenario).len()),
+            }
+        } else {
+            Vec::new()
+        };
+        let page = crate::report::html::render(&scenario, &year, &ranking)?;
+        set.write("report.html", page.as_bytes())?;
+    }
+    set.commit()?;
+    remove_set(&partial_of(&out));
+    print!(
+        "{}",
+        crate::report::table::table(&scenario, &year.site_years)
+    );
+    println!("outputs in {}", out.display());
+    strict(args.strict, &warnings)
+}
+
+/// With `--strict`, warnings fail the run.
+fn strict(strict: bool, warnings: &[String]) -> Result<Outcome> {
+    if strict && !warnings.is_empty() {
+        return Ok(Outcome::CheckFailed(format!(
+            "--strict: {} warning(s), the first: {}",
+            warnings.len(),
+            warnings[0]
+        )));
+    }
+    Ok(Outcome::Ok)
+}
+
+/// A run that did not finish: what it computed goes to `DIR.partial` with errors.txt; the
+/// previous complete set in `DIR` stays as it was.
+fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome> {
+    let set = set.into_partial()?;
+    let partial = set.target().to_path_buf();
+    let mut errors = undone.failures.join("\n");
+    if undone.interrupted {
+        errors.push_str(if errors.is_empty() {
+            "interrupted"
+        } else {
+            "\ninterrupted"
+        });
+    }
+    set.write("errors.txt", (errors + "\n").as_bytes())?;
+    set.commit()?;
+    if undone.interrupted {
+        eprintln!(
+            "bumpyield: interrupted; what was computed is in {}",
+            partial.display()
+        );
+        return Ok(Outcome::Interrupted);
+    }
+    let what = if undone.checks_failed == undone.failures.len() {
+        "failed the energy-balance check"
+    } else {
+        "failed"
+    };
+    Ok(Outcome::CheckFailed(format!(
+        "{} of {units} site-days {what} (first: {}); the crossings of the others are in {}, the errors in {}",
+        undone.failures.len(),
+        undone.failures[0],
+        partial.join("crossings.csv").display(),
+        partial.join("errors.txt").display()
+    )))
+}
+
+/// The year of every site with the design `design_for` gives it, or what was left undone.
+fn year_of(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+    ctx: &Context<'_>,
+    stage: &str,
+) -> Result<std::result::Result<Year, Undone>> {
+    let mut year = YearAccumulator::new(scenario);
+    let undone = simulate(scenario, plan, design_for, ctx, stage, &mut |unit, rows| {
+        year.add_unit(unit, rows);
+        Ok(())
+    })?;
+    Ok(if undone.is_empty() {
+        Ok(year.finish())
+    } else {
+        Err(undone)
+    })
+}
+
+/// Every design of the scenario on all its sites with the same traffic, by yearly energy. The
+/// year a run already made (`made`, every site on its own design) stands for the design all its
+/// sites share, if they share one; only the other designs run.
+fn rank_designs(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    ctx: &Context<'_>,
+    made: Option<&Year>,
+) -> Result<std::result::Result<Vec<Candidate>, Undone>> {
+    let shared = scenario.sites[0].design.as_str();
+    let made = made.filter(|_| scenario.sites.iter().all(|s| s.design == shared));
+    let mut candidates = Vec::new();
+    for (name, design) in &scenario.designs {
+        if let (Some(year), true) = (made, name == shared) {
+            candidates.push(year.as_candidate(name));
+            continue;
+        }
+        let design_of = |_: usize| design.clone();
+        match year_of(scenario, plan, &design_of, ctx, &format!("design {name}"))? {
+            Ok(year) => candidates.push(year.as_candidate(name)),
+            Err(undone) => return Ok(Err(undone)),
+        }
+    }
+    Ok(Ok(ranked(candidates)))
+}
+
+pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let run = &args.run;
+    let ctx = Context {
+        threads: super::checked_threads(run.threads)?,
+        balance_tol: super::checked_balance_tol(run.balance_tol)?,
+        quiet: run.quiet,
+        cancel,
+    };
+    let scenario = Scenario::load(&run.scenario, run.seed)?;
+    let (what, file) = match args.by {
+        CompareBy::Site => ("site", "compare-sites.csv"),
+        CompareBy::Design => ("design", "compare-designs.csv"),
+    };
+    let out = run
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&run.scenario, "-compare"));
+    std::fs::create_dir_all(&out)
+        .map_err(|e| anyhow::anyhow!("--out {}: cannot create the folder: {e}", out.display()))?;
+    crate::output::check_file_target(&out.join(file), "--out")?;
+    let plan = traffic::materialize(&scenario, cancel)?;
+    let ranking = match args.by {
+        CompareBy::Site => {
+            let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+            year_of(&scenario, &plan, &design_of, &ctx, "sites")?
+                .map(|year| ranked(year.site_years.iter().map(site_candidate).collect()))
+        }
+        CompareBy::Design => rank_designs(&scenario, &plan, &ctx, None)?,
+    };
+    let ranking = match ranking {
+        Ok(ranking) => ranking,
+        Err(undone) if undone.interrupted => {
+            eprintln!("bumpyield: interrupted");
+            return Ok(Outcome::Interrupted);
+        }
+        Err(undone) => bail!(
+            "compare: {} site-days failed (first: {})",
+            undone.failures.len(),
+            undone.failures[0]
+        ),
+    };
+    print!(
+        "{}",
+        crate::report::table::ranking(&scenario, what, &ranking)
+    );
+    let path = out.join(file);
+    write_file(
+        &path,
+        &crate::report::csv::ranking(what, &ranking)?,
+        "--out",
+    )?;
+    eprintln!(
+        "{} ({:.1} s)",
+        path.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(Outcome::Ok)
+}
+
+fn site_candidate(y: &crate::year::SiteYear) -> Candidate {
+    Candidate {
+        name: y.site.clone(),
+        yearly_kwh: y.yearly_kwh_mean,
+        share_over_comfort: y.share_over_comfort,
+        vehicles_per_year: y.vehicles_per_year,
+    }
+}
+
+pub fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.scenario, "-sumo"));
+    let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let setup = scenario.sumo.as_ref().ok_or_else(|| {
+        anyhow::anyhow!("{}: no [sumo] table to prepare", scenario.file.display())
+    })?;
+    let prepared = crate::traffic::sumo::prepare_files(setup, &out)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&prepared)?);
+        return Ok(Outcome::Ok);
+    }
+    println!("network:   {}", prepared.net.display());
+    println!("detectors: {}", prepared.detectors.display());
+    println!("SUMO as `run` starts it, per day type (add --remote-port PORT --num-clients N for [sumo] join):");
+    for (day_type, sumo_args) in &prepared.sumo_args {
+        println!("  {day_type}: sumo {}", sumo_args.join(" "));
+    }
+    Ok(Outcome::Ok)
+}

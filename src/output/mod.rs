@@ -1,0 +1,354 @@
+//! Where outputs go, safely.
+//!
+//! - A command's output folder is an [`OutputSet`]: every file is written into a fresh staging
+//!   folder beside the target (created exclusively, with an unpredictable name) and the whole
+//!   folder is swapped in at the end, atomically where the file system can exchange two folders
+//!   (Linux `renameat2(RENAME_EXCHANGE)`), so a reader sees the previous complete set or the new
+//!   one, never half of each. A run that does not finish leaves the previous set untouched; its
+//!   staging folder is removed on every exit path that runs code.
+//! - A single output file ([`write_file`]) is written to an exclusive temporary file beside it
+//!   and renamed over it.
+//! - No write follows a symlink or replaces a device, a folder or another kind of file: such a
+//!   target is bad input (exit 2), as is an output folder holding files bumpyield did not write.
+
+use anyhow::{anyhow, bail, Context, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The file that marks a folder as a bumpyield output set (so a later run may replace it).
+pub const MARKER: &str = ".bumpyield-output";
+
+/// Names a folder may hold to count as an output set written before the marker existed.
+const KNOWN_OUTPUTS: &[&str] = &[
+    MARKER,
+    "crossings.csv",
+    "site_days.csv",
+    "sites_yearly.csv",
+    "summary.json",
+    "errors.txt",
+    "report.html",
+    "compare.csv",
+    "compare-designs.csv",
+    "compare-sites.csv",
+];
+
+/// Refuses a target that is a symlink, a device, a folder or anything but a regular file.
+pub fn check_file_target(path: &Path, flag: &str) -> Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(anyhow!("{flag} {}: {e}", path.display())),
+        Ok(meta) if meta.file_type().is_file() => Ok(()),
+        Ok(meta) => bail!(
+            "{flag} {}: is {}, not a regular file: refusing to replace it",
+            path.display(),
+            kind(&meta)
+        ),
+    }
+}
+
+fn kind(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_dir() {
+        "a folder"
+    } else if t.is_block_device() || t.is_char_device() {
+        "a device"
+    } else if t.is_fifo() {
+        "a pipe"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "a special file"
+    }
+}
+
+/// The folder a path lives in ("." for a bare file name).
+fn parent_of(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
+/// Writes `bytes` to `path` through an exclusive temporary file beside it, renamed over it.
+/// `flag` names the option or file the path came from, for errors.
+pub fn write_file(path: &Path, bytes: &[u8], flag: &str) -> Result<()> {
+    check_file_target(path, flag)?;
+    let dir = parent_of(path);
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".bumpyield-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .with_context(|| {
+            format!(
+                "{flag} {}: cannot write in {}",
+                path.display(),
+                dir.display()
+            )
+        })?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("{flag} {}: cannot write", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| anyhow!("{flag} {}: cannot write: {}", path.display(), e.error))?;
+    Ok(())
+}
+
+/// An output folder being written: files go into a staging folder, swapped in by
+/// [`OutputSet::commit`]. Dropped without a commit, the staging folder is removed and the
+/// target is untouched.
+pub struct OutputSet {
+    target: PathBuf,
+    flag: String,
+    staging: tempfile::TempDir,
+}
+
+impl OutputSet {
+    /// Checks that `target` can take an output set (absent, empty, or an earlier set: never a
+    /// symlink or a folder of other files) and opens a staging folder beside it. Runs before
+    /// any simulation, so an unwritable folder is said at once.
+    pub fn begin(target: &Path, flag: &str) -> Result<Self> {
+        check_set_target(target, flag)?;
+        let parent = parent_of(target);
+        std::fs::create_dir_all(parent).with_context(|| {
+            format!(
+                "{flag} {}: cannot create {}",
+                target.display(),
+                parent.display()
+            )
+        })?;
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| anyhow!("{flag} {}: expected a folder name", target.display()))?;
+        let staging = tempfile::Builder::new()
+            .prefix(&format!(".{name}.staging-"))
+            .tempdir_in(parent)
+            .with_context(|| {
+                format!(
+                    "{flag} {}: cannot write in {}",
+                    target.display(),
+                    parent.display()
+                )
+            })?;
+        crate::cancel::register_temporary(staging.path());
+        Ok(Self {
+            target: target.to_path_buf(),
+            flag: flag.to_string(),
+            staging,
+        })
+    }
+
+    /// The final folder.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// The same staging folder, to be swapped in as `DIR.partial` instead of `DIR`: what a run
+    /// that did not finish computed, never over a complete set.
+    pub fn into_partial(mut self) -> Result<Self> {
+        let partial = partial_of(&self.target);
+        check_set_target(&partial, &self.flag)?;
+        self.target = partial;
+        Ok(self)
+    }
+
+    /// A new file of the set, created exclusively in the staging folder.
+    pub fn create(&self, name: &str) -> Result<BufWriter<File>> {
+        let path = self.staging.path().join(name);
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+            .with_context(|| format!("cannot create {} in {}", name, self.target.display()))?;
+        Ok(BufWriter::new(file))
+    }
+
+    /// A whole file of the set.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
+        let mut file = self.create(name)?;
+        file.write_all(bytes)
+            .and_then(|()| file.flush())
+            .with_context(|| format!("cannot write {} in {}", name, self.target.display()))
+    }
+
+    /// Swaps the staging folder in for the target: atomically where the file system exchanges
+    /// folders, else by two renames (a reader may then briefly find no folder, never a mixed
+    /// one). The previous set is removed afterwards.
+    pub fn commit(self) -> Result<()> {
+        self.write(
+            MARKER,
+            b"bumpyield output set: replaced as a whole by the next run\n",
+        )?;
+        sync_folder(self.staging.path())?;
+        let staging = self.staging.keep();
+        crate::cancel::unregister_temporary(&staging);
+        let failed = |e: std::io::Error| {
+            let _ = std::fs::remove_dir_all(&staging);
+            anyhow!(
+                "{} {}: cannot replace the output folder: {e}",
+                self.flag,
+                self.target.display()
+            )
+        };
+        if std::fs::symlink_metadata(&self.target).is_err() {
+            return std::fs::rename(&staging, &self.target).map_err(failed);
+        }
+        // The earlier set is checked again: it may have changed since `begin`.
+        check_set_target(&self.target, &self.flag).inspect_err(|_| {
+            let _ = std::fs::remove_dir_all(&staging);
+        })?;
+        match exchange(&staging, &self.target) {
+            Ok(()) => {}
+            Err(e)
+                if e.raw_os_error() == Some(rustix::io::Errno::INVAL.raw_os_error())
+                    || e.raw_os_error() == Some(rustix::io::Errno::NOSYS.raw_os_error()) =>
+            {
+                // No RENAME_EXCHANGE here: move the old set aside, then the new one in.
+                let aside = staging.with_extension("old");
+                std::fs::rename(&self.target, &aside).map_err(failed)?;
+                std::fs::rename(&staging, &self.target).map_err(failed)?;
+                let _ = std::fs::remove_dir_all(&aside);
+                return Ok(());
+            }
+            Err(e) => return Err(failed(e)),
+        }
+        // `staging` now holds the previous set.
+        let _ = std::fs::remove_dir_all(&staging);
+        Ok(())
+    }
+}
+
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use rustix::fs::{renameat_with, RenameFlags, CWD};
+    renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE).map_err(std::io::Error::from)
+}
+
+fn sync_folder(dir: &Path) -> Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        File::open(&path)
+            .and_then(|f| f.sync_all())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// An output folder may be replaced when it is absent, empty, or an output set of bumpyield's.
+fn check_set_target(target: &Path, flag: &str) -> Result<()> {
+    let meta = match std::fs::symlink_metadata(target) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => bail!("{flag} {}: {e}", target.display()),
+        Ok(meta) => meta,
+    };
+    if !meta.file_type().is_dir() {
+        bail!(
+            "{flag} {}: is {}, not a folder: refusing to replace it",
+            target.display(),
+            if meta.file_type().is_file() {
+                "a file"
+            } else {
+                kind(&meta)
+            }
+        );
+    }
+    let entries = std::fs::read_dir(target)
+        .with_context(|| format!("{flag} {}: cannot read the folder", target.display()))?;
+    let mut names = Vec::new();
+    for entry in entries {
+        names.push(entry?.file_name().to_string_lossy().into_owned());
+    }
+    if names.iter().any(|n| n == MARKER) {
+        return Ok(());
+    }
+    names.sort();
+    if let Some(other) = names.iter().find(|n| !KNOWN_OUTPUTS.contains(&n.as_str())) {
+        bail!(
+            "{flag} {}: the folder holds files bumpyield did not write (`{other}`), and a run replaces its output folder as a whole: choose a new or empty folder",
+            target.display()
+        );
+    }
+    Ok(())
+}
+
+/// Removes a folder that is an earlier output set (say `DIR.partial` after a run that
+/// finished); anything else there is left alone.
+pub fn remove_set(target: &Path) {
+    if target.join(MARKER).is_file() && !target.is_symlink() {
+        let _ = std::fs::remove_dir_all(target);
+    }
+}
+
+/// `DIR.partial`: where a run that did not finish puts what it computed.
+pub fn partial_of(target: &Path) -> PathBuf {
+    let mut name = target.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    target.with_file_name(name)
+}
+
+/// A float in the shortest form that reads back to the same value (stable across platforms).
+pub fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+/// A float written as [`num`] writes it, for serde rows (CSV).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl serde::Serialize for Num {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(&self.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_set_replaces_the_previous_one_whole() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let out = dir.path().join("out");
+        let set = OutputSet::begin(&out, "--out").expect("begin");
+        set.write("a.csv", b"1").expect("write");
+        set.commit().expect("commit");
+        let set = OutputSet::begin(&out, "--out").expect("begin again");
+        set.write("b.csv", b"2").expect("write");
+        // Not committed yet: the first set is there, whole.
+        assert!(out.join("a.csv").is_file() && !out.join("b.csv").exists());
+        set.commit().expect("commit");
+        assert!(!out.join("a.csv").exists() && out.join("b.csv").is_file());
+        let left: Vec<_> = std::fs::read_dir(dir.path()).expect("list").collect();
+        assert_eq!(left.len(), 1, "no staging folder left behind");
+    }
+
+    #[test]
+    fn a_set_that_is_dropped_leaves_no_trace() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let out = dir.path().join("out");
+        let set = OutputSet::begin(&out, "--out").expect("begin");
+        set.write("a.csv", b"1").expect("write");
+        drop(set);
+        assert_eq!(std::fs::read_dir(dir.path()).expect("list").count(), 0);
+    }
+
+    #[test]
+    fn a_folder_of_other_files_is_never_replaced() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        std::fs::write(dir.path().join("thesis.pdf"), b"mine").expect("write");
+        let err = OutputSet::begin(dir.path(), "--out")
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains("thesis.pdf"), "{err}");
+    }
+
+    #[test]
+    fn numbers_serialize_as_they_print() {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize((Num(100.0), Num(0.1), Num(1e-7))).expect("row");
+        let text = String::from_utf8(w.into_inner().expect("bytes")).expect("utf-8");
+        assert_eq!(text, "100,0.1,0.0000001\n");
+    }
+}

@@ -1,0 +1,69 @@
+//! summary.json: the run's inputs, settings, totals, every default applied and every warning.
+
+use crate::scenario::Scenario;
+use crate::traffic::TrafficPlan;
+use crate::year::Year;
+use serde_json::{json, Map, Value};
+
+/// What a run was asked for beyond its scenario.
+pub struct RunSettings {
+    pub balance_tol: f64,
+}
+
+/// The summary of a finished run. `timing` is the only part that varies between identical runs.
+pub fn summary(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    year: &Year,
+    settings: &RunSettings,
+    warnings: &[String],
+    timing: Value,
+) -> Value {
+    let years = &year.site_years;
+    let day_types: Map<String, Value> = scenario
+        .calendar
+        .weights()
+        .iter()
+        .map(|(k, w)| {
+            (
+                k.clone(),
+                json!({"days": w.days, "weighted_days": w.weighted_days}),
+            )
+        })
+        .collect();
+    let mut defaults = scenario.defaults.clone();
+    defaults.extend(plan.defaults.iter().cloned());
+    let mut summary = json!({
+        "scenario": scenario.name,
+        "file": scenario.file.display().to_string(),
+        "scenario_sha256": scenario.hash,
+        "program": format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+        "year": scenario.calendar.year,
+        "seed": scenario.seed,
+        "replications": scenario.replications,
+        "comfort_threshold_g": scenario.comfort_threshold_g,
+        "rtol": scenario.options.rtol,
+        "balance_tol": settings.balance_tol,
+        "day_types": day_types,
+        "totals": {
+            "yearly_kwh_mean": years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>(),
+            "vehicles_per_year": years.iter().map(|y| y.vehicles_per_year).sum::<f64>(),
+            "crossings_simulated": year.rows,
+            "crossings_not_simulated": year.not_simulated,
+        },
+        "sites": years,
+        "defaults_applied": defaults,
+        "warnings": warnings,
+        "notes": [
+            "Monthly factors scale a day's energy and vehicles with its month's volume factor.",
+            "P90 is the yearly energy exceeded in 90 % of the replications.",
+            "Every crossing's energy balance was checked within balance_tol of the work on the cover.",
+            "Everything but `timing` is identical for the same scenario and seed, whatever the thread count."
+        ],
+        "timing": timing,
+    });
+    if !plan.sumo_runs.is_empty() {
+        summary["sumo_runs"] = json!(plan.sumo_runs);
+    }
+    summary
+}

@@ -1,0 +1,110 @@
+//! Stage 2, traffic: every lane-day's vehicles, from the scenario's sources.
+//!
+//! [`materialize`] turns a loaded [`Scenario`] into a [`TrafficPlan`]: synthetic traffic stays
+//! a recipe (its arrivals are drawn by the batch, one lane-day at a time, so memory does not
+//! grow with the year), recorded crossings are shared as read, and SUMO is run here (and only
+//! here) for every day type and replication of a `[sumo]` scenario.
+
+pub mod recorded;
+pub mod sumo;
+pub mod synthetic;
+pub mod vehicle_map;
+
+use crate::cancel::Cancel;
+use crate::scenario::Scenario;
+use anyhow::Result;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use synthetic::DailyTraffic;
+
+/// A vehicle reaching a harvester, from a recording, from SUMO or drawn from a recipe.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedCrossing {
+    /// Seconds since midnight at which the front axle is at x_0 (MODEL.md §3).
+    pub time_s: f64,
+    pub vehicle_id: String,
+    /// Key into the scenario's vehicle set; None for a vehicle that is counted, not simulated.
+    pub vehicle: Option<String>,
+    /// The row it lands in: the vehicle's key, or what a not-simulated one is (its vClass).
+    pub label: String,
+    pub speed_mps: f64,
+    /// Total mass to scale the vehicle to, if the source gives one.
+    pub mass_kg: Option<f64>,
+}
+
+/// Where a lane's vehicles come from on one day type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LaneTraffic {
+    Synthetic(Box<DailyTraffic>),
+    /// One day per replication (or one for all), each in time order.
+    Recorded(Arc<Vec<Vec<RecordedCrossing>>>),
+}
+
+impl LaneTraffic {
+    /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them;
+    /// a recording with one day per replication gives that replication's day.
+    pub fn arrivals(&self, seed: u64, id_prefix: &str, replication: u32) -> Vec<RecordedCrossing> {
+        match self {
+            LaneTraffic::Recorded(days) => days
+                .get(replication as usize)
+                .or(days.first())
+                .cloned()
+                .unwrap_or_default(),
+            LaneTraffic::Synthetic(t) => t
+                .arrivals(seed)
+                .into_iter()
+                .enumerate()
+                .map(|(n, a)| {
+                    let class = t.mix[a.class].0.clone();
+                    RecordedCrossing {
+                        time_s: a.time_s,
+                        vehicle_id: format!("{id_prefix}/{n}"),
+                        vehicle: Some(class.clone()),
+                        label: class,
+                        speed_mps: a.speed_mps,
+                        mass_kg: None,
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+/// (site index, lane index, day type).
+pub type LaneDayKey = (usize, usize, String);
+
+/// Every lane-day's traffic, and what could not be had.
+#[derive(Default)]
+pub struct TrafficPlan {
+    pub lanes: BTreeMap<LaneDayKey, LaneTraffic>,
+    /// Traffic that could not be had (a SUMO run that failed): those days have no vehicles,
+    /// and a run reports them as failures.
+    pub failures: Vec<String>,
+    /// Defaults applied while getting the traffic (SUMO's source, end, ...).
+    pub defaults: Vec<String>,
+    /// What SUMO ran, for the record (`summary.json`: `sumo`).
+    pub sumo_runs: Vec<sumo::SumoRunRecord>,
+}
+
+impl TrafficPlan {
+    pub fn lane_day(&self, site: usize, lane: usize, day_type: &str) -> Option<&LaneTraffic> {
+        self.lanes.get(&(site, lane, day_type.to_string()))
+    }
+}
+
+/// Every lane-day's traffic: the scenario's synthetic and recorded sources as they are, and
+/// SUMO's crossings from its runs (which stop at `cancel`).
+pub fn materialize(scenario: &Scenario, cancel: &Cancel) -> Result<TrafficPlan> {
+    let mut plan = TrafficPlan::default();
+    for (s, site) in scenario.sites.iter().enumerate() {
+        for (l, lane) in site.lanes.iter().enumerate() {
+            for (day_type, traffic) in &lane.traffic {
+                plan.lanes.insert((s, l, day_type.clone()), traffic.clone());
+            }
+        }
+    }
+    if let Some(setup) = &scenario.sumo {
+        sumo::run_sumo(scenario, setup, cancel, &mut plan)?;
+    }
+    Ok(plan)
+}
