@@ -228,17 +228,21 @@ fn report_is_one_self_contained_well_formed_page() {
 }
 
 #[test]
+#[ignore = "needs Chromium: run cargo xtask test"]
 fn report_renders_in_a_headless_browser() {
-    let Some(chromium) = ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
-        .into_iter()
-        .find(|p| Path::new(p).exists())
-    else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must install Debian's chromium for the browser test"
+    let chromium = std::env::var_os("BUMPYIELD_CHROMIUM")
+        .map(std::path::PathBuf::from)
+        .or_else(|| {
+            ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
+                .into_iter()
+                .map(std::path::PathBuf::from)
+                .find(|p| p.exists())
+        });
+    let Some(chromium) = chromium else {
+        panic!(
+            "this test needs Chromium: run `cargo xtask test` (it installs Debian's chromium as \
+             root), or apt-get install chromium, or set BUMPYIELD_CHROMIUM"
         );
-        eprintln!("\n!!! SKIPPED report_renders_in_a_headless_browser: chromium is not installed (apt-get install chromium)\n");
-        return;
     };
     let dir = tempfile::tempdir().expect("temp dir");
     report(dir.path());

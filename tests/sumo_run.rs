@@ -1,6 +1,7 @@
 //! `run` on SUMO traffic: the campus lot's gate in SUMO through each source (SUMO's instant-loop
 //! output, live TraCI, and the recorded-crossings CSV made from them) gives the same crossings.
-//! Skipped, loudly, only where SUMO is absent outside CI.
+//! The tests that run SUMO are ignored under plain `cargo test`; `cargo xtask test` installs SUMO
+//! and runs them, and they fail where SUMO is missing.
 
 mod common;
 
@@ -8,17 +9,15 @@ use common::{bumpyield, here, records};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-fn sumo_available(test: &str) -> bool {
+/// Fails the test unless SUMO_HOME has a SUMO.
+fn need_sumo() {
     let found =
         std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
-    if !found {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must install SUMO (eclipse-sumo==1.28.0) and set SUMO_HOME"
-        );
-        eprintln!("\n!!! SKIPPED {test}: SUMO not found (pip install eclipse-sumo==1.28.0, set SUMO_HOME)\n");
-    }
-    found
+    assert!(
+        found,
+        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
+         eclipse-sumo==1.28.0 and set SUMO_HOME"
+    );
 }
 
 /// The shipped campus-lot-sumo with one weekday replication and the given source.
@@ -53,10 +52,9 @@ fn run(folder: &Path) {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn every_source_gives_the_same_crossings() {
-    if !sumo_available("every_source_gives_the_same_crossings") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let (file, traci) = (
         weekday_copy(dir.path(), "sumo-output"),
@@ -167,11 +165,11 @@ fn sumo_sites_that_do_not_fit_the_network_are_refused() {
     }
 }
 
+#[cfg(not(feature = "libsumo"))]
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn libsumo_source_needs_the_feature() {
-    if cfg!(feature = "libsumo") || !sumo_available("libsumo_source_needs_the_feature") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let folder = weekday_copy(dir.path(), "libsumo");
     let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
@@ -198,10 +196,9 @@ fn missing_sumo_says_how_to_install_it() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn street_grid_compare_ranks_the_placements() {
-    if !sumo_available("street_grid_compare_ranks_the_placements") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let scenario = here().join("scenarios/street-grid");
     let r = bumpyield(
@@ -258,10 +255,9 @@ fn street_grid_compare_ranks_the_placements() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn ctrl_c_ends_sumo_and_keeps_what_was_computed() {
-    if !sumo_available("ctrl_c_ends_sumo_and_keeps_what_was_computed") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let folder = weekday_copy(dir.path(), "traci");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_bumpyield"))
@@ -303,10 +299,9 @@ fn ctrl_c_ends_sumo_and_keeps_what_was_computed() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn a_failing_sumo_run_keeps_the_other_days() {
-    if !sumo_available("a_failing_sumo_run_keeps_the_other_days") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let folder = weekday_copy(dir.path(), "sumo-output");
     // Saturday's routes name an edge the network does not have: SUMO stops with an error.
@@ -353,10 +348,9 @@ fn joining_copy(dir: &Path, port: u16) -> std::path::PathBuf {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn a_joined_sumo_gives_the_crossings_of_a_spawned_one() {
-    if !sumo_available("a_joined_sumo_gives_the_crossings_of_a_spawned_one") {
-        return;
-    }
+    need_sumo();
     use sumo_bridge::traci::{free_port, TraciClient};
     use sumo_bridge::CrossingSource;
     let dir = tempfile::tempdir().expect("temp dir");
@@ -435,10 +429,9 @@ fn joining_a_sumo_is_checked_before_any_sumo_runs() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn joining_a_sumo_without_the_detectors_says_what_it_needs() {
-    if !sumo_available("joining_a_sumo_without_the_detectors_says_what_it_needs") {
-        return;
-    }
+    need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let port = sumo_bridge::traci::free_port().expect("port");
     let joined = joining_copy(dir.path(), port);

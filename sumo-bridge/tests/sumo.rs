@@ -1,6 +1,6 @@
 //! The bridge against a real SUMO 1.28.0 on the shipped campus-lot-sumo network: every source
-//! gives the same crossings (counts, times within one step, speeds). Skipped, loudly, only
-//! where SUMO is absent outside CI.
+//! gives the same crossings (counts, times within one step, speeds). Ignored under plain
+//! `cargo test`; `cargo xtask test` installs SUMO and runs them, and they fail where SUMO is missing.
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -15,17 +15,10 @@ fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campus-lot-sumo")
 }
 
-fn sumo_available(test: &str) -> bool {
-    match sumo_binary() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI must install SUMO: {e}"
-            );
-            eprintln!("\n!!! SKIPPED {test}: {e}\n");
-            false
-        }
+/// Fails the test unless SUMO_HOME has a SUMO.
+fn need_sumo() {
+    if let Err(e) = sumo_binary() {
+        panic!("this test needs SUMO: {e}; run `cargo xtask test` (it installs SUMO)");
     }
 }
 
@@ -61,10 +54,9 @@ fn placements() -> Vec<sumo_bridge::net::SitePlacement> {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn traci_output_file_and_socket_sources_agree_on_a_morning() {
-    if !sumo_available("traci_output_file_and_socket_sources_agree_on_a_morning") {
-        return;
-    }
+    need_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
@@ -127,10 +119,9 @@ fn traci_output_file_and_socket_sources_agree_on_a_morning() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn sumo_failures_carry_its_message() {
-    if !sumo_available("sumo_failures_carry_its_message") {
-        return;
-    }
+    need_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let mut bad = job(1);
     bad.args[1] = OsString::from("missing.net.xml");
@@ -149,10 +140,9 @@ fn sumo_failures_carry_its_message() {
 
 #[cfg(feature = "libsumo")]
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn libsumo_gives_the_crossings_of_the_output_file() {
-    if !sumo_available("libsumo_gives_the_crossings_of_the_output_file") {
-        return;
-    }
+    need_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
@@ -201,12 +191,11 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn joins_a_running_sumo_as_one_of_two_clients() {
     use sumo_bridge::traci::codec::{VAR_MIN_EXPECTED_VEHICLES, VAR_TIME};
     use sumo_bridge::traci::{free_port, Connection, TraciClient};
-    if !sumo_available("joins_a_running_sumo_as_one_of_two_clients") {
-        return;
-    }
+    need_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let e1 = work.path().join("e1.xml");
