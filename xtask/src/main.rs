@@ -112,7 +112,11 @@ fn test(ws: &Workspace, test_args: &[OsString]) -> Result<ExitCode> {
             return Ok(code);
         }
     }
-    step("every test ran, the SUMO and browser tests included, and passed");
+    if test_args.is_empty() {
+        step("every test ran, the SUMO and browser tests included, and passed");
+    } else {
+        step("the tests selected by the test arguments passed");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
