@@ -114,7 +114,7 @@ fn read_section(path: &Path, section: &str) -> Result<Table> {
             "{}: not a {section} TOML file (line {}: {})",
             path.display(),
             line.map_or("?".into(), |l| l.to_string()),
-            e.message()
+            e.message().trim().replace('\n', "; ")
         )
     })?;
     if let Some(key) = doc.keys().find(|k| k.as_str() != section) {
