@@ -601,7 +601,7 @@ impl<'o> CrossingSystem<'o> {
             }
             let x = self.axle_x(t, i);
             self.contact
-                .guards(self.feature[i], x, s, &mut |g| visit(Watch::Axle(i), g));
+                .guards(self.feature[i], x, s, &mut |_, g| visit(Watch::Axle(i), g));
         }
     }
 

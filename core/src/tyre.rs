@@ -47,6 +47,21 @@ impl Feature {
     }
 }
 
+/// What a contact guard watches: each is positive while the contact stays on its feature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactEdge {
+    /// On the road: the cover coming up to the tyre (the point follower: the pressed cover's
+    /// surface rising through the road under it; the disc: the two-point contact at the
+    /// concave road/cover edge).
+    Cover,
+    /// On the cover: the feature sinking to the road (for the disc, to the road's envelope).
+    Road,
+    /// The disc's contact leaving the feature at its start ...
+    Start,
+    /// ... or at its end; for the point follower on a segment, the next corner of the profile.
+    End,
+}
+
 /// Ground input of one axle: height g (m, up +), ∂g/∂x, and whether the force goes to the cover
 /// (then ∂g/∂s = −1, the whole cover moving down).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,11 +151,33 @@ impl TyreContact {
         }
     }
 
-    /// Appends the guards of `feature` (each positive while the contact stays on it).
-    pub fn guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+    /// Visits the guards of `feature` (each positive while the contact stays on it) with what
+    /// each watches.
+    pub fn guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(ContactEdge, f64)) {
+        self.visit_guards(feature, x, s, None, out);
+    }
+
+    /// The guard of `feature` that watches `edge` alone, as [`TyreContact::guards`] gives it
+    /// (the others are not worked out); 0 where `feature` has no such guard.
+    pub fn guard(&self, feature: Feature, x: f64, s: f64, edge: ContactEdge) -> f64 {
+        let mut value = 0.0;
+        self.visit_guards(feature, x, s, Some(edge), &mut |_, g| value = g);
+        value
+    }
+
+    /// Visits the guards of `feature`, or with `only` just that one.
+    fn visit_guards(
+        &self,
+        feature: Feature,
+        x: f64,
+        s: f64,
+        only: Option<ContactEdge>,
+        out: &mut impl FnMut(ContactEdge, f64),
+    ) {
+        let want = |edge: ContactEdge| only.is_none_or(|o| o == edge);
         match self.tyre {
-            Tyre::Point => self.point_guards(feature, x, s, out),
-            Tyre::Disc => self.disc_guards(feature, x, s, out),
+            Tyre::Point => self.point_guards(feature, x, s, want, out),
+            Tyre::Disc => self.disc_guards(feature, x, s, want, out),
         }
     }
 
@@ -169,53 +206,88 @@ impl TyreContact {
         }
     }
 
-    fn point_guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+    fn point_guards(
+        &self,
+        feature: Feature,
+        x: f64,
+        s: f64,
+        want: impl Fn(ContactEdge) -> bool,
+        out: &mut impl FnMut(ContactEdge, f64),
+    ) {
+        use ContactEdge::{Cover, End, Road};
         match feature {
-            Feature::Road => out(s - self.shape.p_ext(x)),
-            Feature::Segment(k) => {
-                out(self.eval(feature, x, s).g);
-                if let CoverShape::Polyline { vertices, n } = self.shape {
-                    if k + 2 < n {
-                        out(vertices[k + 1].0 - x); // the next corner of the profile
+            Feature::Road if want(Cover) => out(Cover, s - self.shape.p_ext(x)),
+            Feature::Road => {}
+            _ => {
+                if want(Road) {
+                    out(Road, self.eval(feature, x, s).g);
+                }
+                if let (Feature::Segment(k), CoverShape::Polyline { vertices, n }) =
+                    (feature, self.shape)
+                {
+                    if k + 2 < n && want(End) {
+                        out(End, vertices[k + 1].0 - x); // the next corner of the profile
                     }
                 }
             }
-            _ => out(self.eval(feature, x, s).g),
         }
     }
 
-    fn disc_guards(&self, feature: Feature, x: f64, s: f64, out: &mut impl FnMut(f64)) {
+    fn disc_guards(
+        &self,
+        feature: Feature,
+        x: f64,
+        s: f64,
+        want: impl Fn(ContactEdge) -> bool,
+        out: &mut impl FnMut(ContactEdge, f64),
+    ) {
+        use ContactEdge::{Cover, End, Road, Start};
         let range = self.shape.visible_range(s);
-        let road = self.road_envelope(x, range);
         if feature == Feature::Road {
-            // The two-point contact at the concave road/cover edge (MODEL.md §4).
-            let cover = self
-                .best_cover_contact(x, s, range)
-                .map_or(-self.r_w, |(g, _)| g);
-            out(road - cover);
+            if want(Cover) {
+                // The two-point contact at the concave road/cover edge (MODEL.md §4).
+                let road = self.road_envelope(x, range);
+                let cover = self
+                    .best_cover_contact(x, s, range)
+                    .map_or(-self.r_w, |(g, _)| g);
+                out(Cover, road - cover);
+            }
             return;
         }
-        out(self.eval(feature, x, s).g - road);
+        if want(Road) {
+            out(
+                Road,
+                self.eval(feature, x, s).g - self.road_envelope(x, range),
+            );
+        }
+        if !(want(Start) || want(End)) {
+            return;
+        }
         let (xa, xb) = range;
-        match (feature, self.shape) {
+        // Where the contact is, and the feature's start and end on the same scale.
+        let (at, start, end) = match (feature, self.shape) {
             (Feature::Segment(k), CoverShape::Polyline { vertices, n }) => {
                 let (m, _, _) = self.shape.segment_line(k);
                 let xi = x + tangent_offset(m, self.r_w);
-                out(xi - if k == 0 { xa } else { vertices[k].0 });
-                out(if k + 2 == n { xb } else { vertices[k + 1].0 } - xi);
+                let start = if k == 0 { xa } else { vertices[k].0 };
+                let end = if k + 2 == n { xb } else { vertices[k + 1].0 };
+                (xi, start, end)
             }
             (Feature::Corner(k), CoverShape::Polyline { vertices, .. }) => {
                 let (m_in, _, _) = self.shape.segment_line(k - 1);
                 let (m_out, _, _) = self.shape.segment_line(k);
-                out(x - (vertices[k].0 - tangent_offset(m_in, self.r_w)));
-                out(vertices[k].0 - tangent_offset(m_out, self.r_w) - x);
+                let start = vertices[k].0 - tangent_offset(m_in, self.r_w);
+                let end = vertices[k].0 - tangent_offset(m_out, self.r_w);
+                (x, start, end)
             }
-            (Feature::Curve, CoverShape::Curve(c)) => {
-                let xi = disc_tangent_point(&c, self.r_w, x);
-                out(xi - xa);
-                out(xb - xi);
-            }
-            _ => {}
+            (Feature::Curve, CoverShape::Curve(c)) => (disc_tangent_point(&c, self.r_w, x), xa, xb),
+            _ => return,
+        };
+        if want(Start) {
+            out(Start, at - start);
+        }
+        if want(End) {
+            out(End, end - at);
         }
     }
 
@@ -396,11 +468,14 @@ mod tests {
             let x = -0.4 + 1.2 * (i as f64 + 0.5) / 100.0;
             let feature = contact.locate(x, 0.01);
             let mut values = Vec::new();
-            contact.guards(feature, x, 0.01, &mut |v| values.push(v));
+            contact.guards(feature, x, 0.01, &mut |edge, v| values.push((edge, v)));
             assert!(
-                values.iter().all(|&v| v >= -1e-12),
+                values.iter().all(|&(_, v)| v >= -1e-12),
                 "x={x} {feature:?}: {values:?}"
             );
+            for (edge, v) in values {
+                assert_eq!(contact.guard(feature, x, 0.01, edge), v, "{edge:?}");
+            }
         }
     }
 }
