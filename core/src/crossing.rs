@@ -7,7 +7,7 @@ use crate::flat_road::{self, hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
 use crate::harvester::{HarvesterMode, HarvesterState};
 use crate::profile::CoverShape;
 use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step};
-use crate::tyre::{Feature, Tyre, TyreContact};
+use crate::tyre::{ContactEdge, Feature, GroundInput, Tyre, TyreContact};
 use crate::vehicle::{Vehicle, MAX_AXLES};
 use nalgebra::SVector;
 use serde::Serialize;
@@ -232,23 +232,33 @@ fn state_scale() -> State {
     scale
 }
 
-/// Which physical condition a guard watches.
+/// Which physical condition a guard watches (MODEL.md §5's events).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Watch {
-    /// Clutch 1 (down-stroke) or 2 (up-stroke) catching up with the generator.
+    /// Clutch 1 (down-stroke) or 2 (up-stroke) catching up with the generator (§2.1).
     ClutchEngage {
         down: bool,
     },
+    /// The engaged clutch's force falling to 0 (§2.1).
     ClutchRelease,
     /// Edge hold: the cover's share of the tyre force falls to 0 (the cover falls away) ...
     HoldSeparates,
-    /// ... or reaches the whole tyre force (the tyre rides the cover alone).
+    /// ... or reaches the whole tyre force (the tyre rides the cover alone) (§4).
     HoldOnCover,
+    /// The cover reaching the top stop (s = 0) or the bottom stop (s = s_max) (§2.1).
     TopStop,
     BottomStop,
+    /// The net force turning against the pin of a pinned cover (§2.1).
     PinRelease,
-    /// Tyre lift-off or touch-down, or the contact moving to another feature, of one axle.
-    Axle(usize),
+    /// An axle's tyre force falling to 0 (lift-off) or, airborne, rising back (touch-down).
+    TyreLoad {
+        axle: usize,
+    },
+    /// An axle's contact moving off its feature at `edge` (§4).
+    Contact {
+        axle: usize,
+        edge: ContactEdge,
+    },
 }
 
 /// Fixed per-design quantities, seen at the rack (MODEL.md §2).
@@ -492,7 +502,6 @@ impl<'o> CrossingSystem<'o> {
     }
 
     fn forces(&self, t: f64, y: &State) -> Forces {
-        let b = &self.body;
         let mut f = Forces {
             tyre: [0.0; MAX_AXLES],
             tyre_raw: [0.0; MAX_AXLES],
@@ -500,18 +509,8 @@ impl<'o> CrossingSystem<'o> {
             net: 0.0,
             hold: None,
         };
-        let held = self.hold.map(|(axle, _)| axle);
-        for i in 0..b.n {
-            // A held tyre touches road and cover at once: its height is the road's (g = 0).
-            let ground = if held == Some(i) {
-                self.contact.eval(Feature::Road, 0.0, 0.0)
-            } else {
-                self.contact.eval(self.feature[i], self.axle_x(t, i), y[S])
-            };
-            // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (MODEL.md §4).
-            let g_rate = ground.dg_dx * self.speed - if ground.on_cover { y[V] } else { 0.0 };
-            let raw =
-                b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
+        for i in 0..self.body.n {
+            let (ground, raw) = self.tyre_force(t, y, i);
             f.tyre_raw[i] = raw;
             f.tyre[i] = if self.airborne[i] { 0.0 } else { raw };
             if ground.on_cover {
@@ -541,6 +540,22 @@ impl<'o> CrossingSystem<'o> {
         f
     }
 
+    /// The ground under axle i and its tyre force before the lift-off clamp (MODEL.md §3–4).
+    fn tyre_force(&self, t: f64, y: &State, i: usize) -> (GroundInput, f64) {
+        let b = &self.body;
+        // A held tyre touches road and cover at once: its height is the road's (g = 0).
+        let ground = if self.hold.is_some_and(|(axle, _)| axle == i) {
+            self.contact.eval(Feature::Road, 0.0, 0.0)
+        } else {
+            self.contact.eval(self.feature[i], self.axle_x(t, i), y[S])
+        };
+        // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (MODEL.md §4).
+        let g_rate = ground.dg_dx * self.speed - if ground.on_cover { y[V] } else { 0.0 };
+        let raw =
+            b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
+        (ground, raw)
+    }
+
     /// Clutch force of an engaged clutch (MODEL.md §2.1).
     fn clutch_force(&self, net: f64, u: f64, down: bool) -> f64 {
         let r = &self.rack;
@@ -548,73 +563,71 @@ impl<'o> CrossingSystem<'o> {
         (r.m_e * sigma * net + r.m_c * (r.c_e + r.c_g) * u) / (r.m_c + r.m_e)
     }
 
-    /// Visits the guards of the current mode with what each watches, in a fixed order, up to
-    /// guard number `last` (the axles' contact guards after it are not evaluated).
-    fn each_guard(&self, t: f64, y: &State, last: usize, visit: &mut dyn FnMut(Watch, f64)) {
-        let count = std::cell::Cell::new(0);
-        let mut visit = |watch: Watch, g: f64| {
-            if count.get() <= last {
-                visit(watch, g);
-            }
-            count.set(count.get() + 1);
+    /// What the guards on the harvester watch in the current mode, in order: the edge hold
+    /// (MODEL.md §4) if there is one, then the clutches and the stops (§2.1).
+    fn harvester_watches(&self) -> [&'static [Watch]; 2] {
+        use Watch::*;
+        let hold: &[Watch] = match self.hold {
+            Some(_) => &[HoldSeparates, HoldOnCover],
+            None => &[],
         };
-        let f = self.forces(t, y);
+        let mode: &[Watch] = match self.mode {
+            HarvesterMode::Free if self.rack.mmr => &[
+                ClutchEngage { down: true },
+                ClutchEngage { down: false },
+                TopStop,
+                BottomStop,
+            ],
+            HarvesterMode::Free => &[TopStop, BottomStop],
+            HarvesterMode::Engaged { .. } => &[ClutchRelease, TopStop, BottomStop],
+            HarvesterMode::PinnedTop | HarvesterMode::PinnedBottom => &[PinRelease],
+        };
+        [hold, mode]
+    }
+
+    /// A guard on the cover's and the generator's motion alone, if `watch` is one: the stops,
+    /// and the clutches catching up with the generator (MODEL.md §2.1).
+    fn motion_guard(&self, watch: Watch, y: &State) -> Option<f64> {
         let (s, v, u) = (y[S], y[V], y[U]);
-        let s_max = self.rack.s_max;
-        if let Some(hold) = f.hold {
-            visit(Watch::HoldSeparates, hold.share);
-            visit(Watch::HoldOnCover, f.tyre[hold.axle] - hold.share);
-        }
-        match self.mode {
-            HarvesterMode::Engaged { down } if f.hold.is_some() => {
-                let accel = f.hold.map_or(0.0, |h| h.accel);
-                let sigma = if down { 1.0 } else { -1.0 };
-                let clutch = self.rack.m_e * sigma * accel + (self.rack.c_e + self.rack.c_g) * u;
-                visit(Watch::ClutchRelease, clutch);
-                visit(Watch::TopStop, s);
-                visit(Watch::BottomStop, s_max - s);
-            }
-            HarvesterMode::Free => {
-                if self.rack.mmr {
-                    visit(Watch::ClutchEngage { down: true }, u - v);
-                    visit(Watch::ClutchEngage { down: false }, u + v);
+        Some(match watch {
+            Watch::TopStop => s,
+            Watch::BottomStop => self.rack.s_max - s,
+            Watch::ClutchEngage { down: true } => u - v,
+            Watch::ClutchEngage { down: false } => u + v,
+            _ => return None,
+        })
+    }
+
+    /// A guard on the harvester that needs the forces `f` at that instant: the engaged clutch's
+    /// force, the net force on a pinned cover (MODEL.md §2.1), the edge hold's share (§4).
+    /// 0 for any other watch.
+    fn force_guard(&self, watch: Watch, y: &State, f: &Forces) -> f64 {
+        let r = &self.rack;
+        match (watch, self.mode) {
+            (Watch::ClutchRelease, HarvesterMode::Engaged { down }) => match f.hold {
+                // Held, the cover's acceleration is the edge's: the clutch force follows from it.
+                Some(hold) => {
+                    let sigma = if down { 1.0 } else { -1.0 };
+                    r.m_e * sigma * hold.accel + (r.c_e + r.c_g) * y[U]
                 }
-                visit(Watch::TopStop, s);
-                visit(Watch::BottomStop, s_max - s);
-            }
-            HarvesterMode::Engaged { down } => {
-                visit(Watch::ClutchRelease, self.clutch_force(f.net, u, down));
-                visit(Watch::TopStop, s);
-                visit(Watch::BottomStop, s_max - s);
-            }
-            HarvesterMode::PinnedTop => visit(Watch::PinRelease, -f.net),
-            HarvesterMode::PinnedBottom => visit(Watch::PinRelease, f.net),
-        }
-        for i in 0..self.body.n {
-            if count.get() > last {
-                return;
-            }
-            let raw = f.tyre_raw[i];
-            visit(Watch::Axle(i), if self.airborne[i] { -raw } else { raw });
-            if f.hold.is_some_and(|h| h.axle == i) {
-                continue;
-            }
-            let x = self.axle_x(t, i);
-            self.contact
-                .guards(self.feature[i], x, s, &mut |_, g| visit(Watch::Axle(i), g));
+                None => self.clutch_force(f.net, y[U], down),
+            },
+            (Watch::PinRelease, HarvesterMode::PinnedTop) => -f.net,
+            (Watch::PinRelease, HarvesterMode::PinnedBottom) => f.net,
+            (Watch::HoldSeparates, _) => f.hold.map_or(0.0, |hold| hold.share),
+            (Watch::HoldOnCover, _) => f.hold.map_or(0.0, |hold| f.tyre[hold.axle] - hold.share),
+            _ => 0.0,
         }
     }
 
-    fn watch_of(&self, t: f64, y: &State, index: usize) -> Option<Watch> {
-        let mut found = None;
-        let mut k = 0;
-        self.each_guard(t, y, index, &mut |watch, _| {
-            if k == index {
-                found = Some(watch);
-            }
-            k += 1;
-        });
-        found
+    /// The guard on axle i's tyre force `raw` (before the lift-off clamp): positive while the
+    /// tyre keeps its state, on the ground or airborne.
+    fn tyre_load_guard(&self, i: usize, raw: f64) -> f64 {
+        if self.airborne[i] {
+            -raw
+        } else {
+            raw
+        }
     }
 
     /// The cover hits a stop with speed v (MODEL.md §2.1 impact; §2.2 for direct drive).
@@ -660,7 +673,7 @@ impl<'o> CrossingSystem<'o> {
         if self.hold.is_none_or(|(axle, _)| axle != i) {
             self.feature[i] = self.contact.locate(self.axle_x(t, i), y[S]);
         }
-        self.airborne[i] = self.forces(t, y).tyre_raw[i] < 0.0;
+        self.airborne[i] = self.tyre_force(t, y, i).1 < 0.0;
         if self.airborne[i] {
             self.liftoff = true;
         }
@@ -893,6 +906,8 @@ impl<'o> CrossingSystem<'o> {
 }
 
 impl HybridSystem<DIM> for CrossingSystem<'_> {
+    type Watch = Watch;
+
     fn rhs(&self, t: f64, y: &State) -> State {
         let b = &self.body;
         let r = &self.rack;
@@ -952,21 +967,48 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
         dy
     }
 
-    fn guards(&self, t: f64, y: &State, out: &mut Guards) {
-        out.clear();
-        self.each_guard(t, y, usize::MAX, &mut |_, g| out.push(g));
+    fn guards(&self, t: f64, y: &State, out: &mut Guards<Watch>) {
+        let f = self.forces(t, y);
+        for watches in self.harvester_watches() {
+            for &watch in watches {
+                let g = self
+                    .motion_guard(watch, y)
+                    .unwrap_or_else(|| self.force_guard(watch, y, &f));
+                out.push(watch, g);
+            }
+        }
+        for axle in 0..self.body.n {
+            out.push(
+                Watch::TyreLoad { axle },
+                self.tyre_load_guard(axle, f.tyre_raw[axle]),
+            );
+            if self.hold.is_some_and(|(held, _)| held == axle) {
+                continue;
+            }
+            let x = self.axle_x(t, axle);
+            self.contact
+                .guards(self.feature[axle], x, y[S], &mut |edge, g| {
+                    out.push(Watch::Contact { axle, edge }, g)
+                });
+        }
     }
 
-    fn guard(&self, t: f64, y: &State, index: usize) -> f64 {
-        let mut value = 0.0;
-        self.each_guard(t, y, index, &mut |_, g| value = g);
-        value
+    /// Works out only what `watch` needs: the state alone, one axle's tyre force or contact,
+    /// or the forces for the rest.
+    fn guard_value(&self, t: f64, y: &State, watch: Watch) -> f64 {
+        match watch {
+            Watch::TyreLoad { axle } => self.tyre_load_guard(axle, self.tyre_force(t, y, axle).1),
+            Watch::Contact { axle, edge } => {
+                let x = self.axle_x(t, axle);
+                self.contact.guard(self.feature[axle], x, y[S], edge)
+            }
+            _ => self
+                .motion_guard(watch, y)
+                .unwrap_or_else(|| self.force_guard(watch, y, &self.forces(t, y))),
+        }
     }
 
-    fn on_event(&mut self, t: f64, y: &mut State, index: usize) -> Result<bool> {
-        let Some(watch) = self.watch_of(t, y, index) else {
-            return Ok(false);
-        };
+    fn on_event(&mut self, t: f64, y: &mut State, watch: Watch) -> Result<bool> {
         let before = self.mode;
         match watch {
             Watch::ClutchEngage { down } => {
@@ -983,7 +1025,9 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
                 let feature = self.hold.map(|(_, f)| f);
                 self.end_hold(t, feature);
             }
-            Watch::Axle(i) => return Ok(self.relocate_axle(t, y, i)),
+            Watch::TyreLoad { axle } | Watch::Contact { axle, .. } => {
+                return Ok(self.relocate_axle(t, y, axle))
+            }
         }
         if before == HarvesterMode::PinnedTop || self.mode == HarvesterMode::PinnedTop {
             self.rest_since = (self.mode == HarvesterMode::PinnedTop).then_some(t);

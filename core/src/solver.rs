@@ -2,82 +2,132 @@
 //! functions located on the dense output, known breakpoints, and state resets at events.
 //!
 //! The numerics know nothing of harvesters: a [`HybridSystem`] gives the right-hand side of its
-//! current mode, its guard functions and its breakpoints, and handles its own events. Observers
+//! current mode and its guard functions, each with what it watches (its own
+//! [`HybridSystem::Watch`]), and handles its own events, which come back as that watch. Its
+//! optional hooks (breakpoints, a step limit, exact stretches) default to nothing. Observers
 //! (peak tracking, time series) see every accepted step through [`HybridSystem::on_step`].
 
 use crate::error::{CoreError, Result};
 use nalgebra::SVector;
 use serde::Serialize;
+use std::fmt::Debug;
 
 /// Most guard functions a system may have at once.
 pub const MAX_GUARDS: usize = 32;
 
-/// Events are located to this width in time (s).
+/// Events are located to this width in time (s): every mode switch of MODEL.md §5 is an event.
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-10;
 
-/// The guard values of a mode. Each guard is positive while the mode holds: an event is a guard
-/// falling through zero (write `−h` for an event where `h` rises through zero).
+/// The guards of a mode, each a value with what it watches. A guard is positive while the mode
+/// holds: an event is a guard falling through zero (write `−h` for an event where `h` rises
+/// through zero). The solver keeps them in slots of a fixed array; the system sees only what
+/// each guard watches.
 #[derive(Debug, Clone)]
-pub struct Guards {
+pub struct Guards<W> {
     values: [f64; MAX_GUARDS],
+    watches: [Option<W>; MAX_GUARDS],
     len: usize,
 }
 
-impl Default for Guards {
+impl<W: Copy> Default for Guards<W> {
     fn default() -> Self {
         Self {
             values: [0.0; MAX_GUARDS],
+            watches: [None; MAX_GUARDS],
             len: 0,
         }
     }
 }
 
-impl Guards {
-    pub fn push(&mut self, value: f64) {
+impl<W: Copy + PartialEq + Debug> Guards<W> {
+    /// Adds a guard of value `value` that watches `watch` (at most one guard per watch).
+    pub fn push(&mut self, watch: W, value: f64) {
+        debug_assert!(self.value_of(watch).is_none(), "two guards watch {watch:?}");
         if self.len < MAX_GUARDS {
             self.values[self.len] = value;
+            self.watches[self.len] = Some(watch);
             self.len += 1;
         }
     }
 
-    pub fn clear(&mut self) {
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The guards in the order they were pushed, each as (what it watches, value).
+    pub fn iter(&self) -> impl Iterator<Item = (W, f64)> + '_ {
+        (0..self.len).filter_map(|slot| self.entry(slot))
+    }
+
+    /// The value of the guard that watches `watch`, if there is one.
+    pub fn value_of(&self, watch: W) -> Option<f64> {
+        self.iter().find(|&(w, _)| w == watch).map(|(_, g)| g)
+    }
+
+    fn clear(&mut self) {
         self.len = 0;
     }
 
-    pub fn as_slice(&self) -> &[f64] {
-        &self.values[..self.len]
+    fn value(&self, slot: usize) -> f64 {
+        self.values[slot]
+    }
+
+    fn entry(&self, slot: usize) -> Option<(W, f64)> {
+        Some((self.watches[slot]?, self.values[slot]))
     }
 }
 
 /// A system whose right-hand side depends on a discrete mode that changes at events.
+///
+/// Required: the right-hand side, the guards, what happens at an event and when it is over.
+/// Everything else has a default that does nothing: no breakpoints, no step limit, no
+/// observer, no exact stretches.
 pub trait HybridSystem<const D: usize> {
+    /// What a guard watches (a stop, a clutch, an axle's contact, ...): the solver hands it back
+    /// to [`HybridSystem::on_event`] and [`HybridSystem::guard_value`]. The guards of a mode
+    /// watch different things.
+    type Watch: Copy + PartialEq + Debug;
+
     /// dy/dt in the current mode.
     fn rhs(&self, t: f64, y: &SVector<f64, D>) -> SVector<f64, D>;
-    /// Guard functions of the current mode, in a fixed order for a given mode.
-    fn guards(&self, t: f64, y: &SVector<f64, D>, out: &mut Guards);
-    /// Guard `index` alone, as `guards` gives it (root finding asks for one guard many times;
-    /// a system may evaluate it alone). 0 where there is no such guard.
-    fn guard(&self, t: f64, y: &SVector<f64, D>, index: usize) -> f64 {
+    /// Pushes the guards of the current mode onto `out` (empty), in a fixed order for a given
+    /// mode (the first of two events at one instant is the earlier pushed).
+    fn guards(&self, t: f64, y: &SVector<f64, D>, out: &mut Guards<Self::Watch>);
+    /// The guard that watches `watch` alone, exactly as `guards` gives it (checked in debug
+    /// builds): root finding asks for one guard many times, and a system may work it out
+    /// without the others. Only asked for a watch of the current mode's guards.
+    fn guard_value(&self, t: f64, y: &SVector<f64, D>, watch: Self::Watch) -> f64 {
         let mut out = Guards::default();
         self.guards(t, y, &mut out);
-        out.as_slice().get(index).copied().unwrap_or(0.0)
+        out.value_of(watch).unwrap_or(0.0)
     }
-    /// Guard `index` has fallen through zero at (t, y): switch the mode and reset y as the
-    /// physics says. Returns whether anything changed.
-    fn on_event(&mut self, t: f64, y: &mut SVector<f64, D>, index: usize) -> Result<bool>;
+    /// The guard watching `watch` has fallen through zero at (t, y): switch the mode and reset
+    /// y as the physics says. Returns whether anything changed.
+    fn on_event(&mut self, t: f64, y: &mut SVector<f64, D>, watch: Self::Watch) -> Result<bool>;
     /// The next time after `t` at which the right-hand side has a known kink, if any.
-    fn next_breakpoint(&self, t: f64) -> Option<f64>;
+    fn next_breakpoint(&self, _t: f64) -> Option<f64> {
+        None
+    }
     /// Called when a breakpoint is reached, before integration restarts there.
-    fn on_breakpoint(&mut self, t: f64, y: &mut SVector<f64, D>) -> Result<()>;
+    fn on_breakpoint(&mut self, _t: f64, _y: &mut SVector<f64, D>) -> Result<()> {
+        Ok(())
+    }
     /// The largest step allowed from `t`.
-    fn max_step(&self, t: f64) -> f64;
+    fn max_step(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
     /// Observes each accepted step.
-    fn on_step(&mut self, step: &Step<'_, D>);
+    fn on_step(&mut self, _step: &Step<'_, D>) {}
     /// Whether the integration is over at (t, y).
     fn finished(&self, t: f64, y: &SVector<f64, D>) -> bool;
     /// Where the system knows its exact solution from (t, y) over a stretch without events
     /// (a linear phase, say), it advances y over that stretch and returns the time it reached;
-    /// integration restarts there as at a breakpoint. None: integrate numerically from t.
+    /// integration restarts there as at a breakpoint. None: integrate numerically from t (with
+    /// y left as it was).
     fn advance_exactly(&mut self, _t: f64, _y: &mut SVector<f64, D>) -> Result<Option<f64>> {
         Ok(None)
     }
@@ -263,21 +313,25 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
     stats: &mut SolverStats,
 ) -> Result<(f64, SVector<f64, D>)> {
     let (mut t, mut y) = (t0, y0);
-    resolve(sys, t, &mut y, stats, settings)?;
+    // Two guard buffers: one holds the guards at the step start, the other the probes within
+    // the step; they swap roles when a step is accepted.
+    let mut buffers = [Guards::default(), Guards::default()];
+    let mut start = 0;
+    resolve(sys, t, &mut y, stats, settings, &mut buffers[start])?;
+    // Whether buffers[start] holds the guards at (t, y) in the current mode: resolve leaves
+    // them there, and an accepted step's last probe is the next step's start.
+    let mut start_current = true;
     let mut k1 = sys.rhs(t, &y);
     stats.rhs_evaluations += 1;
     let mut h = settings.initial_step;
-    let (mut g0, mut g_probe) = (Guards::default(), Guards::default());
     let mut step = Attempt::new();
-    // The guards at the step start: the last step's end values while nothing changed since.
-    let mut g0_current = false;
     while !sys.finished(t, &y) {
         if let Some(t_reached) = sys.advance_exactly(t, &mut y)? {
             stats.exact_stretches += 1;
             t = t_reached;
-            g0_current = false;
             sys.on_breakpoint(t, &mut y)?;
-            resolve(sys, t, &mut y, stats, settings)?;
+            resolve(sys, t, &mut y, stats, settings, &mut buffers[start])?;
+            start_current = true;
             k1 = sys.rhs(t, &y);
             stats.rhs_evaluations += 1;
             continue;
@@ -300,11 +354,17 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         }
         stats.accepted_steps += 1;
         let h_next = h * (0.9 * step.error.max(1e-10).powf(-0.2)).min(5.0);
-        if !g0_current {
-            sys.guards(t, &y, &mut g0);
+        let [first, second] = &mut buffers;
+        let (g0, probe) = if start == 0 {
+            (first, second)
+        } else {
+            (second, first)
+        };
+        if !start_current {
+            g0.clear();
+            sys.guards(t, &y, g0);
         }
-        if let Some((t_event, index)) = first_event(sys, &step, t, h, &g0, &mut g_probe) {
-            g0_current = false;
+        if let Some((t_event, watch)) = first_event(sys, &step, t, h, g0, probe) {
             // The state at the event from the step's continuous extension (4th order).
             sys.on_step(&Step {
                 t0: t,
@@ -315,8 +375,9 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
             y = step.dense.eval((t_event - t) / h);
             t = t_event;
             stats.events += 1;
-            sys.on_event(t, &mut y, index)?;
-            resolve(sys, t, &mut y, stats, settings)?;
+            sys.on_event(t, &mut y, watch)?;
+            resolve(sys, t, &mut y, stats, settings, g0)?;
+            start_current = true;
             k1 = sys.rhs(t, &y);
             stats.rhs_evaluations += 1;
             h = h_next.min(h);
@@ -332,14 +393,14 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         y = step.y1;
         k1 = step.k[6];
         // first_event probed the step's end last: those are the next step's start guards.
-        std::mem::swap(&mut g0, &mut g_probe);
-        g0_current = !hits_breakpoint;
+        start = 1 - start;
+        start_current = true;
         if hits_breakpoint {
             if let Some(b) = breakpoint {
                 t = b;
             }
             sys.on_breakpoint(t, &mut y)?;
-            resolve(sys, t, &mut y, stats, settings)?;
+            resolve(sys, t, &mut y, stats, settings, &mut buffers[start])?;
             k1 = sys.rhs(t, &y);
             stats.rhs_evaluations += 1;
         }
@@ -350,15 +411,16 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
 
 /// Brings the mode in line with the state: handles every guard that is already negative
 /// (a force that jumped at an event, two events at one instant) until none is left that
-/// changes anything.
+/// changes anything. Leaves in `guards` the guards at (t, y) of the mode it settles in.
 fn resolve<const D: usize, S: HybridSystem<D>>(
     sys: &mut S,
     t: f64,
     y: &mut SVector<f64, D>,
     stats: &mut SolverStats,
     settings: &SolverSettings<D>,
+    guards: &mut Guards<S::Watch>,
 ) -> Result<()> {
-    let mut guards = Guards::default();
+    // Slots whose event changed nothing: passed over until something changes.
     let mut ignored: u64 = 0;
     loop {
         if stats.events > settings.max_switches {
@@ -367,34 +429,34 @@ fn resolve<const D: usize, S: HybridSystem<D>>(
                 t,
             });
         }
-        sys.guards(t, y, &mut guards);
-        let negative = guards
-            .as_slice()
-            .iter()
-            .enumerate()
-            .position(|(i, &g)| g < 0.0 && ignored & (1 << i) == 0);
-        let Some(index) = negative else {
+        guards.clear();
+        sys.guards(t, y, guards);
+        let negative = (0..guards.len())
+            .find(|&slot| guards.value(slot) < 0.0 && ignored & (1 << slot) == 0)
+            .and_then(|slot| Some((slot, guards.entry(slot)?.0)));
+        let Some((slot, watch)) = negative else {
             return Ok(());
         };
-        if sys.on_event(t, y, index)? {
+        if sys.on_event(t, y, watch)? {
             stats.events += 1;
             ignored = 0;
         } else {
-            ignored |= 1 << index;
+            ignored |= 1 << slot;
         }
     }
 }
 
-/// The earliest guard that falls through zero within the step, located on the dense output.
+/// The earliest guard that falls through zero within the step, located on the dense output,
+/// and what it watches. `g0` holds the guards at the step start; `probe` is left holding them
+/// at the step's end where no guard falls.
 fn first_event<const D: usize, S: HybridSystem<D>>(
     sys: &S,
     step: &Attempt<D>,
     t: f64,
     h: f64,
-    g0: &Guards,
-    probe: &mut Guards,
-) -> Option<(f64, usize)> {
-    let active = |i: usize| g0.as_slice()[i] >= 0.0;
+    g0: &Guards<S::Watch>,
+    probe: &mut Guards<S::Watch>,
+) -> Option<(f64, S::Watch)> {
     // Probe the middle and the end of the step, so a guard that dips and recovers within one
     // step is caught too.
     let mut bracket_lo = t;
@@ -405,10 +467,19 @@ fn first_event<const D: usize, S: HybridSystem<D>>(
         } else {
             step.dense.eval(theta)
         };
+        probe.clear();
         sys.guards(ts, &ys, probe);
-        let first = (0..probe.as_slice().len().min(g0.as_slice().len()))
-            .filter(|&i| active(i) && probe.as_slice()[i] < 0.0)
-            .map(|i| (locate_root(sys, step, t, h, i, bracket_lo, ts), i))
+        let first = (0..probe.len().min(g0.len()))
+            .filter(|&slot| g0.value(slot) >= 0.0 && probe.value(slot) < 0.0)
+            .filter_map(|slot| probe.entry(slot))
+            .map(|(watch, _value)| {
+                debug_assert_eq!(
+                    sys.guard_value(ts, &ys, watch).to_bits(),
+                    _value.to_bits(),
+                    "guard_value({watch:?}) differs from guards"
+                );
+                (locate_root(sys, step, t, h, watch, bracket_lo, ts), watch)
+            })
             .min_by(|a, b| a.0.total_cmp(&b.0));
         if first.is_some() {
             return first;
@@ -418,18 +489,18 @@ fn first_event<const D: usize, S: HybridSystem<D>>(
     None
 }
 
-/// Illinois root finding for guard `index` on [lo, hi] (guard ≥ 0 at lo, < 0 at hi); returns
-/// a time on the negative side within EVENT_TIME_TOLERANCE of the root.
+/// Illinois root finding for the guard watching `watch` on [lo, hi] (guard ≥ 0 at lo, < 0 at
+/// hi); returns a time on the negative side within EVENT_TIME_TOLERANCE of the root.
 fn locate_root<const D: usize, S: HybridSystem<D>>(
     sys: &S,
     step: &Attempt<D>,
     t: f64,
     h: f64,
-    index: usize,
+    watch: S::Watch,
     lo: f64,
     hi: f64,
 ) -> f64 {
-    let value = |ts: f64| sys.guard(ts, &step.dense.eval((ts - t) / h), index);
+    let value = |ts: f64| sys.guard_value(ts, &step.dense.eval((ts - t) / h), watch);
     let (mut a, mut b) = (lo, hi);
     let (mut fa, mut fb) = (value(a), value(b));
     if fa < 0.0 {
@@ -479,8 +550,9 @@ fn locate_root<const D: usize, S: HybridSystem<D>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::convert::Infallible;
 
-    /// A ball dropped from 1 m bouncing with restitution 0.5: state (height, velocity, time).
+    /// A ball dropped from 1 m bouncing with restitution 0.5: state (height, velocity).
     struct Ball {
         bounces: Vec<f64>,
         end: f64,
@@ -488,15 +560,20 @@ mod tests {
         exact_to: f64,
     }
 
+    /// What the ball's one guard watches.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    struct Floor;
+
     impl HybridSystem<2> for Ball {
+        type Watch = Floor;
+
         fn rhs(&self, _t: f64, y: &SVector<f64, 2>) -> SVector<f64, 2> {
             SVector::<f64, 2>::new(y[1], -9.81)
         }
-        fn guards(&self, _t: f64, y: &SVector<f64, 2>, out: &mut Guards) {
-            out.clear();
-            out.push(y[0]);
+        fn guards(&self, _t: f64, y: &SVector<f64, 2>, out: &mut Guards<Floor>) {
+            out.push(Floor, y[0]);
         }
-        fn on_event(&mut self, t: f64, y: &mut SVector<f64, 2>, _index: usize) -> Result<bool> {
+        fn on_event(&mut self, t: f64, y: &mut SVector<f64, 2>, Floor: Floor) -> Result<bool> {
             if y[1] >= 0.0 {
                 return Ok(false);
             }
@@ -505,16 +582,9 @@ mod tests {
             y[1] *= -0.5;
             Ok(true)
         }
-        fn next_breakpoint(&self, _t: f64) -> Option<f64> {
-            None
-        }
-        fn on_breakpoint(&mut self, _t: f64, _y: &mut SVector<f64, 2>) -> Result<()> {
-            Ok(())
-        }
         fn max_step(&self, _t: f64) -> f64 {
             0.5
         }
-        fn on_step(&mut self, _step: &Step<'_, 2>) {}
         fn finished(&self, t: f64, _y: &SVector<f64, 2>) -> bool {
             t >= self.end
         }
@@ -584,24 +654,28 @@ mod tests {
     }
 
     /// Harmonic oscillator: the dense output must be accurate between steps, not only at them.
+    /// It has no guards, a breakpoint at 3.3 and finishes at 10 by itself.
     struct Oscillator {
         worst: f64,
+        breakpoints_reached: usize,
     }
 
     impl HybridSystem<2> for Oscillator {
+        type Watch = Infallible;
+
         fn rhs(&self, _t: f64, y: &SVector<f64, 2>) -> SVector<f64, 2> {
             SVector::<f64, 2>::new(y[1], -y[0])
         }
-        fn guards(&self, _t: f64, _y: &SVector<f64, 2>, out: &mut Guards) {
-            out.clear();
-        }
-        fn on_event(&mut self, _t: f64, _y: &mut SVector<f64, 2>, _index: usize) -> Result<bool> {
-            Ok(false)
+        fn guards(&self, _t: f64, _y: &SVector<f64, 2>, _out: &mut Guards<Infallible>) {}
+        fn on_event(&mut self, _t: f64, _y: &mut SVector<f64, 2>, w: Infallible) -> Result<bool> {
+            match w {}
         }
         fn next_breakpoint(&self, t: f64) -> Option<f64> {
             (t < 3.3).then_some(3.3)
         }
-        fn on_breakpoint(&mut self, _t: f64, _y: &mut SVector<f64, 2>) -> Result<()> {
+        fn on_breakpoint(&mut self, t: f64, _y: &mut SVector<f64, 2>) -> Result<()> {
+            assert_eq!(t, 3.3);
+            self.breakpoints_reached += 1;
             Ok(())
         }
         fn max_step(&self, _t: f64) -> f64 {
@@ -620,7 +694,10 @@ mod tests {
 
     #[test]
     fn dense_output_follows_the_solution_between_steps() {
-        let mut osc = Oscillator { worst: 0.0 };
+        let mut osc = Oscillator {
+            worst: 0.0,
+            breakpoints_reached: 0,
+        };
         let settings = SolverSettings {
             rtol: 1e-8,
             scale: SVector::<f64, 2>::new(1.0, 1.0),
@@ -628,15 +705,23 @@ mod tests {
             max_switches: 10,
         };
         let mut stats = SolverStats::default();
-        let (t, y) = integrate(
-            &mut osc,
-            &settings,
-            0.0,
-            SVector::<f64, 2>::new(1.0, 0.0),
-            &mut stats,
-        )
-        .expect("integrates");
+        let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+        let (t, y) = integrate(&mut osc, &settings, 0.0, y0, &mut stats).expect("integrates");
+        assert!(t >= 10.0);
+        assert_eq!(osc.breakpoints_reached, 1);
         assert!((y[0] - t.cos()).abs() < 1e-6);
         assert!(osc.worst < 1e-6, "dense output error {}", osc.worst);
+    }
+
+    /// Guards are found by what they watch, whatever their slot (the ball's root finding uses
+    /// the default `guard_value`, which does this).
+    #[test]
+    fn guards_are_found_by_what_they_watch() {
+        let mut guards = Guards::default();
+        guards.push('a', 1.0);
+        guards.push('b', -2.0);
+        assert_eq!(guards.value_of('b'), Some(-2.0));
+        assert_eq!(guards.value_of('c'), None);
+        assert_eq!(guards.iter().collect::<Vec<_>>(), [('a', 1.0), ('b', -2.0)]);
     }
 }
