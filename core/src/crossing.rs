@@ -6,7 +6,7 @@ use crate::error::{CoreError, Result};
 use crate::flat_road::{self, hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
 use crate::harvester::{HarvesterMode, HarvesterState};
 use crate::profile::CoverShape;
-use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step};
+use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step, Stop};
 use crate::tyre::{ContactEdge, Feature, GroundInput, Tyre, TyreContact};
 use crate::vehicle::{Vehicle, MAX_AXLES};
 use nalgebra::SVector;
@@ -203,13 +203,14 @@ fn run(
         max_switches: options.max_switches,
     };
     let mut stats = SolverStats::default();
-    let (t_end, y_end) = integrate(&mut sys, &settings, 0.0, y, &mut stats)?;
-    if sys.settle_timeout {
-        return Err(CoreError::CoverNeverSettles {
+    let settle_by = sys.t_gone + WATCH_AFTER + SETTLE_LIMIT;
+    let end = integrate(&mut sys, &settings, 0.0, y, settle_by, &mut stats)?;
+    match end.stop {
+        Stop::Finished => Ok(sys.result(start, end.t, &end.y, stats)),
+        Stop::EndTime => Err(CoreError::CoverNeverSettles {
             limit_s: SETTLE_LIMIT,
-        });
+        }),
     }
-    Ok(sys.result(start, t_end, &y_end, stats))
 }
 
 /// Typical magnitudes of the state components: the absolute tolerance is rtol times these.
@@ -428,7 +429,6 @@ struct CrossingSystem<'o> {
     /// The last axle has left the cover by R_w + 0.05 m.
     t_gone: f64,
     rest_since: Option<f64>,
-    settle_timeout: bool,
     observer: Option<&'o mut dyn CrossingObserver>,
     // What the crossing did so far.
     peak_p_gen: f64,
@@ -480,7 +480,6 @@ impl<'o> CrossingSystem<'o> {
             breakpoints,
             t_gone,
             rest_since: None,
-            settle_timeout: false,
             observer,
             peak_p_gen: 0.0,
             peak_accel: 0.0,
@@ -1091,13 +1090,10 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
                 self.rest_since = None;
             }
         }
-        if t1 > self.t_gone + WATCH_AFTER + SETTLE_LIMIT {
-            self.settle_timeout = true;
-        }
     }
 
     fn finished(&self, t: f64, y: &State) -> bool {
-        self.settle_timeout || (t >= self.t_gone + WATCH_AFTER - 1e-12 && self.cover_at_rest(y))
+        t >= self.t_gone + WATCH_AFTER - 1e-12 && self.cover_at_rest(y)
     }
 
     fn advance_exactly(&mut self, t: f64, y: &mut State) -> Result<Option<f64>> {

@@ -6,6 +6,7 @@
 //! [`HybridSystem::Watch`]), and handles its own events, which come back as that watch. Its
 //! optional hooks (breakpoints, a step limit, exact stretches) default to nothing. Observers
 //! (peak tracking, time series) see every accepted step through [`HybridSystem::on_step`].
+//! [`integrate`] says why it stopped ([`Stop`]): the system finished, or the end time came.
 
 use crate::error::{CoreError, Result};
 use nalgebra::SVector;
@@ -83,9 +84,9 @@ impl<W: Copy + PartialEq + Debug> Guards<W> {
 
 /// A system whose right-hand side depends on a discrete mode that changes at events.
 ///
-/// Required: the right-hand side, the guards, what happens at an event and when it is over.
-/// Everything else has a default that does nothing: no breakpoints, no step limit, no
-/// observer, no exact stretches.
+/// Required: the right-hand side, the guards and what happens at an event. Everything else has
+/// a default that does nothing: no breakpoints, no step limit, no observer, never finished
+/// (integration runs to its end time), no exact stretches.
 pub trait HybridSystem<const D: usize> {
     /// What a guard watches (a stop, a clutch, an axle's contact, ...): the solver hands it back
     /// to [`HybridSystem::on_event`] and [`HybridSystem::guard_value`]. The guards of a mode
@@ -122,8 +123,10 @@ pub trait HybridSystem<const D: usize> {
     }
     /// Observes each accepted step.
     fn on_step(&mut self, _step: &Step<'_, D>) {}
-    /// Whether the integration is over at (t, y).
-    fn finished(&self, t: f64, y: &SVector<f64, D>) -> bool;
+    /// Whether the integration is over at (t, y), before its end time.
+    fn finished(&self, _t: f64, _y: &SVector<f64, D>) -> bool {
+        false
+    }
     /// Where the system knows its exact solution from (t, y) over a stretch without events
     /// (a linear phase, say), it advances y over that stretch and returns the time it reached;
     /// integration restarts there as at a breakpoint. None: integrate numerically from t (with
@@ -131,6 +134,24 @@ pub trait HybridSystem<const D: usize> {
     fn advance_exactly(&mut self, _t: f64, _y: &mut SVector<f64, D>) -> Result<Option<f64>> {
         Ok(None)
     }
+}
+
+/// Why an integration stopped (a failure is an error instead: too many switches, a step size
+/// underflow, or the system's own).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Stop {
+    /// [`HybridSystem::finished`] said so.
+    Finished,
+    /// The end time was reached first.
+    EndTime,
+}
+
+/// Where an integration stopped, and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome<const D: usize> {
+    pub stop: Stop,
+    pub t: f64,
+    pub y: SVector<f64, D>,
 }
 
 /// Solver settings. The error on component i is held below rtol·(scale_i + |y_i|).
@@ -304,14 +325,16 @@ impl<const D: usize> Attempt<D> {
     }
 }
 
-/// Integrates `sys` from (t0, y0) until `sys.finished`. Returns the final time and state.
+/// Integrates `sys` from (t0, y0) until `sys.finished` or the end time `t_end` (which the last
+/// step lands on; `f64::INFINITY` for none). Returns where it stopped and why.
 pub fn integrate<const D: usize, S: HybridSystem<D>>(
     sys: &mut S,
     settings: &SolverSettings<D>,
     t0: f64,
     y0: SVector<f64, D>,
+    t_end: f64,
     stats: &mut SolverStats,
-) -> Result<(f64, SVector<f64, D>)> {
+) -> Result<Outcome<D>> {
     let (mut t, mut y) = (t0, y0);
     // Two guard buffers: one holds the guards at the step start, the other the probes within
     // the step; they swap roles when a step is accepted.
@@ -325,7 +348,13 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
     stats.rhs_evaluations += 1;
     let mut h = settings.initial_step;
     let mut step = Attempt::new();
-    while !sys.finished(t, &y) {
+    let stop = loop {
+        if sys.finished(t, &y) {
+            break Stop::Finished;
+        }
+        if t >= t_end {
+            break Stop::EndTime;
+        }
         if let Some(t_reached) = sys.advance_exactly(t, &mut y)? {
             stats.exact_stretches += 1;
             t = t_reached;
@@ -336,11 +365,14 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
             stats.rhs_evaluations += 1;
             continue;
         }
-        let breakpoint = sys.next_breakpoint(t);
+        // The step lands on the next breakpoint, or on the end time if that comes first,
+        // where it would reach it.
+        let breakpoint = sys.next_breakpoint(t).filter(|&b| b <= t_end);
+        let landing = breakpoint.unwrap_or(t_end);
         h = h.min(sys.max_step(t));
-        let hits_breakpoint = breakpoint.is_some_and(|b| t + h * (1.0 + 1e-9) >= b);
-        if let Some(b) = breakpoint.filter(|_| hits_breakpoint) {
-            h = b - t;
+        let hits_landing = t + h * (1.0 + 1e-9) >= landing;
+        if hits_landing {
+            h = landing - t;
         }
         step.take(sys, settings, t, &y, &k1, h);
         stats.rhs_evaluations += 6;
@@ -395,18 +427,18 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         // first_event probed the step's end last: those are the next step's start guards.
         start = 1 - start;
         start_current = true;
-        if hits_breakpoint {
-            if let Some(b) = breakpoint {
-                t = b;
+        if hits_landing {
+            t = landing;
+            if breakpoint.is_some() {
+                sys.on_breakpoint(t, &mut y)?;
+                resolve(sys, t, &mut y, stats, settings, &mut buffers[start])?;
+                k1 = sys.rhs(t, &y);
+                stats.rhs_evaluations += 1;
             }
-            sys.on_breakpoint(t, &mut y)?;
-            resolve(sys, t, &mut y, stats, settings, &mut buffers[start])?;
-            k1 = sys.rhs(t, &y);
-            stats.rhs_evaluations += 1;
         }
         h = h_next;
-    }
-    Ok((t, y))
+    };
+    Ok(Outcome { stop, t, y })
 }
 
 /// Brings the mode in line with the state: handles every guard that is already negative
@@ -555,7 +587,6 @@ mod tests {
     /// A ball dropped from 1 m bouncing with restitution 0.5: state (height, velocity).
     struct Ball {
         bounces: Vec<f64>,
-        end: f64,
         /// Free fall from the start is advanced in closed form up to this time (s).
         exact_to: f64,
     }
@@ -585,9 +616,6 @@ mod tests {
         fn max_step(&self, _t: f64) -> f64 {
             0.5
         }
-        fn finished(&self, t: f64, _y: &SVector<f64, 2>) -> bool {
-            t >= self.end
-        }
         fn advance_exactly(&mut self, t: f64, y: &mut SVector<f64, 2>) -> Result<Option<f64>> {
             if t >= self.exact_to {
                 return Ok(None);
@@ -599,10 +627,9 @@ mod tests {
     }
 
     /// Drops the ball from 1 m and integrates until `end` (s).
-    fn drop_ball(end: f64, exact_to: f64) -> (Ball, SolverStats, Result<(f64, SVector<f64, 2>)>) {
+    fn drop_ball(end: f64, exact_to: f64) -> (Ball, SolverStats, Result<Outcome<2>>) {
         let mut ball = Ball {
             bounces: vec![],
-            end,
             exact_to,
         };
         let settings = SolverSettings {
@@ -613,7 +640,7 @@ mod tests {
         };
         let mut stats = SolverStats::default();
         let y0 = SVector::<f64, 2>::new(1.0, 0.0);
-        let result = integrate(&mut ball, &settings, 0.0, y0, &mut stats);
+        let result = integrate(&mut ball, &settings, 0.0, y0, end, &mut stats);
         (ball, stats, result)
     }
 
@@ -622,7 +649,9 @@ mod tests {
         // Integrated throughout, and with the first 0.3 s of free fall advanced in closed form.
         for exact_to in [0.0, 0.3] {
             let (ball, stats, result) = drop_ball(1.2, exact_to);
-            result.expect("integrates");
+            let outcome = result.expect("integrates");
+            assert_eq!(outcome.stop, Stop::EndTime);
+            assert_eq!(outcome.t, 1.2);
             assert_eq!(stats.exact_stretches, usize::from(exact_to > 0.0));
             let t1 = (2.0 / 9.81f64).sqrt();
             let v1 = 9.81 * t1;
@@ -706,10 +735,12 @@ mod tests {
         };
         let mut stats = SolverStats::default();
         let y0 = SVector::<f64, 2>::new(1.0, 0.0);
-        let (t, y) = integrate(&mut osc, &settings, 0.0, y0, &mut stats).expect("integrates");
-        assert!(t >= 10.0);
+        let end =
+            integrate(&mut osc, &settings, 0.0, y0, f64::INFINITY, &mut stats).expect("integrates");
+        assert_eq!(end.stop, Stop::Finished);
+        assert!(end.t >= 10.0);
         assert_eq!(osc.breakpoints_reached, 1);
-        assert!((y[0] - t.cos()).abs() < 1e-6);
+        assert!((end.y[0] - end.t.cos()).abs() < 1e-6);
         assert!(osc.worst < 1e-6, "dense output error {}", osc.worst);
     }
 

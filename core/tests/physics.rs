@@ -2,9 +2,9 @@
 //! carried state, and the thesis behaviours of MODEL.md §7.
 
 use bumpyield_core::{
-    simulate_crossing, simulate_crossing_observed, Axle, CrossingObserver, CrossingOptions,
-    CrossingResult, CrossingSample, HarvesterDesign, HarvesterMode, HarvesterState, Profile,
-    SiteState, Tyre, Vehicle, G, VEHICLE_NAMES,
+    simulate_crossing, simulate_crossing_observed, Axle, CoreError, CrossingObserver,
+    CrossingOptions, CrossingResult, CrossingSample, HarvesterDesign, HarvesterMode,
+    HarvesterState, Profile, SiteState, Tyre, Vehicle, G, VEHICLE_NAMES,
 };
 
 const MPH: f64 = 0.44704;
@@ -515,6 +515,33 @@ fn body_acceleration_stays_under_one_g_up_to_20_mph() {
             );
         }
     }
+}
+
+/// Without any damping a cover below its preload (direct drive: no clutch events) oscillates
+/// about s_eq for ever: the crossing stops at its settle limit with an error, not a hang.
+#[test]
+fn undamped_cover_that_never_settles_is_an_error() {
+    let design = HarvesterDesign {
+        f_p: 0.0,
+        k_e: 0.0,
+        c_g: 0.0,
+        c_c: 0.0,
+        mmr: false,
+        ..HarvesterDesign::thesis()
+    };
+    assert!(!design.preload_holds_cover());
+    let vehicle = Vehicle::named("class-d").expect("library vehicle");
+    let start = HarvesterState::at_rest(&design);
+    let options = CrossingOptions {
+        rtol: 1e-6,
+        ..CrossingOptions::default()
+    };
+    let err = simulate_crossing(&design, &vehicle, 3.0, Tyre::Disc, &start, &options)
+        .expect_err("an undamped cover cannot settle");
+    assert!(
+        matches!(err, CoreError::CoverNeverSettles { .. }),
+        "unexpected {err:?}"
+    );
 }
 
 #[test]
