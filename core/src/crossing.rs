@@ -34,7 +34,8 @@ const Q_GUIDE: usize = Q_DAMP + 2;
 
 /// A rebound slower than this (m/s) pins the cover at the stop (MODEL.md §2.1).
 const PIN_SPEED: f64 = 1e-6;
-/// A generator slower than this (m/s) counts as at rest, so a moving cover engages at once.
+/// A generator slower than this (m/s) counts as at rest, so a cover leaving a stop engages at
+/// once (MODEL.md §2.1: σ = sign(f) where u = v = 0).
 const GENERATOR_AT_REST: f64 = 1e-12;
 /// Oscillation amplitude about s_eq below which a cover without preload is at rest (m, MODEL.md §5).
 const REST_AMPLITUDE: f64 = 1e-6;
@@ -42,12 +43,14 @@ const REST_AMPLITUDE: f64 = 1e-6;
 const MARGIN: f64 = 0.05;
 /// Time the body is watched after the last axle has left (s, MODEL.md §5).
 const WATCH_AFTER: f64 = 1.0;
-/// How long a cover may take to settle once the vehicle has gone (s).
+/// How long a cover may take to settle once the vehicle has gone and been watched (s): a safety
+/// limit on MODEL.md §5's end of a crossing, not a model value (past it: CoverNeverSettles).
 const SETTLE_LIMIT: f64 = 300.0;
-/// An edge hold starts when a tyre is this close to the pressed cover's edge (m) ...
+/// An edge hold starts when a tyre is this close to the pressed cover's edge (m, MODEL.md §4) ...
 const HOLD_GAP: f64 = 1e-8;
-/// ... and the edge moves with the cover to within this speed (m/s) (MODEL.md §4).
+/// ... and the edge moves with the cover to within this speed (m/s, MODEL.md §4).
 const HOLD_SPEED_MATCH: f64 = 1e-4;
+// The flat-road shortcut's numerics (module flat_road), not MODEL.md values.
 /// Longest sample spacing on an exact flat-road stretch (s); the body's peak between samples
 /// comes from a cubic Hermite interpolant (about 1e-4 relative on the ~11 Hz wheel hop).
 const FLAT_SAMPLE_STEP: f64 = 0.005;
