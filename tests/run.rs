@@ -117,7 +117,7 @@ fn compare_ranks_the_mmr_above_direct_drive_on_the_same_traffic() {
         ],
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
-    let ranking = records(&read(&dir.path().join("o"), "compare.csv"));
+    let ranking = records(&read(&dir.path().join("o"), "compare-designs.csv"));
     let rank = |name: &str| {
         ranking
             .iter()
@@ -288,7 +288,12 @@ fn bad_recorded_crossings_name_the_file_and_line() {
     let cases = [
         ("unknown lane", "10,gate,side,a,class-d,,2.0\n"),
         ("unknown vclass", "10,gate,in,a,,tram,2.0\n"),
-        ("zero speed", "10,gate,in,a,class-d,,0\n"),
+        (
+            "speed beyond the model's range",
+            "10,gate,in,a,class-d,,50\n",
+        ),
+        ("negative speed", "10,gate,in,a,class-d,,-1\n"),
+        ("time past the day", "86400,gate,in,a,class-d,,2.0\n"),
         ("not a number", "10,gate,in,a,class-d,,fast\n"),
         ("neither vehicle nor vclass", "10,gate,in,a,,,2.0\n"),
     ];
@@ -331,13 +336,18 @@ speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
 "#;
     std::fs::write(d.join("scenario.toml"), scenario).expect("write");
     let run = bumpyield(d, &["run", ".", "--out", "out"]);
-    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert_eq!(
+        run.code, 1,
+        "a site-day failed while others ran: {}",
+        run.stderr
+    );
     assert!(run.stderr.contains("did not settle"), "{}", run.stderr);
-    let crossings = records(&read(&d.join("out"), "crossings.csv"));
+    let partial = d.join("out.partial");
+    let crossings = records(&read(&partial, "crossings.csv"));
     assert!(!crossings.is_empty() && crossings.iter().all(|c| c["site"] == "a"));
-    assert!(read(&d.join("out"), "errors.txt").contains("site `b`"));
+    assert!(read(&partial, "errors.txt").contains("site `b`"));
     assert!(
-        !d.join("out").join("sites_yearly.csv").exists(),
-        "no yearly figures from a partial year"
+        !partial.join("sites_yearly.csv").exists() && !d.join("out").exists(),
+        "no yearly figures from a partial year, and nothing in the output folder"
     );
 }

@@ -443,6 +443,13 @@ pub fn run_sumo(
     cancel: &Cancel,
     plan: &mut TrafficPlan,
 ) -> Result<()> {
+    // Without SUMO nothing can run: said once, before any run (exit 2), not once per day.
+    let spawns = setup.raw.routes.keys().any(|d| {
+        setup.join.as_ref().is_none_or(|j| &j.day_type != d) && setup.source != Source::Libsumo
+    });
+    if spawns || setup.bump.is_some() {
+        sumo_bridge::sumo::sumo_binary()?;
+    }
     let folder = tempfile::tempdir().context("temporary folder for the prepared network")?;
     let (net, placements) = setup.network(folder.path())?;
     let dets = detectors(&placements);

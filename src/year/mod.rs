@@ -223,8 +223,11 @@ pub struct SiteYear {
     pub vehicles_per_year: f64,
     /// Mean over the replications of the yearly energy to the load (kWh).
     pub yearly_kwh_mean: f64,
-    /// Median and the yearly energy exceeded in 90 % of the replications (with more than one).
+    /// Median and the yearly energy exceeded in 90 % of the replications (with more than one;
+    /// left out of summary.json otherwise, so that a null there never stands for a number).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub yearly_kwh_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub yearly_kwh_p90: Option<f64>,
     pub kwh_per_1000_vehicles: f64,
     /// Share of the year's crossings whose peak body acceleration is above the threshold.

@@ -10,6 +10,9 @@
 //!   TEST_ARGS go to every test binary (a name filter, `--nocapture`, ...).
 //! - `cargo xtask sumo-home`: the same SUMO; prints its SUMO_HOME on stdout.
 //! - `cargo xtask bench [CARGO_BENCH_ARGS]`: `cargo bench` with that SUMO.
+//! - `cargo xtask memory`: peak resident memory of a run of 50 sites × 3 200 vehicles a day.
+
+mod memory;
 
 use anyhow::{bail, Context, Result};
 use std::ffi::{OsStr, OsString};
@@ -25,7 +28,8 @@ const SUMO_DEBIAN_PACKAGES: [&str; 4] = ["libx11-6", "libxext6", "libxrender1", 
 const USAGE: &str =
     "usage: cargo xtask test [-- TEST_ARGS]   every test, SUMO and the browser included
        cargo xtask sumo-home              install SUMO if needed and print its SUMO_HOME
-       cargo xtask bench [ARGS]           cargo bench ARGS with SUMO_HOME set";
+       cargo xtask bench [ARGS]           cargo bench ARGS with SUMO_HOME set
+       cargo xtask memory                 peak memory of a 50-site run (goal: under 150 MB)";
 
 fn main() -> ExitCode {
     match run() {
@@ -62,6 +66,7 @@ fn run() -> Result<ExitCode> {
             step(&shown(&cmd));
             status(&mut cmd)
         }
+        Some("memory") if rest.is_empty() => memory::memory(ws.cargo(), &ws.target),
         Some("help" | "--help" | "-h") => {
             println!("{USAGE}");
             Ok(ExitCode::SUCCESS)

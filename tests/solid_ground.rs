@@ -1,0 +1,702 @@
+//! The program around the physics: outputs that never lie, output sets replaced whole or not at
+//! all, inputs that cannot hurt, exit codes that mean one thing. Each test pins a finding of the
+//! hostile audit of the release binary.
+
+mod common;
+
+use common::{bumpyield, here, Run};
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A small scenario: one lane, a few class-c cars on weekdays (about a second to run).
+const SMALL: &str = r#"
+[scenario]
+name = "small"
+[calendar]
+year = 2027
+[[site]]
+id = "a"
+[[traffic]]
+site = "a"
+day_types = ["weekday"]
+vehicles_per_day = 20
+mix = { class-c = 1.0 }
+speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path
+}
+
+/// Every file of a folder with its bytes, sorted by name.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .expect("folder")
+        .map(|e| {
+            let e = e.expect("entry");
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).expect("read"))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// The names in a folder (staging folders show up here if left behind).
+fn names(dir: &Path) -> Vec<String> {
+    let mut n: Vec<String> = std::fs::read_dir(dir)
+        .expect("folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    n.sort();
+    n
+}
+
+fn run_ok(dir: &Path, args: &[&str]) -> Run {
+    let run = bumpyield(dir, args);
+    assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+    run
+}
+
+/// SMALL with a design of its own for the site, its keys given in `design`.
+fn small_with_design(design: &str) -> String {
+    SMALL.replace(
+        "[[site]]\nid = \"a\"\n",
+        &format!(
+            "[designs.d]\nbase = \"thesis\"\n{design}\n[[site]]\nid = \"a\"\ndesign = \"d\"\n"
+        ),
+    )
+}
+
+#[test]
+fn a_design_that_breaks_the_energy_balance_fails_the_run() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // An absurd flywheel: the audit saw 6.3e286 kWh a year with exit 0.
+    write(d, "scenario.toml", &small_with_design("i_f = 1e300"));
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    for named in [
+        "site `a`",
+        "lane `1`",
+        "weekday",
+        "vehicle a/1/",
+        " s: energy balance",
+    ] {
+        assert!(run.stderr.contains(named), "names {named}: {}", run.stderr);
+    }
+    assert!(!d.join("out").exists(), "no output set from a failed check");
+    let errors = std::fs::read_to_string(d.join("out.partial/errors.txt")).expect("errors.txt");
+    assert!(errors.contains("energy balance"), "{errors}");
+}
+
+#[test]
+fn a_loose_solver_tolerance_fails_the_balance_check_instead_of_adding_energy() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // rtol = 0.9 gave +7 % kWh silently.
+    write(
+        d,
+        "scenario.toml",
+        &SMALL.replace("name = \"small\"", "name = \"small\"\nrtol = 0.9"),
+    );
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(run.stderr.contains("energy balance"), "{}", run.stderr);
+}
+
+#[test]
+fn no_output_holds_a_number_that_is_not_finite() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out", "--report"]);
+    for (name, bytes) in snapshot(&d.join("out")) {
+        let text = String::from_utf8_lossy(&bytes).to_lowercase();
+        // serde_json writes a NaN as null: no null may stand in summary.json.
+        let bad: &[&str] = match name.as_str() {
+            "summary.json" => &["null", "nan", "inf"],
+            "report.html" | ".bumpyield-output" => &[],
+            _ => &["nan", "inf"],
+        };
+        for b in bad {
+            assert!(!text.contains(b), "{name} holds `{b}`");
+        }
+    }
+}
+
+#[test]
+fn a_second_run_replaces_the_whole_set_and_no_stale_file_survives() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out", "--report"]);
+    assert!(d.join("out/report.html").is_file());
+    run_ok(d, &["run", ".", "--out", "out", "--seed", "9"]);
+    assert!(
+        !d.join("out/report.html").exists(),
+        "report.html of the earlier run survived"
+    );
+    let summary = std::fs::read_to_string(d.join("out/summary.json")).expect("summary");
+    assert!(summary.contains("\"seed\": 9"), "{summary}");
+    assert_eq!(
+        names(d),
+        ["out", "scenario.toml"],
+        "no staging folder left behind"
+    );
+}
+
+#[test]
+fn a_failed_run_leaves_the_previous_outputs_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    let before = snapshot(&d.join("out"));
+    write(d, "scenario.toml", &small_with_design("i_f = 1e300"));
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert_eq!(
+        snapshot(&d.join("out")),
+        before,
+        "the previous set is untouched"
+    );
+    assert!(d.join("out.partial/errors.txt").is_file());
+    // A later run that succeeds clears the stale partial folder.
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    assert!(
+        !d.join("out.partial").exists(),
+        "stale out.partial survived a good run"
+    );
+}
+
+/// A scenario big enough to be interrupted: every weekday of a busy lane, 20 replications.
+fn busy(dir: &Path) {
+    write(
+        dir,
+        "scenario.toml",
+        &SMALL
+            .replace("vehicles_per_day = 20", "vehicles_per_day = 3000")
+            .replace("year = 2027", "year = 2027\nreplications = 40"),
+    );
+}
+
+/// Starts a run, sends `signal` once it has begun its batch, and waits for it.
+fn interrupted_run(dir: &Path, signal: &str) -> Run {
+    let child = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    // Long enough to be inside the batch (the scenario takes far longer than this to run).
+    std::thread::sleep(Duration::from_millis(700));
+    let status = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let started = Instant::now();
+    let out = child.wait_with_output().expect("waits");
+    assert!(
+        started.elapsed() < Duration::from_secs(30),
+        "stopped promptly"
+    );
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+fn check_interrupt(signal: &str) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    let before = snapshot(&d.join("out"));
+    busy(d);
+    let run = interrupted_run(d, signal);
+    assert_eq!(run.code, 130, "{}", run.stderr);
+    assert_eq!(
+        run.stderr.matches("interrupted").count(),
+        2,
+        "said once, then where the partial results went: {}",
+        run.stderr
+    );
+    assert!(!run.stderr.contains("failed"), "{}", run.stderr);
+    assert_eq!(
+        snapshot(&d.join("out")),
+        before,
+        "the previous set is untouched"
+    );
+    let errors = std::fs::read_to_string(d.join("out.partial/errors.txt")).expect("errors.txt");
+    assert_eq!(errors.trim(), "interrupted");
+    assert_eq!(
+        names(d),
+        ["out", "out.partial", "scenario.toml"],
+        "no temporary left behind"
+    );
+}
+
+#[test]
+fn an_interrupted_run_leaves_the_previous_outputs_whole() {
+    check_interrupt("-INT");
+}
+
+#[test]
+fn sigterm_is_an_interrupt_too() {
+    check_interrupt("-TERM");
+}
+
+#[test]
+fn output_never_follows_a_symlink() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let precious = write(d, "precious.txt", "keep me\n");
+    std::os::unix::fs::symlink(&precious, d.join("link.csv")).expect("symlink");
+    std::os::unix::fs::symlink(&precious, d.join("link.svg")).expect("symlink");
+    std::os::unix::fs::symlink(d.join("elsewhere"), d.join("outlink")).expect("symlink");
+    let cases: [&[&str]; 4] = [
+        &[
+            "crossing",
+            "--vehicle",
+            "class-d",
+            "--speed",
+            "5mph",
+            "--series",
+            "link.csv",
+        ],
+        &[
+            "crossing",
+            "--vehicle",
+            "class-d",
+            "--speed",
+            "5mph",
+            "--plot",
+            "link.svg",
+        ],
+        &[
+            "sweep",
+            "--vehicle",
+            "class-d",
+            "--speeds",
+            "5mph",
+            "--out",
+            "link.csv",
+        ],
+        &["run", ".", "--out", "outlink"],
+    ];
+    for args in cases {
+        let run = bumpyield(d, args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        assert!(
+            run.stderr.contains("symbolic link"),
+            "{args:?}: {}",
+            run.stderr
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(&precious).expect("read"),
+        "keep me\n"
+    );
+    assert!(!d.join("elsewhere").exists());
+}
+
+#[test]
+fn a_device_or_a_folder_is_never_replaced() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    std::fs::create_dir(d.join("folder.csv")).expect("dir");
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &[
+                "sweep",
+                "--vehicle",
+                "class-d",
+                "--speeds",
+                "5mph",
+                "--out",
+                "/dev/null",
+            ],
+            "a device",
+        ),
+        (
+            &[
+                "crossing",
+                "--vehicle",
+                "class-d",
+                "--speed",
+                "5mph",
+                "--series",
+                "folder.csv",
+            ],
+            "a folder",
+        ),
+        (&["run", ".", "--out", "/dev/null"], "not a folder"),
+    ];
+    for (args, said) in cases {
+        let run = bumpyield(d, args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(said), "{args:?}: {}", run.stderr);
+    }
+    let null = Path::new("/dev/null").metadata().expect("/dev/null");
+    assert!(std::os::unix::fs::FileTypeExt::is_char_device(
+        &null.file_type()
+    ));
+}
+
+#[test]
+fn a_folder_of_other_files_is_never_replaced() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    std::fs::create_dir(d.join("mine")).expect("dir");
+    write(&d.join("mine"), "thesis.pdf", "mine");
+    let run = bumpyield(d, &["run", ".", "--out", "mine"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("thesis.pdf"), "{}", run.stderr);
+    assert_eq!(names(&d.join("mine")), ["thesis.pdf"]);
+}
+
+#[test]
+fn the_output_folder_is_checked_before_the_simulation() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    busy(d);
+    write(d, "a-file", "");
+    let started = Instant::now();
+    let run = bumpyield(d, &["run", ".", "--out", "a-file/out"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("--out a-file/out"), "{}", run.stderr);
+    assert!(
+        !run.stderr.contains("site-days"),
+        "no simulation ran: {}",
+        run.stderr
+    );
+    assert!(started.elapsed() < Duration::from_secs(20));
+}
+
+#[test]
+fn a_full_disk_leaves_the_previous_outputs_whole() {
+    // A 256 KiB tmpfs in a mount namespace of its own: the small run fits, the campus lot's
+    // crossings.csv (about 750 KB) does not.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let disk = d.join("disk");
+    std::fs::create_dir(&disk).expect("dir");
+    let campus = here().join("scenarios/campus-lot");
+    let bin = env!("CARGO_BIN_EXE_bumpyield");
+    let script = format!(
+        "mount -t tmpfs -o size=256k tmpfs disk && \
+         {bin} run . --out disk/out --quiet >/dev/null && \
+         sha256sum disk/out/* > before.txt && \
+         {{ {bin} run {campus} --out disk/out --quiet --balance-tol 0.5 >/dev/null 2>err.txt; echo $? > code.txt; }} && \
+         sha256sum disk/out/* > after.txt && ls -A disk > left.txt",
+        campus = campus.display()
+    );
+    // As root a plain mount namespace; otherwise a user namespace maps us to root in it.
+    let unshare_args: &[&str] = if is_root() { &["-m"] } else { &["-r", "-m"] };
+    let status = Command::new("unshare")
+        .args(unshare_args)
+        .args(["sh", "-c", &script])
+        .current_dir(d)
+        .status()
+        .expect("unshare runs");
+    assert!(status.success(), "the tmpfs script ran");
+    let read = |name: &str| std::fs::read_to_string(d.join(name)).expect(name);
+    assert_eq!(read("code.txt").trim(), "2", "{}", read("err.txt"));
+    assert!(
+        read("err.txt").contains("No space left"),
+        "{}",
+        read("err.txt")
+    );
+    assert_eq!(
+        read("before.txt"),
+        read("after.txt"),
+        "the previous set is untouched"
+    );
+    assert_eq!(
+        read("left.txt").trim(),
+        "out",
+        "no staging folder left on the full disk"
+    );
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}
+
+/// One bad value of a scenario key: the run is refused (exit 2) naming the key, quickly.
+fn refused(text: &str, key: &str) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    write(dir.path(), "scenario.toml", text);
+    let started = Instant::now();
+    let run = bumpyield(dir.path(), &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 2, "{key}: {}", run.stderr);
+    assert!(run.stderr.contains(key), "names {key}: {}", run.stderr);
+    assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "{key}: answered at once"
+    );
+}
+
+#[test]
+fn every_size_is_bounded() {
+    let cases = [
+        (
+            "vehicles_per_day = 20",
+            "vehicles_per_day = 1e20",
+            "vehicles_per_day",
+        ),
+        (
+            "vehicles_per_day = 20",
+            "vehicles_per_day = 1e30",
+            "vehicles_per_day",
+        ),
+        (
+            "vehicles_per_day = 20",
+            "hourly = [1e9, 0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]",
+            "hourly",
+        ),
+        (
+            "year = 2027",
+            "year = 2027\nreplications = 1000000",
+            "replications",
+        ),
+        ("year = 2027", "year = 99999", "calendar.year"),
+        (
+            "year = 2027",
+            "year = 2027\nmonthly_factors = [1e308,1,1,1,1,1,1,1,1,1,1,1]",
+            "monthly_factors",
+        ),
+        ("mix =", "min_headway_s = 1e12\nmix =", "min_headway_s"),
+        ("min = \"5mph\"", "min = \"1e-9\"", "speed.min"),
+        ("max = \"9mph\"", "max = \"900mph\"", "speed.max"),
+    ];
+    for (from, to, key) in cases {
+        refused(&SMALL.replace(from, to), key);
+    }
+    let bump = |k: &str| small_with_design(&format!("profile = {{ kind = \"flat_top\", {k} }}"));
+    refused(&bump("h = 1.0, l1 = 0.3, l2 = 0.3, l3 = 0.3"), "`h`");
+    refused(&bump("h = 0.05, l1 = 1e9, l2 = 0.3, l3 = 0.3"), "`l1`");
+}
+
+#[test]
+fn command_line_sizes_are_bounded() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &[
+                "sweep",
+                "--vehicle",
+                "class-d",
+                "--speeds",
+                "1..2:log18446744073709551615",
+            ],
+            "points",
+        ),
+        (
+            &[
+                "sweep",
+                "--vehicle",
+                "class-d",
+                "--speeds",
+                "5mph",
+                "--param",
+                "r_o=1..2:lin10000",
+                "--param",
+                "i_g=0..1:lin10000",
+            ],
+            "--param",
+        ),
+        (
+            &["crossing", "--vehicle", "class-d", "--speed", "1e-9"],
+            "--speed",
+        ),
+        (&["run", ".", "--threads", "0"], "--threads"),
+        (&["run", ".", "--threads", "100000"], "--threads"),
+    ];
+    for (args, said) in cases {
+        let started = Instant::now();
+        let run = bumpyield(d, args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(said), "{args:?}: {}", run.stderr);
+        assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "{args:?}: answered at once"
+        );
+    }
+}
+
+#[test]
+fn nothing_is_accepted_silently() {
+    let site_b = "[[site]]\nid = \"a\"\n";
+    let cases = [
+        (
+            SMALL.replace("mix = { class-c = 1.0 }", "mix = { class-c = nan }"),
+            "mix.class-c",
+        ),
+        (
+            SMALL.replace(
+                "mix = { class-c = 1.0 }",
+                "mix = { class-c = 1.5, class-d = -0.5 }",
+            ),
+            "mix.class-d",
+        ),
+        (
+            SMALL.replace(site_b, &format!("{site_b}{site_b}")),
+            "site[1].id",
+        ),
+        (
+            SMALL.replace(
+                "id = \"a\"\n",
+                "id = \"a\"\nlanes = [{ id = \"x\" }, { id = \"x\" }]\n",
+            ),
+            "lanes[1].id",
+        ),
+        (
+            format!("{SMALL}[vehicles.all]\nbase = \"class-c\"\n"),
+            "vehicles.all",
+        ),
+    ];
+    for (text, key) in cases {
+        refused(&text, key);
+    }
+}
+
+#[test]
+fn a_recording_with_an_unknown_column_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(
+        d,
+        "scenario.toml",
+        "[scenario]\nname = \"r\"\n[calendar]\nyear = 2027\n[[site]]\nid = \"gate\"\n\
+         [[recorded]]\nfile = \"c.csv\"\nday_type = \"weekday\"\n",
+    );
+    // A misspelt `mass_kg`: the audit saw it ignored.
+    write(
+        d,
+        "c.csv",
+        "time_s,site,lane,vehicle_id,vehicle,speed_mps,mass\n10,gate,1,v,class-d,2.0,1800\n",
+    );
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("c.csv, line 1: unknown column `mass`"),
+        "{}",
+        run.stderr
+    );
+}
+
+#[test]
+fn a_source_with_no_vehicles_is_a_warning_and_strict_fails_on_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(
+        d,
+        "scenario.toml",
+        &SMALL.replace("vehicles_per_day = 20", "vehicles_per_day = 0"),
+    );
+    let run = run_ok(d, &["run", ".", "--out", "out"]);
+    assert!(
+        run.stderr
+            .contains("warning: site `a` lane `1` has no vehicles on weekday"),
+        "{}",
+        run.stderr
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.join("out/summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert!(summary["warnings"][0]
+        .as_str()
+        .expect("a warning")
+        .contains("no vehicles"));
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--strict"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+}
+
+#[test]
+fn traffic_for_a_day_type_the_calendar_lacks_is_a_warning() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // No holidays listed: traffic for holidays is never used.
+    write(
+        d,
+        "scenario.toml",
+        &SMALL.replace(
+            "day_types = [\"weekday\"]",
+            "day_types = [\"weekday\", \"holiday\"]",
+        ),
+    );
+    let run = run_ok(d, &["run", ".", "--out", "out"]);
+    assert!(run.stderr.contains("has no holiday"), "{}", run.stderr);
+}
+
+#[test]
+fn a_design_file_that_is_not_a_design_is_refused_without_echoing_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "secret.txt", "root:hunter2:19000:0:99999:7:::\n");
+    write(
+        d,
+        "scenario.toml",
+        &SMALL.replace("[[site]]", "[designs.d]\nfile = \"secret.txt\"\n[[site]]"),
+    );
+    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("not a design TOML file"),
+        "{}",
+        run.stderr
+    );
+    assert!(!run.stderr.contains("hunter2"), "{}", run.stderr);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Any number for a volume, a headway or a speed: the run finishes or is refused (exit 0
+    /// or 2), promptly, never with a panic.
+    #[test]
+    fn any_number_is_run_or_refused_never_panics(
+        key in prop::sample::select(vec!["vehicles_per_day", "min_headway_s", "mean", "sd"]),
+        value in prop::sample::select(vec![-1.0, 0.0, 1e-300, 1e-9, 0.5, 3.0, 400.0, 1e6, 1e20, 1e308, f64::INFINITY, f64::NAN]),
+    ) {
+        let text = match key {
+            "mean" | "sd" => SMALL.replace(
+                "speed = { mean = \"7mph\", sd = \"1mph\"",
+                &if key == "mean" { format!("speed = {{ mean = {value:?}, sd = \"1mph\"") } else { format!("speed = {{ mean = \"7mph\", sd = {value:?}") },
+            ),
+            "min_headway_s" => SMALL.replace("mix =", &format!("min_headway_s = {value:?}\nmix =")),
+            _ => SMALL.replace("vehicles_per_day = 20", &format!("vehicles_per_day = {value:?}")),
+        }
+        .replace("NaN", "nan");
+        let dir = tempfile::tempdir().expect("temp dir");
+        write(dir.path(), "scenario.toml", &text);
+        let started = Instant::now();
+        let run = bumpyield(dir.path(), &["run", ".", "--out", "out", "--quiet"]);
+        prop_assert!(run.code == 0 || run.code == 2, "{key} = {value}: exit {}: {}", run.code, run.stderr);
+        prop_assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
+        prop_assert!(started.elapsed() < Duration::from_secs(60), "{key} = {value}: took too long");
+    }
+}

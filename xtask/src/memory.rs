@@ -1,0 +1,85 @@
+//! `cargo xtask memory`: the peak resident memory of `bumpyield run` on a generated scenario of
+//! 50 sites × 3 200 vehicles a day (weekdays and Saturdays), against the solid-ground goal of
+//! 150 MB: memory must be bounded by the work in flight, not by the number of crossings.
+
+use anyhow::{bail, Context, Result};
+use std::fmt::Write;
+use std::path::Path;
+use std::process::{Command, ExitCode};
+
+const SITES: usize = 50;
+const VEHICLES_PER_DAY: u32 = 3_200;
+const GOAL_MB: f64 = 150.0;
+
+/// The generated scenario's text.
+fn scenario() -> String {
+    let mut text = String::from(
+        "[scenario]\nname = \"memory: 50 sites x 3200 vehicles a day\"\nseed = 1\n\
+         [calendar]\nyear = 2027\n",
+    );
+    for s in 0..SITES {
+        let _ = write!(
+            text,
+            "[[site]]\nid = \"s{s}\"\n[[traffic]]\nsite = \"s{s}\"\n\
+             day_types = [\"weekday\", \"saturday\"]\nvehicles_per_day = {VEHICLES_PER_DAY}\n\
+             profile = \"urban-street\"\n\
+             mix = {{ class-c = 0.5, class-d = 0.3, pickup = 0.15, bus = 0.05 }}\n\
+             speed = {{ mean = \"8mph\", sd = \"1.5mph\", min = \"4mph\", max = \"14mph\" }}\n"
+        );
+    }
+    text
+}
+
+/// Builds the release binary, runs the scenario under GNU time and reports its peak RSS.
+pub fn memory(cargo: Command, target: &Path) -> Result<ExitCode> {
+    let mut build = cargo;
+    build.args(["build", "--release", "--locked", "-p", "bumpyield"]);
+    crate::run_checked(&mut build)?;
+    if !Path::new("/usr/bin/time").is_file() {
+        if !crate::can_apt() {
+            bail!(
+                "GNU time (/usr/bin/time) is needed to measure peak memory: apt-get install time"
+            );
+        }
+        crate::apt_install(&["time"])?;
+    }
+    let dir = target.join("xtask/memory");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::write(dir.join("scenario.toml"), scenario()).context("the scenario")?;
+    let bin = target.join("release/bumpyield");
+    let report = dir.join("time.txt");
+    let mut run = Command::new("/usr/bin/time");
+    run.arg("-f")
+        .arg("%M %e")
+        .arg("-o")
+        .arg(&report)
+        .arg(&bin)
+        .args(["run", ".", "--out", "out", "--quiet", "--threads", "2"])
+        .current_dir(&dir);
+    crate::run_checked(&mut run)?;
+    let text = std::fs::read_to_string(&report).context("GNU time's report")?;
+    let mut fields = text.split_whitespace();
+    let kb: f64 = fields
+        .next()
+        .and_then(|f| f.parse().ok())
+        .context("peak RSS")?;
+    let seconds: f64 = fields
+        .next()
+        .and_then(|f| f.parse().ok())
+        .context("wall time")?;
+    let crossings = std::fs::read_to_string(dir.join("out/crossings.csv"))
+        .context("crossings.csv")?
+        .lines()
+        .count()
+        - 1;
+    let mb = kb / 1024.0;
+    println!(
+        "{SITES} sites x {VEHICLES_PER_DAY} vehicles/day: {crossings} crossings, peak RSS {mb:.1} MB, {seconds:.1} s on 2 threads (goal: under {GOAL_MB} MB)"
+    );
+    if mb > GOAL_MB {
+        eprintln!("xtask: memory: {mb:.1} MB is over the goal of {GOAL_MB} MB");
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
