@@ -184,7 +184,7 @@ fn range_values(text: &str, a: f64, b: f64, spec: &str) -> Result<Vec<f64>> {
         bail!("`{text}`: the step must be above 0");
     }
     let n = ((b - a) / step + 1e-9).floor() + 1.0;
-    if !(n <= MAX_GRID_POINTS as f64) {
+    if n.is_nan() || n > MAX_GRID_POINTS as f64 {
         bail!("`{text}`: {n} points, at most {MAX_GRID_POINTS}");
     }
     let n = n as usize;

@@ -136,7 +136,8 @@ fn a_second_run_replaces_the_whole_set_and_no_stale_file_survives() {
     write(d, "scenario.toml", SMALL);
     run_ok(d, &["run", ".", "--out", "out", "--report"]);
     assert!(d.join("out/report.html").is_file());
-    run_ok(d, &["run", ".", "--out", "out", "--seed", "9"]);
+    let run = run_ok(d, &["run", ".", "--out", "out", "--seed", "9"]);
+    assert!(run.stdout.contains("outputs in out"), "{}", run.stdout);
     assert!(
         !d.join("out/report.html").exists(),
         "report.html of the earlier run survived"

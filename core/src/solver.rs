@@ -501,24 +501,58 @@ fn first_event<const D: usize, S: HybridSystem<D>>(
         };
         probe.clear();
         sys.guards(ts, &ys, probe);
-        let first = (0..probe.len().min(g0.len()))
-            .filter(|&slot| g0.value(slot) >= 0.0 && probe.value(slot) < 0.0)
-            .filter_map(|slot| probe.entry(slot))
-            .map(|(watch, _value)| {
-                debug_assert_eq!(
-                    sys.guard_value(ts, &ys, watch).to_bits(),
-                    _value.to_bits(),
-                    "guard_value({watch:?}) differs from guards"
-                );
-                (locate_root(sys, step, t, h, watch, bracket_lo, ts), watch)
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if first.is_some() {
-            return first;
+        let Some(mut first) =
+            earliest_root(sys, step, (t, h), g0, probe, bracket_lo, (ts, &ys), None)
+        else {
+            bracket_lo = ts;
+            continue;
+        };
+        // A guard that dipped below zero and recovered between the probes (a grazing clutch
+        // engagement, say) is still negative at the event found: it fell through zero first, so
+        // its event comes first. Handled late, at the other event, it would act on a state past
+        // its own root (a clutch snapping u to −v there makes energy from nothing).
+        for _ in 0..MAX_GUARDS {
+            let (t_event, watch) = first;
+            let y_event = step.dense.eval((t_event - t) / h);
+            probe.clear();
+            sys.guards(t_event, &y_event, probe);
+            let at = (t_event, &y_event);
+            match earliest_root(sys, step, (t, h), g0, probe, bracket_lo, at, Some(watch)) {
+                Some(earlier) if earlier.0 < t_event => first = earlier,
+                _ => break,
+            }
         }
-        bracket_lo = ts;
+        return Some(first);
     }
     None
+}
+
+/// The earliest root on [lo, hi] of the guards that were ≥ 0 at the step start (`g0`) and are
+/// negative in `probe` (the guards at `hi`, state `y_hi`), but `skip`. The step is [t, t + h].
+#[allow(clippy::too_many_arguments)]
+fn earliest_root<const D: usize, S: HybridSystem<D>>(
+    sys: &S,
+    step: &Attempt<D>,
+    (t, h): (f64, f64),
+    g0: &Guards<S::Watch>,
+    probe: &Guards<S::Watch>,
+    lo: f64,
+    (hi, y_hi): (f64, &SVector<f64, D>),
+    skip: Option<S::Watch>,
+) -> Option<(f64, S::Watch)> {
+    (0..probe.len().min(g0.len()))
+        .filter(|&slot| g0.value(slot) >= 0.0 && probe.value(slot) < 0.0)
+        .filter_map(|slot| probe.entry(slot))
+        .filter(|(watch, _)| Some(*watch) != skip)
+        .map(|(watch, _value)| {
+            debug_assert_eq!(
+                sys.guard_value(hi, y_hi, watch).to_bits(),
+                _value.to_bits(),
+                "guard_value({watch:?}) differs from guards"
+            );
+            (locate_root(sys, step, t, h, watch, lo, hi), watch)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
 }
 
 /// Illinois root finding for the guard watching `watch` on [lo, hi] (guard ≥ 0 at lo, < 0 at
@@ -624,6 +658,73 @@ mod tests {
             *y = SVector::<f64, 2>::new(y[0] + y[1] * dt - 4.905 * dt * dt, y[1] - 9.81 * dt);
             Ok(Some(self.exact_to))
         }
+    }
+
+    /// y = t; one guard dips below zero on (0.69, 0.81) only, the other falls through zero at
+    /// 0.8: with one step over [0, 1] both probes (0.5 and 1) see the dipping guard positive.
+    struct Graze {
+        fired: Vec<(f64, GrazeWatch)>,
+    }
+
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum GrazeWatch {
+        Dip,
+        Fall,
+    }
+
+    impl HybridSystem<1> for Graze {
+        type Watch = GrazeWatch;
+
+        fn rhs(&self, _t: f64, _y: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(1.0)
+        }
+        fn guards(&self, _t: f64, y: &SVector<f64, 1>, out: &mut Guards<GrazeWatch>) {
+            out.push(GrazeWatch::Dip, (y[0] - 0.75).powi(2) - 0.06 * 0.06);
+            out.push(GrazeWatch::Fall, 0.8 - y[0]);
+        }
+        fn on_event(&mut self, t: f64, _y: &mut SVector<f64, 1>, w: GrazeWatch) -> Result<bool> {
+            if self.fired.iter().any(|&(_, f)| f == w) {
+                return Ok(false);
+            }
+            self.fired.push((t, w));
+            Ok(true)
+        }
+        fn max_step(&self, _t: f64) -> f64 {
+            1.0
+        }
+    }
+
+    #[test]
+    fn a_grazing_guard_seen_only_at_a_later_event_fires_first() {
+        let mut graze = Graze { fired: vec![] };
+        let settings = SolverSettings {
+            rtol: 1e-6,
+            scale: SVector::<f64, 1>::new(1.0),
+            initial_step: 1.0,
+            max_switches: 10,
+        };
+        let mut stats = SolverStats::default();
+        integrate(
+            &mut graze,
+            &settings,
+            0.0,
+            SVector::<f64, 1>::zeros(),
+            1.5,
+            &mut stats,
+        )
+        .expect("integrates");
+        let fired = &graze.fired;
+        assert_eq!(fired.len(), 2, "{fired:?}");
+        assert_eq!(
+            fired[0].1,
+            GrazeWatch::Dip,
+            "the grazing guard fires first: {fired:?}"
+        );
+        assert!((fired[0].0 - 0.69).abs() < 1e-9, "{fired:?}");
+        assert!(
+            fired[1].1 == GrazeWatch::Fall && (fired[1].0 - 0.8).abs() < 1e-9,
+            "{fired:?}"
+        );
     }
 
     /// Drops the ball from 1 m and integrates until `end` (s).

@@ -56,6 +56,40 @@ fn energy_balance_closes_for_every_library_vehicle() {
 }
 
 #[test]
+fn grazing_clutch_engagement_after_bottoming_out_keeps_the_balance() {
+    // class-c just above 2.527 m/s at rtol 1e-6: after the front axle's bottom-out the rising
+    // cover's speed only grazes the spinning generator's (u + v dips to about -4e-4 m/s between
+    // two probes of one step) before the tyre leaves the cover in that same step. That clutch
+    // engagement must be located where it happens, not at the tyre event, where snapping u up
+    // to -v made up to 0.2 J that went on to the load.
+    let design = HarvesterDesign::thesis();
+    let vehicle = Vehicle::named("class-c").expect("library vehicle");
+    let start = HarvesterState::at_rest(&design);
+    for speed in [2.527372909496469, 2.5275, 2.5278162700850713] {
+        let run = |rtol| {
+            let options = CrossingOptions {
+                rtol,
+                ..CrossingOptions::default()
+            };
+            simulate_crossing(&design, &vehicle, speed, Tyre::Disc, &start, &options)
+                .expect("crossing runs")
+        };
+        let (loose, tight) = (run(1e-6), run(1e-9));
+        assert!(loose.bottomed_out);
+        let rel = loose.balance_residual_j.abs() / loose.tyre_work_j;
+        assert!(
+            rel < 1e-6,
+            "{speed} m/s: balance residual {rel:e} of the tyre work"
+        );
+        let gap = (loose.energy_load_j - tight.energy_load_j).abs() / tight.energy_load_j;
+        assert!(
+            gap < 1e-6,
+            "{speed} m/s: energy to the load {gap:e} off rtol 1e-9"
+        );
+    }
+}
+
+#[test]
 fn exact_flat_road_stretches_agree_with_integrating_them() {
     // Between axles and after the last one the vehicle is advanced by its matrix exponential;
     // integrating those stretches numerically instead must give the same crossing.
