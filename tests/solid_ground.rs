@@ -701,3 +701,37 @@ proptest! {
         prop_assert!(started.elapsed() < Duration::from_secs(60), "{key} = {value}: took too long");
     }
 }
+
+#[test]
+fn a_vtype_mapping_that_matches_no_vtype_is_refused_before_sumo_runs() {
+    // Loading only parses and checks: the misspelt key is found with no SUMO installed.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let shipped = here().join("scenarios/campus-lot-sumo");
+    for entry in std::fs::read_dir(&shipped).expect("shipped scenario") {
+        let path = entry.expect("entry").path();
+        std::fs::copy(&path, d.join(path.file_name().expect("name"))).expect("copy");
+    }
+    let text = std::fs::read_to_string(d.join("scenario.toml")).expect("scenario");
+    write(
+        d,
+        "scenario.toml",
+        &text.replace(
+            "midsize = \"class-d\"",
+            "midsize = \"class-d\"\nmidsise = \"class-d\"",
+        ),
+    );
+    let run = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out"])
+        .current_dir(d)
+        .env_remove("SUMO_HOME")
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("key `sumo.vtypes.\"midsise\"`: no vType `midsise`"),
+        "{stderr}"
+    );
+    assert!(!d.join("out").exists());
+}

@@ -213,8 +213,8 @@ fn street_grid_compare_ranks_the_placements() {
         ],
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let mut reader =
-        csv::Reader::from_path(dir.path().join("out/compare.csv")).expect("compare.csv");
+    let mut reader = csv::Reader::from_path(dir.path().join("out/compare-sites.csv"))
+        .expect("compare-sites.csv");
     let rows: Vec<(String, f64)> = reader
         .records()
         .map(|r| {
@@ -288,13 +288,17 @@ fn ctrl_c_ends_sumo_and_keeps_what_was_computed() {
     assert!(status.success());
     let out = child.wait_with_output().expect("bumpyield ends");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(
+        !stderr.contains("site-days"),
+        "no batch after the interrupt: {stderr}"
+    );
     std::thread::sleep(std::time::Duration::from_millis(200));
     assert!(!sumo_running(), "SUMO is still running after the interrupt");
     assert!(
-        !folder.join("out/sites_yearly.csv").exists(),
-        "no yearly figures from an interrupted run"
+        !folder.join("out").exists() && folder.join("out.partial/errors.txt").is_file(),
+        "no output set from an interrupted run, what it did in out.partial"
     );
 }
 
@@ -317,19 +321,20 @@ fn a_failing_sumo_run_keeps_the_other_days() {
     );
     std::fs::write(folder.join("scenario.toml"), text).expect("write");
     let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
-    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(r.code, 1, "a day failed while the others ran: {}", r.stderr);
     assert!(
         r.stderr.contains("saturday") && r.stderr.contains("nowhere"),
         "SUMO's own words: {}",
         r.stderr
     );
-    let kept = crossings(&folder);
+    let partial = folder.join("out.partial");
+    let kept = records(&std::fs::read_to_string(partial.join("crossings.csv")).expect("kept"));
     assert!(
         kept.len() > 500 && kept.iter().all(|c| c["day_type"] == "weekday"),
         "{}",
         kept.len()
     );
-    let errors = std::fs::read_to_string(folder.join("out/errors.txt")).expect("errors.txt");
+    let errors = std::fs::read_to_string(partial.join("errors.txt")).expect("errors.txt");
     assert!(errors.contains("broken.rou.xml"), "{errors}");
 }
 
@@ -460,7 +465,7 @@ fn joining_a_sumo_without_the_detectors_says_what_it_needs() {
     let r = bumpyield(&joined, &["run", "."]);
     let _ = sumo.kill();
     let _ = sumo.wait();
-    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(r.code, 1, "{}", r.stderr);
     assert!(
         r.stderr.contains(&format!("key `sumo.join`: the SUMO at 127.0.0.1:{port} for weekday (it must run with --remote-port, --num-clients and the detectors of `bumpyield sumo prepare`)")),
         "{}",

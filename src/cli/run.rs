@@ -67,6 +67,11 @@ fn simulate(
         failures: plan.failures.clone(),
         ..Undone::default()
     };
+    if ctx.cancel.is_cancelled() {
+        // Interrupted while getting the traffic: no batch.
+        undone.interrupted = true;
+        return Ok(undone);
+    }
     let work = || {
         batch::run(
             scenario,

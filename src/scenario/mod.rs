@@ -8,8 +8,8 @@
 
 pub mod calendar;
 pub mod inputs;
+pub mod sumo;
 
-use crate::traffic::sumo::{check_sumo, RawPlacement, RawSumo, SumoInputs, SumoSetup};
 use crate::traffic::synthetic::{
     named_profile, normalised, DailyTraffic, SpeedDistribution, PROFILES,
 };
@@ -23,6 +23,7 @@ use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use sumo::{check_sumo, RawPlacement, RawSumo, SumoInputs, SumoSetup};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
