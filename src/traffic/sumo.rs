@@ -198,9 +198,11 @@ pub fn run_sumo(
             run_one(setup, &net, &dets, day_type, *rep)
         })
         .collect();
+    // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the
+    // scenario's lanes are the network's as placed, in the same order.
     let lane_index = |site: &str, lane: &str| {
         let s = scenario.sites.iter().position(|x| x.id == site)?;
-        let l = scenario.sites[s].lanes.iter().position(|x| x.id == lane)?;
+        let l = placements[s].lanes.iter().position(|x| x == lane)?;
         Some((s, l))
     };
     let mut days: BTreeMap<(usize, usize, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
@@ -223,11 +225,16 @@ pub fn run_sumo(
         }
         for c in crossings {
             let recorded = to_recorded(&c, setup)?;
-            if let Some((s, l)) = lane_index(&c.site, &c.lane) {
-                if let Some(day) = days.get_mut(&(s, l, day_type.clone())) {
-                    day[*rep as usize].push(recorded);
-                }
-            }
+            // Every crossing comes from a detector of this run: none is dropped unsaid.
+            let day = lane_index(&c.site, &c.lane)
+                .and_then(|(s, l)| days.get_mut(&(s, l, day_type.clone())))
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "SUMO reported vehicle {} at site `{}` lane `{}`, where this run has no detector",
+                        c.vehicle_id, c.site, c.lane
+                    )
+                })?;
+            day[*rep as usize].push(recorded);
         }
     }
     for (key, per_rep) in days {
