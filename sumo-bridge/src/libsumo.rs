@@ -7,7 +7,7 @@ use crate::detectors::Detector;
 use crate::error::{BridgeError, Result};
 use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
 use crate::sumo::{write, SumoJob};
-use crate::traci::codec::LoopVehicle;
+use crate::traci::LoopVehicle;
 use crate::vtypes::VType;
 use crate::{Crossing, CrossingSource};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};

@@ -3,7 +3,7 @@
 
 use crate::detectors::Detector;
 use crate::error::Result;
-use crate::traci::codec::LoopVehicle;
+use crate::traci::LoopVehicle;
 use crate::vtypes::{vclass_defaults, VType};
 use crate::Crossing;
 use std::collections::{BTreeMap, HashMap, HashSet};

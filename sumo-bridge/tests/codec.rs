@@ -3,6 +3,8 @@
 
 use proptest::prelude::*;
 use sumo_bridge::traci::codec::*;
+use sumo_bridge::traci::constants::*;
+use sumo_bridge::traci::inductionloop::loop_vehicles;
 use sumo_bridge::BridgeError;
 
 /// (section title, client-to-server?, bytes) of every message whose raw bytes are complete.
@@ -56,14 +58,14 @@ fn requests_are_byte_identical_to_the_capture() {
         sent("traci.setOrder")
     );
     let subscribe = Content::default()
-        .f64(INVALID_DOUBLE)
-        .f64(INVALID_DOUBLE)
+        .f64(INVALID_DOUBLE_VALUE)
+        .f64(INVALID_DOUBLE_VALUE)
         .string("e1det_e1_0")
         .u8(2)
-        .u8(0x12)
-        .u8(0x17);
+        .u8(LAST_STEP_VEHICLE_ID_LIST)
+        .u8(LAST_STEP_VEHICLE_DATA);
     assert_eq!(
-        message(&[(CMD_SUBSCRIBE_INDUCTIONLOOP, subscribe)]),
+        message(&[(CMD_SUBSCRIBE_INDUCTIONLOOP_VARIABLE, subscribe)]),
         sent("traci.inductionloop.subscribe(")
     );
     assert_eq!(
@@ -71,15 +73,15 @@ fn requests_are_byte_identical_to_the_capture() {
         sent("traci.simulationStep()")
     );
     let get = Content::default()
-        .u8(VAR_LAST_STEP_VEHICLE_DATA)
+        .u8(LAST_STEP_VEHICLE_DATA)
         .string("e1det_e1_0");
     assert_eq!(
-        message(&[(CMD_GET_INDUCTIONLOOP, get)]),
+        message(&[(CMD_GET_INDUCTIONLOOP_VARIABLE, get)]),
         sent("traci.inductionloop.getVehicleData")
     );
     let mass = Content::default().u8(VAR_MASS).string("moto");
     assert_eq!(
-        message(&[(CMD_GET_VEHICLETYPE, mass)]),
+        message(&[(CMD_GET_VEHICLETYPE_VARIABLE, mass)]),
         sent("traci.vehicletype.getMass")
     );
     assert_eq!(
@@ -102,29 +104,33 @@ fn answers_of_the_capture_decode() {
 
     let mass = get_response(
         &answer("traci.vehicletype.getMass"),
-        CMD_GET_VEHICLETYPE,
+        CMD_GET_VEHICLETYPE_VARIABLE,
         VAR_MASS,
     )
     .expect("mass");
     assert_eq!(mass, Value::Double(200.0));
     let class = get_response(
         &answer("traci.vehicletype.getVehicleClass"),
-        CMD_GET_VEHICLETYPE,
+        CMD_GET_VEHICLETYPE_VARIABLE,
         VAR_VEHICLECLASS,
     )
     .expect("class");
     assert_eq!(class, Value::String("truck".into()));
-    let time =
-        get_response(&answer("traci.simulation.getTime"), CMD_GET_SIM, VAR_TIME).expect("time");
+    let time = get_response(
+        &answer("traci.simulation.getTime"),
+        CMD_GET_SIM_VARIABLE,
+        VAR_TIME,
+    )
+    .expect("time");
     assert!(matches!(time, Value::Double(_)));
 
     match get_response(
         &answer("traci.vehicle.getSpeed('doesNotExist')"),
-        CMD_GET_VEHICLE,
+        CMD_GET_VEHICLE_VARIABLE,
         VAR_SPEED,
     ) {
         Err(BridgeError::Command {
-            command: 0xa4,
+            command: CMD_GET_VEHICLE_VARIABLE,
             message,
         }) => assert_eq!(message, "Vehicle 'doesNotExist' is not known."),
         other => panic!("expected the command's error, got {other:?}"),
@@ -160,27 +166,41 @@ fn step_answers_and_vehicle_data_decode() {
 
     // getVehicleData of the capture (88 bytes), rebuilt from its annotation.
     let data = Content::default()
-        .u8(0x17)
+        .u8(LAST_STEP_VEHICLE_DATA)
         .string("e1det_e1_0")
-        .u8(0x0f)
+        .u8(TYPE_COMPOUND)
         .i32(6)
-        .u8(0x09)
+        .u8(TYPE_INTEGER)
         .i32(1)
-        .u8(0x0c)
+        .u8(TYPE_STRING)
         .string("ftruck.0")
-        .u8(0x0b)
+        .u8(TYPE_DOUBLE)
         .f64(12.0)
-        .u8(0x0b)
+        .u8(TYPE_DOUBLE)
         .f64(5.31004000048347)
-        .u8(0x0b)
+        .u8(TYPE_DOUBLE)
         .f64(-1.0)
-        .u8(0x0c)
+        .u8(TYPE_STRING)
         .string("truck");
-    let mut body = vec![0x07, 0xa0, 0, 0, 0, 0, 0, (data.0.len() + 2) as u8, 0xb0];
+    let mut body = vec![
+        0x07,
+        CMD_GET_INDUCTIONLOOP_VARIABLE,
+        RTYPE_OK,
+        0,
+        0,
+        0,
+        0,
+        (data.0.len() + 2) as u8,
+        RESPONSE_GET_INDUCTIONLOOP_VARIABLE,
+    ];
     body.extend(&data.0);
     assert_eq!(body.len() + 4, 88);
-    let value = get_response(&body, CMD_GET_INDUCTIONLOOP, VAR_LAST_STEP_VEHICLE_DATA)
-        .expect("vehicle data");
+    let value = get_response(
+        &body,
+        CMD_GET_INDUCTIONLOOP_VARIABLE,
+        LAST_STEP_VEHICLE_DATA,
+    )
+    .expect("vehicle data");
     let v = loop_vehicles(&value).expect("one vehicle");
     assert_eq!(v.len(), 1);
     assert_eq!(
@@ -199,13 +219,13 @@ fn step_answers_and_vehicle_data_decode() {
 fn long_commands_use_the_extended_length() {
     let long_id = "x".repeat(300);
     let bytes = message(&[(
-        CMD_GET_VEHICLE,
+        CMD_GET_VEHICLE_VARIABLE,
         Content::default().u8(VAR_SPEED).string(&long_id),
     )]);
     assert_eq!(bytes[4], 0);
     let mut c = Cursor::new(&bytes[4..]);
     let (id, content) = c.command().expect("command");
-    assert_eq!((id, content.len()), (CMD_GET_VEHICLE, 1 + 4 + 300));
+    assert_eq!((id, content.len()), (CMD_GET_VEHICLE_VARIABLE, 1 + 4 + 300));
 }
 
 proptest! {
@@ -214,7 +234,7 @@ proptest! {
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
         let _ = step_response(&bytes);
-        let _ = get_response(&bytes, CMD_GET_VEHICLE, VAR_SPEED);
+        let _ = get_response(&bytes, CMD_GET_VEHICLE_VARIABLE, VAR_SPEED);
         let _ = Cursor::new(&bytes).value();
     }
 

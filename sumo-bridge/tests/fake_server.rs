@@ -3,7 +3,7 @@
 
 use std::io::{Read, Write};
 use std::net::TcpListener;
-use sumo_bridge::traci::{codec::*, Connection, TraciClient};
+use sumo_bridge::traci::{codec::*, constants::*, Connection, TraciClient};
 use sumo_bridge::BridgeError;
 
 /// Answers the first request of one connection with `answer` (a message body), then hangs up.
@@ -26,7 +26,7 @@ fn serve_once(answer: Vec<u8>) -> std::net::SocketAddr {
 }
 
 fn version_answer(api: i32, name: &str) -> Vec<u8> {
-    let mut body = vec![0x07, CMD_GETVERSION, 0x00, 0, 0, 0, 0];
+    let mut body = vec![0x07, CMD_GETVERSION, RTYPE_OK, 0, 0, 0, 0];
     let content = Content::default().i32(api).string(name).0;
     body.push((content.len() + 2) as u8);
     body.push(CMD_GETVERSION);
@@ -46,7 +46,7 @@ fn another_api_version_is_refused() {
     std::thread::spawn(move || {
         let (mut stream, _) = listener.accept().expect("accept");
         for answer in [
-            vec![0x07, CMD_SETORDER, 0, 0, 0, 0, 0],
+            vec![0x07, CMD_SETORDER, RTYPE_OK, 0, 0, 0, 0],
             version_answer(21, "SUMO 1.20.0"),
         ] {
             let mut length = [0u8; 4];
@@ -88,7 +88,7 @@ fn version_is_read_and_a_hang_up_is_an_error() {
 
 #[test]
 fn a_garbled_answer_is_a_protocol_error() {
-    let mut conn = connect(serve_once(vec![0x07, CMD_GETVERSION, 0x00, 0, 0, 0, 9]));
+    let mut conn = connect(serve_once(vec![0x07, CMD_GETVERSION, RTYPE_OK, 0, 0, 0, 9]));
     let err = conn.version().expect_err("garbled");
     assert!(matches!(err, BridgeError::Protocol(_)), "{err:?}");
 }

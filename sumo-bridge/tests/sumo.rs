@@ -202,7 +202,10 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
 
 #[test]
 fn joins_a_running_sumo_as_one_of_two_clients() {
-    use sumo_bridge::traci::codec::{VAR_MIN_EXPECTED_VEHICLES, VAR_TIME};
+    use sumo_bridge::traci::constants::{
+        CMD_SUBSCRIBE_SIM_VARIABLE, RESPONSE_SUBSCRIBE_SIM_VARIABLE, VAR_MIN_EXPECTED_VEHICLES,
+        VAR_TIME,
+    };
     use sumo_bridge::traci::{free_port, Connection, TraciClient};
     if !sumo_available("joins_a_running_sumo_as_one_of_two_clients") {
         return;
@@ -233,12 +236,19 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
             Connection::connect(addr, std::time::Duration::from_secs(30), &mut || Ok(()))
                 .expect("connect");
         conn.set_order(1).expect("order");
-        conn.subscribe(0xdb, "", &[VAR_TIME, VAR_MIN_EXPECTED_VEHICLES])
-            .expect("subscribe");
+        conn.subscribe(
+            CMD_SUBSCRIBE_SIM_VARIABLE,
+            "",
+            &[VAR_TIME, VAR_MIN_EXPECTED_VEHICLES],
+        )
+        .expect("subscribe");
         loop {
             let subs = conn.step().expect("step");
             let mut done = false;
-            for s in subs.iter().filter(|s| s.response == 0xeb) {
+            for s in subs
+                .iter()
+                .filter(|s| s.response == RESPONSE_SUBSCRIBE_SIM_VARIABLE)
+            {
                 for (var, value) in &s.values {
                     if *var == VAR_MIN_EXPECTED_VEHICLES && value.as_i32().unwrap_or(0) <= 0 {
                         done = true;

@@ -1,28 +1,11 @@
 //! TraCI's wire format (big-endian; SUMO-NOTES and `traci-capture.txt`): messages of commands,
-//! strings, typed values, status and subscription responses. Decoding never panics: every
-//! malformed input is a [`BridgeError::Protocol`].
+//! strings, typed values, status and subscription responses, with the bytes named in
+//! [`super::constants`]. Decoding never panics: every malformed input is a
+//! [`BridgeError::Protocol`] saying what was expected.
 
 use crate::error::{BridgeError, Result};
 
-pub const CMD_GETVERSION: u8 = 0x00;
-pub const CMD_SIMSTEP: u8 = 0x02;
-pub const CMD_SETORDER: u8 = 0x03;
-pub const CMD_CLOSE: u8 = 0x7f;
-pub const CMD_GET_INDUCTIONLOOP: u8 = 0xa0;
-pub const CMD_GET_VEHICLE: u8 = 0xa4;
-pub const CMD_GET_VEHICLETYPE: u8 = 0xa5;
-pub const CMD_GET_SIM: u8 = 0xab;
-pub const CMD_SUBSCRIBE_INDUCTIONLOOP: u8 = 0xd0;
-pub const VAR_LAST_STEP_VEHICLE_DATA: u8 = 0x17;
-pub const VAR_SPEED: u8 = 0x40;
-pub const VAR_LENGTH: u8 = 0x44;
-pub const VAR_VEHICLECLASS: u8 = 0x49;
-pub const VAR_MASS: u8 = 0xc8;
-pub const VAR_TIME: u8 = 0x66;
-pub const VAR_MIN_EXPECTED_VEHICLES: u8 = 0x7d;
-pub const VAR_DELTA_T: u8 = 0x7b;
-/// "From now" / "forever" in subscriptions.
-pub const INVALID_DOUBLE: f64 = -1073741824.0;
+use super::constants::*;
 
 /// A typed value.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,25 +26,30 @@ impl Value {
         match self {
             Value::Double(d) => Ok(*d),
             Value::Int(i) => Ok(f64::from(*i)),
-            other => Err(protocol(format!("expected a number, got {other:?}"))),
+            other => Err(protocol("a number", format!("{other:?}"))),
         }
     }
     pub fn as_i32(&self) -> Result<i32> {
         match self {
             Value::Int(i) => Ok(*i),
-            other => Err(protocol(format!("expected an integer, got {other:?}"))),
+            other => Err(protocol("an integer", format!("{other:?}"))),
         }
     }
     pub fn as_str(&self) -> Result<&str> {
         match self {
             Value::String(s) => Ok(s),
-            other => Err(protocol(format!("expected a string, got {other:?}"))),
+            other => Err(protocol("a string", format!("{other:?}"))),
         }
     }
 }
 
-pub fn protocol(message: impl Into<String>) -> BridgeError {
-    BridgeError::Protocol(message.into())
+/// A protocol error: what the client expected and what it found instead.
+pub fn protocol(expected: impl Into<String>, found: impl Into<String>) -> BridgeError {
+    BridgeError::Protocol(format!(
+        "expected {}, found {}",
+        expected.into(),
+        found.into()
+    ))
 }
 
 /// Builds command contents.
@@ -127,11 +115,10 @@ impl<'a> Cursor<'a> {
             .checked_add(n)
             .filter(|&e| e <= self.data.len())
             .ok_or_else(|| {
-                protocol(format!(
-                    "truncated: needed {n} bytes at offset {}, {} left",
-                    self.pos,
-                    self.data.len() - self.pos
-                ))
+                protocol(
+                    format!("{n} more bytes at offset {}", self.pos),
+                    format!("the end of the data after {}", self.data.len() - self.pos),
+                )
             })?;
         let out = &self.data[self.pos..end];
         self.pos = end;
@@ -155,31 +142,40 @@ impl<'a> Cursor<'a> {
         usize::try_from(n)
             .ok()
             .filter(|&n| n <= self.data.len())
-            .ok_or_else(|| protocol(format!("bad count {n}")))
+            .ok_or_else(|| {
+                protocol(
+                    format!("a count of at most {} items", self.data.len()),
+                    n.to_string(),
+                )
+            })
     }
     pub fn string(&mut self) -> Result<String> {
         let n = self.count()?;
         let bytes = self.take(n)?;
-        String::from_utf8(bytes.to_vec()).map_err(|_| protocol("string is not UTF-8"))
+        String::from_utf8(bytes.to_vec())
+            .map_err(|_| protocol("a UTF-8 string", format!("{} other bytes", bytes.len())))
     }
     pub fn value(&mut self) -> Result<Value> {
         self.value_at_depth(0)
     }
     fn value_at_depth(&mut self, depth: usize) -> Result<Value> {
         if depth > 16 {
-            return Err(protocol("compound values nested too deeply"));
+            return Err(protocol(
+                "compound values nested at most 16 deep",
+                "deeper nesting",
+            ));
         }
         Ok(match self.u8()? {
-            0x07 => Value::UByte(self.u8()?),
-            0x08 => Value::Byte(self.u8()? as i8),
-            0x09 => Value::Int(self.i32()?),
-            0x0b => Value::Double(self.f64()?),
-            0x0c => Value::String(self.string()?),
-            0x0e => {
+            TYPE_UBYTE => Value::UByte(self.u8()?),
+            TYPE_BYTE => Value::Byte(self.u8()? as i8),
+            TYPE_INTEGER => Value::Int(self.i32()?),
+            TYPE_DOUBLE => Value::Double(self.f64()?),
+            TYPE_STRING => Value::String(self.string()?),
+            TYPE_STRINGLIST => {
                 let n = self.count()?;
                 Value::StringList((0..n).map(|_| self.string()).collect::<Result<_>>()?)
             }
-            0x0f => {
+            TYPE_COMPOUND => {
                 let n = self.count()?;
                 Value::Compound(
                     (0..n)
@@ -187,12 +183,17 @@ impl<'a> Cursor<'a> {
                         .collect::<Result<_>>()?,
                 )
             }
-            0x10 => {
+            TYPE_DOUBLELIST => {
                 let n = self.count()?;
                 Value::DoubleList((0..n).map(|_| self.f64()).collect::<Result<_>>()?)
             }
-            0x11 => Value::Color([self.u8()?, self.u8()?, self.u8()?, self.u8()?]),
-            other => return Err(protocol(format!("unknown value type 0x{other:02x}"))),
+            TYPE_COLOR => Value::Color([self.u8()?, self.u8()?, self.u8()?, self.u8()?]),
+            other => {
+                return Err(protocol(
+                    "a value type (TYPE_UBYTE .. TYPE_COLOR)",
+                    format!("type 0x{other:02x}"),
+                ))
+            }
         })
     }
     /// One command: (id, content).
@@ -202,9 +203,10 @@ impl<'a> Cursor<'a> {
         let length = if short == 0 { self.count()? } else { short };
         let header = self.pos - start;
         if length < header + 1 {
-            return Err(protocol(format!(
-                "command length {length} shorter than its header"
-            )));
+            return Err(protocol(
+                format!("a command length of at least {}", header + 1),
+                length.to_string(),
+            ));
         }
         let id = self.u8()?;
         let content = self.take(length - header - 1)?;
@@ -219,13 +221,14 @@ pub fn check_status(cursor: &mut Cursor<'_>, expected: u8) -> Result<()> {
     let result = c.u8()?;
     let description = c.string()?;
     if id != expected {
-        return Err(protocol(format!(
-            "status for command 0x{id:02x}, expected 0x{expected:02x}"
-        )));
+        return Err(protocol(
+            format!("the status of {}", describe_command(expected)),
+            format!("a status of {}", describe_command(id)),
+        ));
     }
     match result {
-        0x00 => Ok(()),
-        0x01 => Err(BridgeError::Command {
+        RTYPE_OK => Ok(()),
+        RTYPE_NOTIMPLEMENTED => Err(BridgeError::Command {
             command: id,
             message: format!("not implemented: {description}"),
         }),
@@ -253,7 +256,7 @@ pub fn subscription(response: u8, content: &[u8]) -> Result<Subscription> {
         let var = c.u8()?;
         let status = c.u8()?;
         let value = c.value()?;
-        if status != 0 {
+        if status != RTYPE_OK {
             let reason = value.as_str().unwrap_or("unknown").to_string();
             return Err(BridgeError::Command {
                 command: response,
@@ -278,71 +281,36 @@ pub fn step_response(body: &[u8]) -> Result<Vec<Subscription>> {
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
         let (id, content) = c.command()?;
-        if (0xe0..=0xef).contains(&id) {
+        if is_variable_subscription_response(id) {
             out.push(subscription(id, content)?);
         }
     }
     Ok(out)
 }
 
-/// A GET response: status, then [len][id + 0x10][var][object][typed value].
+/// A GET response: status, then [len][response id][var][object][typed value].
 pub fn get_response(body: &[u8], command: u8, var: u8) -> Result<Value> {
     let mut c = Cursor::new(body);
     check_status(&mut c, command)?;
     let (id, content) = c.command()?;
-    if id != command.wrapping_add(0x10) {
-        return Err(protocol(format!(
-            "response 0x{id:02x} to GET 0x{command:02x}"
-        )));
+    if id != response_to(command) {
+        return Err(protocol(
+            format!(
+                "{} to {}",
+                describe_command(response_to(command)),
+                describe_command(command)
+            ),
+            format!("response {}", describe_command(id)),
+        ));
     }
     let mut r = Cursor::new(content);
     let got = r.u8()?;
     let _object = r.string()?;
     if got != var {
-        return Err(protocol(format!(
-            "response for variable 0x{got:02x}, asked 0x{var:02x}"
-        )));
+        return Err(protocol(
+            format!("the value of variable 0x{var:02x}"),
+            format!("variable 0x{got:02x}"),
+        ));
     }
     r.value()
-}
-
-/// One vehicle of an induction loop's LAST_STEP_VEHICLE_DATA (0x17).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LoopVehicle {
-    pub id: String,
-    pub length_m: f64,
-    pub entry_s: f64,
-    /// −1 while the vehicle is still on the loop.
-    pub leave_s: f64,
-    pub vtype: String,
-}
-
-/// Decodes 0x17: compound of 1 + 5n items: int n, then per vehicle id, length, entry, leave, type.
-pub fn loop_vehicles(value: &Value) -> Result<Vec<LoopVehicle>> {
-    let Value::Compound(items) = value else {
-        return Err(protocol("vehicle data is not a compound"));
-    };
-    let n = items
-        .first()
-        .ok_or_else(|| protocol("empty vehicle data"))?
-        .as_i32()?;
-    let n = usize::try_from(n).map_err(|_| protocol("negative vehicle count"))?;
-    if items.len() != 1 + 5 * n {
-        return Err(protocol(format!(
-            "vehicle data of {} items for {n} vehicles",
-            items.len()
-        )));
-    }
-    items[1..]
-        .chunks(5)
-        .map(|v| {
-            Ok(LoopVehicle {
-                id: v[0].as_str()?.to_string(),
-                length_m: v[1].as_f64()?,
-                entry_s: v[2].as_f64()?,
-                leave_s: v[3].as_f64()?,
-                vtype: v[4].as_str()?.to_string(),
-            })
-        })
-        .collect()
 }

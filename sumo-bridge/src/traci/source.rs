@@ -1,0 +1,152 @@
+//! The `traci` crossing sources: a SUMO this process starts, or one that someone else runs and
+//! this process joins; induction loops subscribed, one step at a time.
+
+use super::client::Connection;
+use super::constants::TRACI_VERSION;
+use super::{inductionloop, simulation, vehicle};
+use crate::detectors::Detector;
+use crate::error::{BridgeError, Result};
+use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
+use crate::sumo::{write, SumoJob, SumoProcess};
+use crate::vtypes::VType;
+use crate::{Crossing, CrossingSource};
+use std::ffi::OsString;
+use std::net::{SocketAddr, TcpListener};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// A free TCP port on loopback (bound and released at once).
+pub fn free_port() -> Result<u16> {
+    let listener =
+        TcpListener::bind("127.0.0.1:0").map_err(|e| BridgeError::Connection(e.to_string()))?;
+    listener
+        .local_addr()
+        .map(|a| a.port())
+        .map_err(|e| BridgeError::Connection(e.to_string()))
+}
+
+/// The `traci` source: SUMO started with `--remote-port`, an E1 induction loop per site lane,
+/// their vehicle data subscribed, one step at a time.
+pub struct TraciSource {
+    pub job: SumoJob,
+    pub detectors: Vec<Detector>,
+    pub work: PathBuf,
+    /// Simulation end (s): the client stops there or when no vehicle is left to come.
+    pub end_s: f64,
+}
+
+impl CrossingSource for TraciSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let additional = self.work.join("bumpyield.e1.xml");
+        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
+        let port = free_port()?;
+        let extra = [
+            OsString::from("-a"),
+            additional.into_os_string(),
+            OsString::from("--remote-port"),
+            OsString::from(port.to_string()),
+        ];
+        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        let addr: SocketAddr = ([127, 0, 0, 1], port).into();
+        let mut alive = || match sumo.exited() {
+            Some(status) => Err(sumo.failure(status.to_string())),
+            None => Ok(()),
+        };
+        let mut conn = Connection::connect(addr, Duration::from_secs(30), &mut alive)?;
+        let result = collect(&mut conn, &self.detectors, self.end_s);
+        let closed = conn.close();
+        match result {
+            Err(e) => match sumo.exited() {
+                Some(status) if !status.success() => Err(sumo.failure(status.to_string())),
+                _ => Err(e),
+            },
+            Ok(crossings) => {
+                closed?;
+                sumo.wait()?;
+                Ok(crossings)
+            }
+        }
+    }
+}
+
+/// Joins a SUMO that someone else started with `--remote-port PORT --num-clients N` (and this
+/// run's detectors, [`crate::detectors::e1_file`], in its additional files) as client number
+/// `order`: SUMO advances only when every client has stepped.
+pub struct TraciClient {
+    pub addr: SocketAddr,
+    pub order: i32,
+    pub detectors: Vec<Detector>,
+    pub end_s: f64,
+}
+
+impl CrossingSource for TraciClient {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let mut conn = Connection::connect(self.addr, Duration::from_secs(30), &mut || Ok(()))?;
+        conn.set_order(self.order)?;
+        let result = collect(&mut conn, &self.detectors, self.end_s);
+        let closed = conn.close();
+        let crossings = result?;
+        closed?;
+        Ok(crossings)
+    }
+}
+
+/// TraCI as a [`Stepper`]: the loops' vehicle data and the clock arrive with each step, through
+/// the subscriptions made at the start.
+struct TraciStepper<'c> {
+    conn: &'c mut Connection,
+}
+
+impl Stepper for TraciStepper<'_> {
+    fn delta_t(&mut self) -> Result<f64> {
+        simulation::delta_t(self.conn)
+    }
+
+    fn step(&mut self) -> Result<StepData> {
+        let mut data = StepData {
+            time: f64::NAN,
+            min_expected: 1,
+            loops: Vec::new(),
+        };
+        for s in self.conn.step()? {
+            if let Some((time, expected)) = simulation::clock(&s)? {
+                data.time = time.unwrap_or(data.time);
+                data.min_expected = expected.unwrap_or(data.min_expected);
+                continue;
+            }
+            for (_, value) in &s.values {
+                let vehicles = inductionloop::loop_vehicles(value)?;
+                if !vehicles.is_empty() {
+                    data.loops.push((s.object.clone(), vehicles));
+                }
+            }
+        }
+        Ok(data)
+    }
+
+    fn vehicle_speed(&mut self, id: &str) -> Result<f64> {
+        vehicle::speed(self.conn, id)
+    }
+
+    fn vtype(&mut self, id: &str) -> Result<VType> {
+        let (vclass, mass, length_m) = vehicle::vehicle_type(self.conn, id)?;
+        Ok(vtype_with_defaults(id, vclass, mass, length_m))
+    }
+}
+
+/// Checks the API version, subscribes to the loops and the clock, and collects the crossings.
+fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<Vec<Crossing>> {
+    let (api, sumo) = conn.version()?;
+    if api != TRACI_VERSION {
+        return Err(BridgeError::ApiVersion {
+            found: api,
+            expected: TRACI_VERSION,
+            sumo,
+        });
+    }
+    for d in detectors {
+        inductionloop::subscribe_vehicle_data(conn, &d.id)?;
+    }
+    simulation::subscribe_clock(conn)?;
+    collect_crossings(&mut TraciStepper { conn }, detectors, end_s)
+}
