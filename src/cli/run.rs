@@ -2,7 +2,7 @@
 //! order — load, traffic, batch, year, report — for a scenario.
 
 use super::progress::Progress;
-use super::{CompareArgs, CompareBy, Outcome, PrepareArgs, RunArgs};
+use super::{CompareArgs, CompareBy, Outcome, PrepareArgs, RunArgs, ScenarioArgs};
 use crate::batch::{self, BatchSettings, CrossingRow, Unit, UnitFailure};
 use crate::cancel::Cancel;
 use crate::output::{partial_of, remove_set, write_file, OutputSet};
@@ -30,6 +30,17 @@ struct Context<'a> {
     balance_tol: f64,
     quiet: bool,
     cancel: &'a Cancel,
+}
+
+impl<'a> Context<'a> {
+    fn new(args: &ScenarioArgs, cancel: &'a Cancel) -> Result<Self> {
+        Ok(Self {
+            threads: super::checked_threads(args.threads)?,
+            balance_tol: super::checked_balance_tol(args.balance_tol)?,
+            quiet: args.quiet,
+            cancel,
+        })
+    }
 }
 
 /// What a batch left undone: failed units (one line each) and whether it was interrupted.
@@ -109,12 +120,7 @@ fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Va
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let args = &run_args.common;
-    let ctx = Context {
-        threads: super::checked_threads(args.threads)?,
-        balance_tol: super::checked_balance_tol(args.balance_tol)?,
-        quiet: args.quiet,
-        cancel,
-    };
+    let ctx = Context::new(args, cancel)?;
     let scenario = Scenario::load(&args.scenario, args.seed)?;
     let out = args
         .out
@@ -266,12 +272,7 @@ fn rank_designs(
 pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let run = &args.run;
-    let ctx = Context {
-        threads: super::checked_threads(run.threads)?,
-        balance_tol: super::checked_balance_tol(run.balance_tol)?,
-        quiet: run.quiet,
-        cancel,
-    };
+    let ctx = Context::new(run, cancel)?;
     let scenario = Scenario::load(&run.scenario, run.seed)?;
     let (what, file) = match args.by {
         CompareBy::Site => ("site", "compare-sites.csv"),
