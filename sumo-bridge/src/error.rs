@@ -1,18 +1,28 @@
-//! Errors of the SUMO bridge.
+//! Errors of the SUMO bridge: one variant per thing that went wrong, each message written for
+//! the person running bumpyield (they reach users as they are).
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum BridgeError {
-    #[error("cannot read {file}: {source}")]
-    Io {
+    /// A file that could not be read.
+    #[error("cannot read {}: {source}", file.display())]
+    Read {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    /// A file that could not be written.
+    #[error("cannot write {}: {source}", file.display())]
+    Write {
         file: PathBuf,
         source: std::io::Error,
     },
     /// Malformed or unexpected XML, with the line where it was found.
-    #[error("{file}, line {line}: {message}")]
+    #[error("{}, line {line}: {message}", file.display())]
     Xml {
         file: PathBuf,
         line: usize,
@@ -21,20 +31,51 @@ pub enum BridgeError {
     /// A site that does not fit the network.
     #[error("site `{site}`: {message}")]
     Site { site: String, message: String },
-    /// SUMO is not installed where we look for it.
+    /// SUMO is not installed where the bridge looks for it.
     #[error(
         "SUMO not found ({looked}): install it with `pip install eclipse-sumo==1.28.0` and set SUMO_HOME \
          (python -c 'import sumo; print(sumo.SUMO_HOME)')"
     )]
     SumoMissing { looked: String },
-    /// SUMO exited with an error; the tail of its standard error.
-    #[error("sumo failed ({status}): {stderr_tail}")]
-    SumoFailed { status: String, stderr_tail: String },
-    /// A TraCI message that does not decode.
-    #[error("TraCI protocol error: {0}")]
-    Protocol(String),
+    /// A SUMO program (sumo, netconvert) is there but could not be started.
+    #[error("cannot start {}: {source}", program.display())]
+    Spawn {
+        program: PathBuf,
+        source: std::io::Error,
+    },
+    /// A SUMO program ended with a failure; the last lines of its standard error.
+    #[error("{program} failed ({status}): {stderr_tail}")]
+    Exited {
+        program: String,
+        status: String,
+        stderr_tail: String,
+    },
+    /// The `libsumo` source was asked for, but this build has no libsumo in it.
+    #[error(
+        "this build has no libsumo: rebuild with `cargo build --release --features libsumo` \
+         (needs SUMO_HOME), or use another [sumo] source"
+    )]
+    LibsumoNotBuilt,
+    /// A libsumo call failed; SUMO's message.
+    #[error("libsumo {call} failed: {message}")]
+    Libsumo { call: &'static str, message: String },
+    /// The TraCI connection to SUMO could not be made or broke.
+    #[error("TraCI connection to SUMO at {addr}: {source}")]
+    Connection {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    /// The socket that SUMO streams its output to could not be opened or broke.
+    #[error("SUMO's output stream at {addr}: {source}")]
+    OutputSocket {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    /// Bytes on the TraCI connection that are not what the protocol says should come.
+    #[error("TraCI protocol error: expected {expected}, found {found}")]
+    Protocol { expected: String, found: String },
     /// SUMO answered a TraCI command with an error status.
-    #[error("TraCI command 0x{command:02x} failed: {message}")]
+    #[error("TraCI command {} failed: {message}", crate::traci::constants::describe_command(*command))]
     Command { command: u8, message: String },
     /// The TraCI API version differs from the one this client speaks.
     #[error("SUMO speaks TraCI API version {found} ({sumo}); this client needs version {expected} (SUMO 1.28.0)")]
@@ -43,11 +84,150 @@ pub enum BridgeError {
         expected: i32,
         sumo: String,
     },
-    #[error("TraCI connection: {0}")]
-    Connection(String),
-    /// The run was interrupted (Ctrl-C); SUMO was ended.
-    #[error("interrupted")]
-    Interrupted,
+    /// Every TraCI port tried for a SUMO of this run was taken by another process first.
+    #[error(
+        "SUMO could not listen for TraCI: {attempts} ports in a row were taken by other \
+         processes (the last was {last_port})"
+    )]
+    PortsTaken { attempts: u32, last_port: u16 },
+    /// No answer within the wait allowed for it.
+    #[error("no answer from {from} within {} s (waiting for {waiting_for})", waited.as_secs_f64())]
+    Timeout {
+        from: String,
+        waiting_for: String,
+        waited: Duration,
+    },
+    /// The run was cancelled (Ctrl-C); any SUMO it ran was stopped.
+    #[error("cancelled; SUMO was stopped")]
+    Cancelled,
+    /// A path that SUMO would read as something else.
+    #[error("`{}` {reason}: rename or move it", path.display())]
+    UnsafePath { path: PathBuf, reason: &'static str },
+    /// A name or argument with a NUL byte, which SUMO cannot take.
+    #[error("`{}` contains a NUL byte, which SUMO cannot take", text.escape_debug())]
+    NulByte { text: String },
+    /// A scenario file asks SUMO to write outside the run's folder (or to connect anywhere).
+    #[error(
+        "{}, line {line}: {what}; bumpyield runs SUMO so that a scenario cannot make it write \
+         files or open connections: remove it",
+        file.display()
+    )]
+    ScenarioOutput {
+        file: PathBuf,
+        line: usize,
+        what: String,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, BridgeError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::{Error, ErrorKind};
+
+    /// Every variant's message, pinned: they reach users, so a change should be a choice.
+    #[test]
+    fn the_error_catalogue() {
+        let io = || Error::new(ErrorKind::ConnectionRefused, "connection refused");
+        let addr: SocketAddr = ([127, 0, 0, 1], 8813).into();
+        let catalogue = [
+            BridgeError::Read {
+                file: "in.xml".into(),
+                source: Error::new(ErrorKind::NotFound, "no such file"),
+            },
+            BridgeError::Write {
+                file: "out.xml".into(),
+                source: Error::new(ErrorKind::PermissionDenied, "permission denied"),
+            },
+            BridgeError::Xml {
+                file: "net.xml".into(),
+                line: 3,
+                message: "<lane> outside an <edge>".into(),
+            },
+            BridgeError::Site {
+                site: "gate".into(),
+                message: "no lane `x`".into(),
+            },
+            BridgeError::SumoMissing {
+                looked: "SUMO_HOME is not set".into(),
+            },
+            BridgeError::Spawn {
+                program: "/opt/sumo/bin/sumo".into(),
+                source: Error::new(ErrorKind::PermissionDenied, "permission denied"),
+            },
+            BridgeError::Exited {
+                program: "sumo".into(),
+                status: "exit status: 1".into(),
+                stderr_tail: "Error: File 'x.net.xml' is not accessible | Quitting (on error)."
+                    .into(),
+            },
+            BridgeError::LibsumoNotBuilt,
+            BridgeError::Libsumo {
+                call: "load",
+                message: "TraCIException: Could not access configuration 'x'".into(),
+            },
+            BridgeError::Connection { addr, source: io() },
+            BridgeError::OutputSocket { addr, source: io() },
+            BridgeError::Protocol {
+                expected: "the status of CMD_GETVERSION (0x00)".into(),
+                found: "a status of CMD_SIMSTEP (0x02)".into(),
+            },
+            BridgeError::Command {
+                command: 0xa4,
+                message: "Vehicle 'x' is not known.".into(),
+            },
+            BridgeError::ApiVersion {
+                found: 21,
+                expected: 22,
+                sumo: "SUMO 1.20.0".into(),
+            },
+            BridgeError::PortsTaken {
+                attempts: 5,
+                last_port: 41234,
+            },
+            BridgeError::Timeout {
+                from: "SUMO at 127.0.0.1:8813".into(),
+                waiting_for: "the answer to CMD_SIMSTEP (0x02)".into(),
+                waited: Duration::from_secs(60),
+            },
+            BridgeError::Cancelled,
+            BridgeError::UnsafePath {
+                path: "a,b.rou.xml".into(),
+                reason: "contains a comma, and SUMO splits file lists at commas",
+            },
+            BridgeError::NulByte {
+                text: "gate\0".into(),
+            },
+            BridgeError::ScenarioOutput {
+                file: "day.rou.xml".into(),
+                line: 7,
+                what: "<param key=\"device.ssm.file\"> names an output (`/tmp/ssm.xml`)".into(),
+            },
+        ];
+        let messages: Vec<String> = catalogue.iter().map(ToString::to_string).collect();
+        let expected = [
+            "cannot read in.xml: no such file",
+            "cannot write out.xml: permission denied",
+            "net.xml, line 3: <lane> outside an <edge>",
+            "site `gate`: no lane `x`",
+            "SUMO not found (SUMO_HOME is not set): install it with `pip install eclipse-sumo==1.28.0` and set SUMO_HOME (python -c 'import sumo; print(sumo.SUMO_HOME)')",
+            "cannot start /opt/sumo/bin/sumo: permission denied",
+            "sumo failed (exit status: 1): Error: File 'x.net.xml' is not accessible | Quitting (on error).",
+            "this build has no libsumo: rebuild with `cargo build --release --features libsumo` (needs SUMO_HOME), or use another [sumo] source",
+            "libsumo load failed: TraCIException: Could not access configuration 'x'",
+            "TraCI connection to SUMO at 127.0.0.1:8813: connection refused",
+            "SUMO's output stream at 127.0.0.1:8813: connection refused",
+            "TraCI protocol error: expected the status of CMD_GETVERSION (0x00), found a status of CMD_SIMSTEP (0x02)",
+            "TraCI command CMD_GET_VEHICLE_VARIABLE (0xa4) failed: Vehicle 'x' is not known.",
+            "SUMO speaks TraCI API version 21 (SUMO 1.20.0); this client needs version 22 (SUMO 1.28.0)",
+            "SUMO could not listen for TraCI: 5 ports in a row were taken by other processes (the last was 41234)",
+            "no answer from SUMO at 127.0.0.1:8813 within 60 s (waiting for the answer to CMD_SIMSTEP (0x02))",
+            "cancelled; SUMO was stopped",
+            "`a,b.rou.xml` contains a comma, and SUMO splits file lists at commas: rename or move it",
+            "`gate\\0` contains a NUL byte, which SUMO cannot take",
+            "day.rou.xml, line 7: <param key=\"device.ssm.file\"> names an output (`/tmp/ssm.xml`); bumpyield runs SUMO so that a scenario cannot make it write files or open connections: remove it",
+        ];
+        assert_eq!(messages, expected);
+    }
+}

@@ -6,11 +6,12 @@
 //! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
 //! - [`traci`]: a TraCI client (codec and a live co-simulation source).
 //! - [`sumo`]: finding and running SUMO.
+//! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
+//!   its FFI part).
 
 pub mod detectors;
 pub mod error;
 pub mod instant;
-#[cfg(feature = "libsumo")]
 pub mod libsumo;
 pub mod net;
 pub mod prepare;

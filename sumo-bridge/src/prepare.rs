@@ -87,7 +87,8 @@ pub fn prepare_network(
     patch.push_str("</edges>\n");
     let patch_file = out.with_extension("bumps.edg.xml");
     write(&patch_file, &patch)?;
-    let status = Command::new(netconvert()?)
+    let netconvert = netconvert()?;
+    let status = Command::new(&netconvert)
         .arg("-s")
         .arg(net)
         .arg("-e")
@@ -96,13 +97,15 @@ pub fn prepare_network(
         .arg(out)
         .arg("--no-warnings")
         .output()
-        .map_err(|e| BridgeError::SumoMissing {
-            looked: format!("cannot run netconvert: {e}"),
+        .map_err(|source| BridgeError::Spawn {
+            program: netconvert.clone(),
+            source,
         })?;
     if !status.status.success() {
         let text = String::from_utf8_lossy(&status.stderr);
-        return Err(BridgeError::SumoFailed {
-            status: format!("netconvert {}", status.status),
+        return Err(BridgeError::Exited {
+            program: "netconvert".into(),
+            status: status.status.to_string(),
             stderr_tail: text.trim().to_string(),
         });
     }

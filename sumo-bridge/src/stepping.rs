@@ -54,7 +54,7 @@ pub fn collect_crossings(
     let mut out = Vec::new();
     loop {
         if crate::sumo::interrupted() {
-            return Err(crate::error::BridgeError::Interrupted);
+            return Err(crate::error::BridgeError::Cancelled);
         }
         let data = sim.step()?;
         for (loop_id, vehicles) in data.loops {

@@ -42,7 +42,7 @@ static RUNNING: Mutex<Vec<Weak<Mutex<Option<Child>>>>> = Mutex::new(Vec::new());
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Ends every running SUMO and makes every later SUMO step or wait fail with
-/// [`BridgeError::Interrupted`] (for a Ctrl-C handler).
+/// [`BridgeError::Cancelled`] (for a Ctrl-C handler).
 pub fn interrupt() {
     INTERRUPTED.store(true, Ordering::SeqCst);
     let running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
@@ -68,10 +68,10 @@ impl SumoProcess {
     /// Starts SUMO with the job's arguments and `extra`; its standard error goes to `stderr_file`.
     pub fn start(job: &SumoJob, extra: &[OsString], stderr_file: &Path) -> Result<Self> {
         if interrupted() {
-            return Err(BridgeError::Interrupted);
+            return Err(BridgeError::Cancelled);
         }
         let bin = sumo_binary()?;
-        let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Io {
+        let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Write {
             file: stderr_file.to_path_buf(),
             source,
         })?;
@@ -85,8 +85,9 @@ impl SumoProcess {
             .stdout(Stdio::null())
             .stderr(stderr)
             .spawn()
-            .map_err(|e| BridgeError::SumoMissing {
-                looked: format!("cannot start {}: {e}", bin.display()),
+            .map_err(|source| BridgeError::Spawn {
+                program: bin.clone(),
+                source,
             })?;
         let child = Arc::new(Mutex::new(Some(child)));
         let mut running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
@@ -113,7 +114,7 @@ impl SumoProcess {
     pub fn wait(mut self) -> Result<()> {
         loop {
             if interrupted() {
-                return Err(BridgeError::Interrupted);
+                return Err(BridgeError::Cancelled);
             }
             if let Some(status) = self.exited() {
                 self.child().take();
@@ -130,12 +131,13 @@ impl SumoProcess {
     /// The error for a SUMO that failed, with the last lines it printed.
     pub fn failure(&self, status: String) -> BridgeError {
         if interrupted() {
-            return BridgeError::Interrupted;
+            return BridgeError::Cancelled;
         }
         let text = std::fs::read_to_string(&self.stderr_file).unwrap_or_default();
         let lines: Vec<&str> = text.lines().collect();
         let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
-        BridgeError::SumoFailed {
+        BridgeError::Exited {
+            program: "sumo".into(),
             status,
             stderr_tail: if tail.is_empty() {
                 "(no output)".into()
@@ -194,15 +196,12 @@ pub struct LiveOutputSource {
 
 impl CrossingSource for LiveOutputSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let listener = std::net::TcpListener::bind("127.0.0.1:0")
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
-        let port = listener
-            .local_addr()
-            .map_err(|e| BridgeError::Connection(e.to_string()))?
-            .port();
-        listener
-            .set_nonblocking(true)
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+        let loopback: std::net::SocketAddr = ([127, 0, 0, 1], 0).into();
+        let socket_error = |addr| move |source| BridgeError::OutputSocket { addr, source };
+        let listener = std::net::TcpListener::bind(loopback).map_err(socket_error(loopback))?;
+        let addr = listener.local_addr().map_err(socket_error(loopback))?;
+        let port = addr.port();
+        listener.set_nonblocking(true).map_err(socket_error(addr))?;
         let additional = self.work.join("bumpyield.det.xml");
         write(
             &additional,
@@ -218,19 +217,20 @@ impl CrossingSource for LiveOutputSource {
                     if let Some(status) = sumo.exited() {
                         return Err(sumo.failure(status.to_string()));
                     }
-                    if start.elapsed() > std::time::Duration::from_secs(30) {
-                        return Err(BridgeError::Connection(
-                            "SUMO did not connect to the output socket".into(),
-                        ));
+                    let waited = std::time::Duration::from_secs(30);
+                    if start.elapsed() > waited {
+                        return Err(BridgeError::Timeout {
+                            from: "SUMO".into(),
+                            waiting_for: format!("its connection to the output stream at {addr}"),
+                            waited,
+                        });
                     }
                     std::thread::sleep(std::time::Duration::from_millis(20));
                 }
-                Err(e) => return Err(BridgeError::Connection(e.to_string())),
+                Err(e) => return Err(socket_error(addr)(e)),
             }
         };
-        stream
-            .set_nonblocking(false)
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+        stream.set_nonblocking(false).map_err(socket_error(addr))?;
         let name = PathBuf::from(format!("127.0.0.1:{port}"));
         let crossings = read_instant_output(
             std::io::BufReader::new(stream),
@@ -244,7 +244,7 @@ impl CrossingSource for LiveOutputSource {
 }
 
 pub fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| BridgeError::Io {
+    std::fs::write(path, text).map_err(|source| BridgeError::Write {
         file: path.to_path_buf(),
         source,
     })

@@ -124,7 +124,7 @@ fn bytecount(event: &Event<'_>) -> usize {
 pub fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>> {
     std::fs::File::open(path)
         .map(std::io::BufReader::new)
-        .map_err(|source| BridgeError::Io {
+        .map_err(|source| BridgeError::Read {
             file: path.to_path_buf(),
             source,
         })

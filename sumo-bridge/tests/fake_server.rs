@@ -83,12 +83,12 @@ fn version_is_read_and_a_hang_up_is_an_error() {
     );
     // The server has hung up: the next exchange fails instead of waiting forever.
     let err = conn.step().expect_err("no server");
-    assert!(matches!(err, BridgeError::Connection(_)), "{err:?}");
+    assert!(matches!(err, BridgeError::Connection { .. }), "{err:?}");
 }
 
 #[test]
 fn a_garbled_answer_is_a_protocol_error() {
     let mut conn = connect(serve_once(vec![0x07, CMD_GETVERSION, RTYPE_OK, 0, 0, 0, 9]));
     let err = conn.version().expect_err("garbled");
-    assert!(matches!(err, BridgeError::Protocol(_)), "{err:?}");
+    assert!(matches!(err, BridgeError::Protocol { .. }), "{err:?}");
 }

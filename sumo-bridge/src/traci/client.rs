@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 /// One TraCI connection. Answers are read through a buffer (one read for an answer's length
 /// and body rather than two).
 pub struct Connection {
+    addr: SocketAddr,
     stream: TcpStream,
     answers: BufReader<TcpStream>,
 }
@@ -29,16 +30,15 @@ impl Connection {
                     stream.set_nodelay(true).ok();
                     let answers = stream
                         .try_clone()
-                        .map_err(|e| BridgeError::Connection(e.to_string()))?;
+                        .map_err(|source| BridgeError::Connection { addr, source })?;
                     return Ok(Self {
+                        addr,
                         stream,
                         answers: BufReader::with_capacity(1 << 16, answers),
                     });
                 }
-                Err(e) if start.elapsed() > timeout => {
-                    return Err(BridgeError::Connection(format!(
-                        "cannot connect to {addr}: {e}"
-                    )))
+                Err(source) if start.elapsed() > timeout => {
+                    return Err(BridgeError::Connection { addr, source })
                 }
                 Err(_) => {
                     alive()?;
@@ -50,7 +50,8 @@ impl Connection {
 
     /// Sends one message and returns the answer's body (after its length).
     pub fn exchange(&mut self, commands: &[(u8, Content)]) -> Result<Vec<u8>> {
-        let io = |e: std::io::Error| BridgeError::Connection(e.to_string());
+        let addr = self.addr;
+        let io = |source| BridgeError::Connection { addr, source };
         self.stream.write_all(&message(commands)).map_err(io)?;
         let mut length = [0u8; 4];
         self.answers.read_exact(&mut length).map_err(io)?;

@@ -45,11 +45,10 @@ impl Value {
 
 /// A protocol error: what the client expected and what it found instead.
 pub fn protocol(expected: impl Into<String>, found: impl Into<String>) -> BridgeError {
-    BridgeError::Protocol(format!(
-        "expected {}, found {}",
-        expected.into(),
-        found.into()
-    ))
+    BridgeError::Protocol {
+        expected: expected.into(),
+        found: found.into(),
+    }
 }
 
 /// Builds command contents.

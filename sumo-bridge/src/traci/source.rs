@@ -17,12 +17,10 @@ use std::time::Duration;
 
 /// A free TCP port on loopback (bound and released at once).
 pub fn free_port() -> Result<u16> {
-    let listener =
-        TcpListener::bind("127.0.0.1:0").map_err(|e| BridgeError::Connection(e.to_string()))?;
-    listener
-        .local_addr()
-        .map(|a| a.port())
-        .map_err(|e| BridgeError::Connection(e.to_string()))
+    let addr: SocketAddr = ([127, 0, 0, 1], 0).into();
+    let error = |source| BridgeError::Connection { addr, source };
+    let listener = TcpListener::bind(addr).map_err(error)?;
+    listener.local_addr().map(|a| a.port()).map_err(error)
 }
 
 /// The `traci` source: SUMO started with `--remote-port`, an E1 induction loop per site lane,

@@ -1,17 +1,13 @@
-//! libsumo in process (feature `libsumo`): SUMO as a library behind the C++ shim of
-//! `shim/libsumo_shim.cpp`. libsumo is a singleton and not thread-safe: one simulation per
-//! process at a time, which a process-wide lock enforces.
+//! The FFI to the C++ shim of `shim/libsumo_shim.cpp` (feature `libsumo`): the only module
+//! of the crate with `unsafe` code. libsumo is a singleton and not thread-safe: one simulation
+//! per process at a time, which a process-wide lock enforces.
 #![allow(unsafe_code)] // the FFI calls into the shim, each checked below
 
-use crate::detectors::Detector;
 use crate::error::{BridgeError, Result};
-use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
-use crate::sumo::{write, SumoJob};
+use crate::stepping::{vtype_with_defaults, StepData, Stepper};
 use crate::traci::LoopVehicle;
 use crate::vtypes::VType;
-use crate::{Crossing, CrossingSource};
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
 /// A vehicle record of one loop: (loop index, id, length, entry time, leave time, vType id).
@@ -52,7 +48,7 @@ static ONE_SIMULATION: Mutex<()> = Mutex::new(());
 const ERR_LEN: usize = 1024;
 
 /// Calls the shim with an error buffer; a non-zero return becomes the message it wrote.
-fn call(what: &str, f: impl FnOnce(*mut c_char, c_int) -> c_int) -> Result<()> {
+fn call(what: &'static str, f: impl FnOnce(*mut c_char, c_int) -> c_int) -> Result<()> {
     let mut err = [0 as c_char; ERR_LEN];
     if f(err.as_mut_ptr(), ERR_LEN as c_int) == 0 {
         return Ok(());
@@ -61,14 +57,14 @@ fn call(what: &str, f: impl FnOnce(*mut c_char, c_int) -> c_int) -> Result<()> {
     let message = unsafe { CStr::from_ptr(err.as_ptr()) }
         .to_string_lossy()
         .into_owned();
-    Err(BridgeError::SumoFailed {
-        status: format!("libsumo {what}"),
-        stderr_tail: message,
+    Err(BridgeError::Libsumo {
+        call: what,
+        message,
     })
 }
 
 fn c_string(s: &str) -> Result<CString> {
-    CString::new(s).map_err(|_| BridgeError::Protocol(format!("`{s}` contains a NUL byte")))
+    CString::new(s).map_err(|_| BridgeError::NulByte { text: s.into() })
 }
 
 /// A loaded libsumo simulation, closed when dropped.
@@ -203,42 +199,5 @@ impl Stepper for Libsumo {
             .to_string_lossy()
             .into_owned();
         Ok(vtype_with_defaults(id, vclass, mass, length))
-    }
-}
-
-/// The `libsumo` source: SUMO in this process with an E1 induction loop per site lane.
-pub struct LibsumoSource {
-    pub job: SumoJob,
-    pub detectors: Vec<Detector>,
-    pub work: PathBuf,
-    pub end_s: f64,
-}
-
-impl CrossingSource for LibsumoSource {
-    fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.e1.xml");
-        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
-        let mut args: Vec<String> = self
-            .job
-            .args
-            .iter()
-            .map(|a| a.to_string_lossy().into_owned())
-            .collect();
-        // libsumo resolves relative paths against the process's folder, not the job's.
-        for a in args.iter_mut() {
-            let candidate = self.job.dir.join(&*a);
-            if !a.starts_with('-') && candidate.exists() {
-                *a = candidate.to_string_lossy().into_owned();
-            }
-        }
-        args.extend([
-            "-a".into(),
-            additional.to_string_lossy().into_owned(),
-            "--no-step-log".into(),
-            "--no-warnings".into(),
-        ]);
-        let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
-        let mut sim = Libsumo::load(&args, &loops)?;
-        collect_crossings(&mut sim, &self.detectors, self.end_s)
     }
 }

@@ -1,0 +1,61 @@
+//! The `libsumo` source: SUMO in this process, through libsumo (feature `libsumo`). Without the
+//! feature the source still exists and says [`crate::BridgeError::LibsumoNotBuilt`], so callers need
+//! no feature switches of their own.
+
+#[cfg(feature = "libsumo")]
+mod ffi;
+
+#[cfg(feature = "libsumo")]
+pub use ffi::Libsumo;
+
+use crate::detectors::Detector;
+use crate::error::Result;
+use crate::sumo::SumoJob;
+use crate::{Crossing, CrossingSource};
+use std::path::PathBuf;
+
+/// Whether this build has libsumo in it (feature `libsumo`).
+pub const BUILT: bool = cfg!(feature = "libsumo");
+
+/// The `libsumo` source: SUMO in this process with an E1 induction loop per site lane.
+pub struct LibsumoSource {
+    pub job: SumoJob,
+    pub detectors: Vec<Detector>,
+    pub work: PathBuf,
+    pub end_s: f64,
+}
+
+impl CrossingSource for LibsumoSource {
+    #[cfg(feature = "libsumo")]
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        let additional = self.work.join("bumpyield.e1.xml");
+        crate::sumo::write(&additional, &crate::detectors::e1_file(&self.detectors))?;
+        let mut args: Vec<String> = self
+            .job
+            .args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        // libsumo resolves relative paths against the process's folder, not the job's.
+        for a in args.iter_mut() {
+            let candidate = self.job.dir.join(&*a);
+            if !a.starts_with('-') && candidate.exists() {
+                *a = candidate.to_string_lossy().into_owned();
+            }
+        }
+        args.extend([
+            "-a".into(),
+            additional.to_string_lossy().into_owned(),
+            "--no-step-log".into(),
+            "--no-warnings".into(),
+        ]);
+        let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
+        let mut sim = Libsumo::load(&args, &loops)?;
+        crate::stepping::collect_crossings(&mut sim, &self.detectors, self.end_s)
+    }
+
+    #[cfg(not(feature = "libsumo"))]
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        Err(crate::BridgeError::LibsumoNotBuilt)
+    }
+}
