@@ -9,6 +9,7 @@
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
 //!   its FFI part).
 
+mod cancel;
 pub mod detectors;
 pub mod error;
 pub mod instant;
@@ -21,6 +22,7 @@ pub mod traci;
 pub mod vtypes;
 mod xml;
 
+pub use cancel::Cancel;
 pub use error::{BridgeError, Result};
 
 /// A vehicle crossing a harvester site, on one clock: seconds of simulation time as SUMO's output

@@ -5,7 +5,7 @@ use crate::detectors::Detector;
 use crate::error::Result;
 use crate::traci::LoopVehicle;
 use crate::vtypes::{vclass_defaults, VType};
-use crate::Crossing;
+use crate::{Cancel, Crossing};
 use std::collections::{BTreeMap, HashMap, HashSet};
 
 /// What one step tells.
@@ -40,11 +40,13 @@ pub fn vtype_with_defaults(id: &str, vclass: String, mass: f64, length_m: f64) -
 
 /// Steps to the end of the day (or `end_s`) and returns the crossings at the detectors: one per
 /// (site, vehicle, pass), deduplicated by (loop, vehicle, entry time), on the output-file clock
-/// (entry times of stepped clients are one step later, SUMO-NOTES).
+/// (entry times of stepped clients are one step later, SUMO-NOTES). Stops with
+/// [`crate::BridgeError::Cancelled`] at the first step after `cancel` is cancelled.
 pub fn collect_crossings(
     sim: &mut dyn Stepper,
     detectors: &[Detector],
     end_s: f64,
+    cancel: &Cancel,
 ) -> Result<Vec<Crossing>> {
     let step = sim.delta_t()?;
     let by_id: HashMap<&str, &Detector> = detectors.iter().map(|d| (d.id.as_str(), d)).collect();
@@ -53,9 +55,7 @@ pub fn collect_crossings(
     let mut vtypes: BTreeMap<String, VType> = BTreeMap::new();
     let mut out = Vec::new();
     loop {
-        if crate::sumo::interrupted() {
-            return Err(crate::error::BridgeError::Cancelled);
-        }
+        cancel.check()?;
         let data = sim.step()?;
         for (loop_id, vehicles) in data.loops {
             let Some(detector) = by_id.get(loop_id.as_str()) else {
@@ -100,4 +100,51 @@ pub fn collect_crossings(
     }
     out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::BridgeError;
+
+    /// A simulation that never ends and cancels the run at its third step.
+    struct Endless {
+        steps: u32,
+        cancel: Cancel,
+    }
+
+    impl Stepper for Endless {
+        fn delta_t(&mut self) -> Result<f64> {
+            Ok(1.0)
+        }
+        fn step(&mut self) -> Result<StepData> {
+            self.steps += 1;
+            if self.steps == 3 {
+                self.cancel.cancel();
+            }
+            Ok(StepData {
+                time: f64::from(self.steps),
+                min_expected: 1,
+                loops: Vec::new(),
+            })
+        }
+        fn vehicle_speed(&mut self, _: &str) -> Result<f64> {
+            Ok(0.0)
+        }
+        fn vtype(&mut self, id: &str) -> Result<VType> {
+            Ok(vtype_with_defaults(id, "passenger".into(), 0.0, 5.0))
+        }
+    }
+
+    #[test]
+    fn a_cancelled_run_stops_at_the_next_step() {
+        let cancel = Cancel::new();
+        let mut sim = Endless {
+            steps: 0,
+            cancel: cancel.clone(),
+        };
+        let result = collect_crossings(&mut sim, &[], f64::INFINITY, &cancel);
+        assert!(matches!(result, Err(BridgeError::Cancelled)), "{result:?}");
+        assert_eq!(sim.steps, 3);
+    }
 }

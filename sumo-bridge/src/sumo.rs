@@ -1,17 +1,18 @@
-//! Finding SUMO and running it: a child process that is always ended (on success, on error and
-//! when the caller unwinds), with the tail of its standard error kept for messages.
+//! Finding SUMO and running it: a child process that is always ended (on success, on error, on
+//! cancellation and when the caller unwinds), with the tail of its standard error kept for
+//! messages.
 
 use crate::detectors::{additional_file, Detector};
 use crate::error::{BridgeError, Result};
 use crate::instant::read_instant_output;
 use crate::vtypes::VType;
+use crate::Cancel;
 use crate::{Crossing, CrossingSource};
 use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, Weak};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// The `sumo` binary: `$SUMO_HOME/bin/sumo` (the real binary, not PyPI's Python wrapper).
 pub fn sumo_binary() -> Result<PathBuf> {
@@ -35,41 +36,29 @@ pub struct SumoJob {
     pub args: Vec<OsString>,
 }
 
-type SharedChild = Arc<Mutex<Option<Child>>>;
+/// How often waits for SUMO look at the cancellation token and at the child.
+pub(crate) const POLL: Duration = Duration::from_millis(10);
 
-/// Every SUMO this process runs, so that an interrupt can end them all.
-static RUNNING: Mutex<Vec<Weak<Mutex<Option<Child>>>>> = Mutex::new(Vec::new());
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Ends every running SUMO and makes every later SUMO step or wait fail with
-/// [`BridgeError::Cancelled`] (for a Ctrl-C handler).
-pub fn interrupt() {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-    let running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
-    for child in running.iter().filter_map(Weak::upgrade) {
-        if let Some(c) = child.lock().unwrap_or_else(|p| p.into_inner()).as_mut() {
-            let _ = c.kill();
-        }
-    }
-}
-
-/// Whether [`interrupt`] was called.
-pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
-}
-
-/// A running SUMO, ended when dropped (or on [`interrupt`]).
+/// A running SUMO child: killed and reaped when dropped, so that no exit path (an error, a
+/// cancellation, a panic unwinding) leaves a SUMO behind.
 pub struct SumoProcess {
-    child: SharedChild,
+    child: Child,
+    /// Its exit status, once reaped.
+    ended: Option<ExitStatus>,
     stderr_file: PathBuf,
+    cancel: Cancel,
 }
 
 impl SumoProcess {
-    /// Starts SUMO with the job's arguments and `extra`; its standard error goes to `stderr_file`.
-    pub fn start(job: &SumoJob, extra: &[OsString], stderr_file: &Path) -> Result<Self> {
-        if interrupted() {
-            return Err(BridgeError::Cancelled);
-        }
+    /// Starts SUMO with the job's arguments and `extra`; its standard error goes to
+    /// `stderr_file`. `cancel` ends it: every wait on it polls the token.
+    pub fn start(
+        job: &SumoJob,
+        extra: &[OsString],
+        stderr_file: &Path,
+        cancel: &Cancel,
+    ) -> Result<Self> {
+        cancel.check()?;
         let bin = sumo_binary()?;
         let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Write {
             file: stderr_file.to_path_buf(),
@@ -89,70 +78,84 @@ impl SumoProcess {
                 program: bin.clone(),
                 source,
             })?;
-        let child = Arc::new(Mutex::new(Some(child)));
-        let mut running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
-        running.retain(|w| w.strong_count() > 0);
-        running.push(Arc::downgrade(&child));
         Ok(Self {
             child,
+            ended: None,
             stderr_file: stderr_file.to_path_buf(),
+            cancel: cancel.clone(),
         })
     }
 
-    fn child(&self) -> std::sync::MutexGuard<'_, Option<Child>> {
-        self.child.lock().unwrap_or_else(|p| p.into_inner())
+    /// The child's process id.
+    pub fn id(&self) -> u32 {
+        self.child.id()
     }
 
-    /// Whether SUMO has exited, and with what.
-    pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child()
-            .as_mut()
-            .and_then(|c| c.try_wait().ok().flatten())
+    /// Whether SUMO has exited, and with what (the child is reaped then).
+    pub fn exited(&mut self) -> Option<ExitStatus> {
+        if self.ended.is_none() {
+            self.ended = self.child.try_wait().ok().flatten();
+        }
+        self.ended
     }
 
-    /// Waits for SUMO to end; an error carries its stderr tail.
+    /// `Err` once the run is cancelled or SUMO has exited (with its message): for waits on
+    /// something SUMO should do while it runs.
+    pub fn check_running(&mut self) -> Result<()> {
+        self.cancel.check()?;
+        match self.exited() {
+            Some(status) => Err(self.failure(status)),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once.
     pub fn wait(mut self) -> Result<()> {
         loop {
-            if interrupted() {
-                return Err(BridgeError::Cancelled);
+            self.cancel.check()?;
+            match self.exited() {
+                Some(status) if status.success() => return Ok(()),
+                Some(status) => return Err(self.failure(status)),
+                None => std::thread::sleep(POLL),
             }
-            if let Some(status) = self.exited() {
-                self.child().take();
-                return if status.success() {
-                    Ok(())
-                } else {
-                    Err(self.failure(status.to_string()))
-                };
-            }
-            std::thread::sleep(std::time::Duration::from_millis(10));
         }
     }
 
-    /// The error for a SUMO that failed, with the last lines it printed.
-    pub fn failure(&self, status: String) -> BridgeError {
-        if interrupted() {
+    /// The error for a SUMO that ended with `status`, with the last lines it printed.
+    pub fn failure(&self, status: ExitStatus) -> BridgeError {
+        if self.cancel.is_cancelled() {
             return BridgeError::Cancelled;
         }
-        let text = std::fs::read_to_string(&self.stderr_file).unwrap_or_default();
-        let lines: Vec<&str> = text.lines().collect();
-        let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
         BridgeError::Exited {
             program: "sumo".into(),
-            status,
-            stderr_tail: if tail.is_empty() {
-                "(no output)".into()
-            } else {
-                tail
-            },
+            status: status.to_string(),
+            stderr_tail: stderr_tail(&self.stderr_file),
         }
+    }
+
+    /// The last lines SUMO wrote to its standard error so far.
+    pub fn stderr_tail(&self) -> String {
+        stderr_tail(&self.stderr_file)
+    }
+}
+
+fn stderr_tail(file: &Path) -> String {
+    let text = std::fs::read_to_string(file).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
+    if tail.is_empty() {
+        "(no output)".into()
+    } else {
+        tail
     }
 }
 
 impl Drop for SumoProcess {
     fn drop(&mut self) {
-        if let Some(mut child) = self.child().take() {
-            let _ = child.kill();
-            let _ = child.wait();
+        if self.ended.is_none() {
+            // SIGKILL (SUMO ignores SIGTERM while it waits for a TraCI client), then reap it.
+            let _ = self.child.kill();
+            let _ = self.child.wait();
         }
     }
 }
@@ -165,6 +168,8 @@ pub struct InstantOutputSource {
     pub vtypes: BTreeMap<String, VType>,
     /// Folder for the additional and output files.
     pub work: PathBuf,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for InstantOutputSource {
@@ -176,7 +181,12 @@ impl CrossingSource for InstantOutputSource {
             &additional_file(&self.detectors, &output.to_string_lossy()),
         )?;
         let extra = [OsString::from("-a"), additional.clone().into_os_string()];
-        let sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        let sumo = SumoProcess::start(
+            &self.job,
+            &extra,
+            &self.work.join("sumo-stderr.txt"),
+            &self.cancel,
+        )?;
         sumo.wait()?;
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)
@@ -192,6 +202,8 @@ pub struct LiveOutputSource {
     pub vtypes: BTreeMap<String, VType>,
     /// Folder for the additional file and SUMO's messages.
     pub work: PathBuf,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for LiveOutputSource {
@@ -208,38 +220,90 @@ impl CrossingSource for LiveOutputSource {
             &additional_file(&self.detectors, &format!("127.0.0.1:{port}")),
         )?;
         let extra = [OsString::from("-a"), additional.into_os_string()];
-        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
-        let start = std::time::Instant::now();
+        let mut sumo = SumoProcess::start(
+            &self.job,
+            &extra,
+            &self.work.join("sumo-stderr.txt"),
+            &self.cancel,
+        )?;
+        let start = Instant::now();
         let stream = loop {
             match listener.accept() {
                 Ok((stream, _)) => break stream,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    if let Some(status) = sumo.exited() {
-                        return Err(sumo.failure(status.to_string()));
-                    }
-                    let waited = std::time::Duration::from_secs(30);
-                    if start.elapsed() > waited {
+                    sumo.check_running()?;
+                    if start.elapsed() > OUTPUT_CONNECT_WAIT {
                         return Err(BridgeError::Timeout {
                             from: "SUMO".into(),
                             waiting_for: format!("its connection to the output stream at {addr}"),
-                            waited,
+                            waited: OUTPUT_CONNECT_WAIT,
                         });
                     }
-                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    std::thread::sleep(POLL);
                 }
                 Err(e) => return Err(socket_error(addr)(e)),
             }
         };
         stream.set_nonblocking(false).map_err(socket_error(addr))?;
+        stream
+            .set_read_timeout(Some(STREAM_POLL))
+            .map_err(socket_error(addr))?;
         let name = PathBuf::from(format!("127.0.0.1:{port}"));
+        let reader = CancellableStream {
+            stream,
+            cancel: &self.cancel,
+        };
         let crossings = read_instant_output(
-            std::io::BufReader::new(stream),
+            std::io::BufReader::with_capacity(1 << 16, reader),
             &name,
             &self.detectors,
             &self.vtypes,
         );
-        sumo.wait()?;
-        crossings
+        self.cancel.check()?;
+        match crossings {
+            Ok(crossings) => {
+                sumo.wait()?;
+                Ok(crossings)
+            }
+            // A broken stream is most often SUMO's failure: say that rather than "bad XML".
+            Err(e) => match sumo.exited() {
+                Some(status) if !status.success() => Err(sumo.failure(status)),
+                _ => Err(e),
+            },
+        }
+    }
+}
+
+/// The longest wait for SUMO to connect to the output stream: it connects once it has loaded
+/// the network and the additional files, which takes seconds even for a large city.
+const OUTPUT_CONNECT_WAIT: Duration = Duration::from_secs(300);
+/// How often a read of the output stream looks at the cancellation token.
+const STREAM_POLL: Duration = Duration::from_millis(50);
+
+/// The output stream, read with a short timeout so that a cancellation ends a quiet wait
+/// (SUMO writes to it only when a vehicle crosses a loop).
+struct CancellableStream<'c> {
+    stream: std::net::TcpStream,
+    cancel: &'c Cancel,
+}
+
+impl std::io::Read for CancellableStream<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            match self.stream.read(buf) {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    if self.cancel.is_cancelled() {
+                        return Err(std::io::Error::other("cancelled"));
+                    }
+                }
+                other => return other,
+            }
+        }
     }
 }
 

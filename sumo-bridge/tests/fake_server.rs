@@ -4,7 +4,7 @@
 use std::io::{Read, Write};
 use std::net::TcpListener;
 use sumo_bridge::traci::{codec::*, constants::*, Connection, TraciClient};
-use sumo_bridge::BridgeError;
+use sumo_bridge::{BridgeError, Cancel};
 
 /// Answers the first request of one connection with `answer` (a message body), then hangs up.
 fn serve_once(answer: Vec<u8>) -> std::net::SocketAddr {
@@ -35,7 +35,13 @@ fn version_answer(api: i32, name: &str) -> Vec<u8> {
 }
 
 fn connect(addr: std::net::SocketAddr) -> Connection {
-    Connection::connect(addr, std::time::Duration::from_secs(5), &mut || Ok(())).expect("connect")
+    Connection::connect(
+        addr,
+        std::time::Duration::from_secs(5),
+        &Cancel::new(),
+        &mut || Ok(()),
+    )
+    .expect("connect")
 }
 
 #[test]
@@ -63,6 +69,7 @@ fn another_api_version_is_refused() {
         order: 1,
         detectors: vec![],
         end_s: 10.0,
+        cancel: Cancel::new(),
     };
     match sumo_bridge::CrossingSource::crossings(&mut client) {
         Err(BridgeError::ApiVersion {

@@ -9,7 +9,7 @@ use sumo_bridge::net::read_network;
 use sumo_bridge::sumo::{sumo_binary, InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
-use sumo_bridge::{Crossing, CrossingSource};
+use sumo_bridge::{Cancel, Crossing, CrossingSource};
 
 fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campus-lot-sumo")
@@ -81,18 +81,21 @@ fn traci_output_file_and_socket_sources_agree_on_a_morning() {
         detectors: dets.clone(),
         vtypes: vtypes.clone(),
         work: l,
+        cancel: Cancel::new(),
     };
     let mut file_source = InstantOutputSource {
         job: job(10),
         detectors: dets.clone(),
         vtypes,
         work: a,
+        cancel: Cancel::new(),
     };
     let mut traci_source = TraciSource {
         job: job(10),
         detectors: dets,
         work: b,
         end_s: 36_000.0,
+        cancel: Cancel::new(),
     };
     let from_file: Vec<Crossing> = file_source.crossings().expect("sumo-output source");
     let from_traci: Vec<Crossing> = traci_source.crossings().expect("traci source");
@@ -139,6 +142,7 @@ fn sumo_failures_carry_its_message() {
         detectors: detectors(&placements()),
         vtypes: Default::default(),
         work: work.path().into(),
+        cancel: Cancel::new(),
     };
     let err = source.crossings().expect_err("no network").to_string();
     assert!(
@@ -165,6 +169,7 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
         detectors: dets.clone(),
         vtypes,
         work: a,
+        cancel: Cancel::new(),
     }
     .crossings()
     .expect("file");
@@ -173,6 +178,7 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
         detectors: dets,
         work: b,
         end_s: 36_000.0,
+        cancel: Cancel::new(),
     };
     let from_lib = source.crossings().expect("libsumo source");
     assert_eq!(from_file.len(), from_lib.len());
@@ -193,6 +199,7 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
         job: bad,
         detectors: vec![],
         work: work.path().into(),
+        cancel: Cancel::new(),
         end_s: 10.0,
     }
     .crossings()
@@ -226,15 +233,23 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
     .iter()
     .map(OsString::from)
     .collect();
-    let sumo =
-        sumo_bridge::sumo::SumoProcess::start(&job(10), &extra, &work.path().join("stderr.txt"))
-            .expect("sumo");
+    let sumo = sumo_bridge::sumo::SumoProcess::start(
+        &job(10),
+        &extra,
+        &work.path().join("stderr.txt"),
+        &Cancel::new(),
+    )
+    .expect("sumo");
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     // Another client (say, a traffic-light controller) that only steps.
     let other = std::thread::spawn(move || {
-        let mut conn =
-            Connection::connect(addr, std::time::Duration::from_secs(30), &mut || Ok(()))
-                .expect("connect");
+        let mut conn = Connection::connect(
+            addr,
+            std::time::Duration::from_secs(30),
+            &Cancel::new(),
+            &mut || Ok(()),
+        )
+        .expect("connect");
         conn.set_order(1).expect("order");
         conn.subscribe(
             CMD_SUBSCRIBE_SIM_VARIABLE,
@@ -269,6 +284,7 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
         order: 2,
         detectors: dets.clone(),
         end_s: 36_000.0,
+        cancel: Cancel::new(),
     };
     let joined = client.crossings().expect("second client");
     other.join().expect("other client");
@@ -281,6 +297,7 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
         detectors: dets,
         vtypes,
         work: file,
+        cancel: Cancel::new(),
     }
     .crossings()
     .expect("file");

@@ -11,7 +11,7 @@ pub use ffi::Libsumo;
 use crate::detectors::Detector;
 use crate::error::Result;
 use crate::sumo::SumoJob;
-use crate::{Crossing, CrossingSource};
+use crate::{Cancel, Crossing, CrossingSource};
 use std::path::PathBuf;
 
 /// Whether this build has libsumo in it (feature `libsumo`).
@@ -23,6 +23,8 @@ pub struct LibsumoSource {
     pub detectors: Vec<Detector>,
     pub work: PathBuf,
     pub end_s: f64,
+    /// Cancelling it ends the simulation at its next step.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for LibsumoSource {
@@ -51,7 +53,7 @@ impl CrossingSource for LibsumoSource {
         ]);
         let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
         let mut sim = Libsumo::load(&args, &loops)?;
-        crate::stepping::collect_crossings(&mut sim, &self.detectors, self.end_s)
+        crate::stepping::collect_crossings(&mut sim, &self.detectors, self.end_s, &self.cancel)
     }
 
     #[cfg(not(feature = "libsumo"))]

@@ -4,6 +4,7 @@
 use super::codec::*;
 use super::constants::*;
 use crate::error::{BridgeError, Result};
+use crate::Cancel;
 use std::io::{BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
@@ -17,14 +18,17 @@ pub struct Connection {
 }
 
 impl Connection {
-    /// Connects to `addr`, polling every 30 ms until `timeout` (SUMO needs a moment to listen).
+    /// Connects to `addr`, polling every 30 ms until `timeout` (SUMO needs a moment to listen);
+    /// `alive` says whether to keep trying (e.g. the SUMO child still runs), and `cancel` stops.
     pub fn connect(
         addr: SocketAddr,
         timeout: Duration,
+        cancel: &Cancel,
         alive: &mut dyn FnMut() -> Result<()>,
     ) -> Result<Self> {
         let start = Instant::now();
         loop {
+            cancel.check()?;
             match TcpStream::connect_timeout(&addr, Duration::from_millis(200)) {
                 Ok(stream) => {
                     stream.set_nodelay(true).ok();

@@ -9,7 +9,7 @@ use crate::error::{BridgeError, Result};
 use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
 use crate::sumo::{write, SumoJob, SumoProcess};
 use crate::vtypes::VType;
-use crate::{Crossing, CrossingSource};
+use crate::{Cancel, Crossing, CrossingSource};
 use std::ffi::OsString;
 use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
@@ -31,6 +31,8 @@ pub struct TraciSource {
     pub work: PathBuf,
     /// Simulation end (s): the client stops there or when no vehicle is left to come.
     pub end_s: f64,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for TraciSource {
@@ -44,18 +46,22 @@ impl CrossingSource for TraciSource {
             OsString::from("--remote-port"),
             OsString::from(port.to_string()),
         ];
-        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        let mut sumo = SumoProcess::start(
+            &self.job,
+            &extra,
+            &self.work.join("sumo-stderr.txt"),
+            &self.cancel,
+        )?;
         let addr: SocketAddr = ([127, 0, 0, 1], port).into();
-        let mut alive = || match sumo.exited() {
-            Some(status) => Err(sumo.failure(status.to_string())),
-            None => Ok(()),
-        };
-        let mut conn = Connection::connect(addr, Duration::from_secs(30), &mut alive)?;
-        let result = collect(&mut conn, &self.detectors, self.end_s);
+        let mut conn =
+            Connection::connect(addr, Duration::from_secs(30), &self.cancel, &mut || {
+                sumo.check_running()
+            })?;
+        let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
         let closed = conn.close();
         match result {
             Err(e) => match sumo.exited() {
-                Some(status) if !status.success() => Err(sumo.failure(status.to_string())),
+                Some(status) if !status.success() => Err(sumo.failure(status)),
                 _ => Err(e),
             },
             Ok(crossings) => {
@@ -75,13 +81,20 @@ pub struct TraciClient {
     pub order: i32,
     pub detectors: Vec<Detector>,
     pub end_s: f64,
+    /// Cancelling it leaves the shared simulation (the connection is dropped).
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for TraciClient {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let mut conn = Connection::connect(self.addr, Duration::from_secs(30), &mut || Ok(()))?;
+        let mut conn = Connection::connect(
+            self.addr,
+            Duration::from_secs(30),
+            &self.cancel,
+            &mut || Ok(()),
+        )?;
         conn.set_order(self.order)?;
-        let result = collect(&mut conn, &self.detectors, self.end_s);
+        let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
         let closed = conn.close();
         let crossings = result?;
         closed?;
@@ -133,7 +146,12 @@ impl Stepper for TraciStepper<'_> {
 }
 
 /// Checks the API version, subscribes to the loops and the clock, and collects the crossings.
-fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<Vec<Crossing>> {
+fn collect(
+    conn: &mut Connection,
+    detectors: &[Detector],
+    end_s: f64,
+    cancel: &Cancel,
+) -> Result<Vec<Crossing>> {
     let (api, sumo) = conn.version()?;
     if api != TRACI_VERSION {
         return Err(BridgeError::ApiVersion {
@@ -146,5 +164,5 @@ fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<
         inductionloop::subscribe_vehicle_data(conn, &d.id)?;
     }
     simulation::subscribe_clock(conn)?;
-    collect_crossings(&mut TraciStepper { conn }, detectors, end_s)
+    collect_crossings(&mut TraciStepper { conn }, detectors, end_s, cancel)
 }
