@@ -95,6 +95,7 @@ fn traci_output_file_and_socket_sources_agree_on_a_morning() {
         detectors: dets,
         work: b,
         end_s: 36_000.0,
+        timeouts: Default::default(),
         cancel: Cancel::new(),
     };
     let from_file: Vec<Crossing> = file_source.crossings().expect("sumo-output source");
@@ -213,7 +214,7 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
         CMD_SUBSCRIBE_SIM_VARIABLE, RESPONSE_SUBSCRIBE_SIM_VARIABLE, VAR_MIN_EXPECTED_VEHICLES,
         VAR_TIME,
     };
-    use sumo_bridge::traci::{free_port, Connection, TraciClient};
+    use sumo_bridge::traci::{free_port, Connection, Timeouts, TraciClient};
     if !sumo_available("joins_a_running_sumo_as_one_of_two_clients") {
         return;
     }
@@ -243,13 +244,9 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     // Another client (say, a traffic-light controller) that only steps.
     let other = std::thread::spawn(move || {
-        let mut conn = Connection::connect(
-            addr,
-            std::time::Duration::from_secs(30),
-            &Cancel::new(),
-            &mut || Ok(()),
-        )
-        .expect("connect");
+        let mut conn =
+            Connection::connect(addr, Timeouts::default(), &Cancel::new(), &mut || Ok(()))
+                .expect("connect");
         conn.set_order(1).expect("order");
         conn.subscribe(
             CMD_SUBSCRIBE_SIM_VARIABLE,
@@ -284,6 +281,7 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
         order: 2,
         detectors: dets.clone(),
         end_s: 36_000.0,
+        timeouts: Timeouts::default(),
         cancel: Cancel::new(),
     };
     let joined = client.crossings().expect("second client");

@@ -5,44 +5,89 @@ use super::codec::*;
 use super::constants::*;
 use crate::error::{BridgeError, Result};
 use crate::Cancel;
-use std::io::{BufReader, Read, Write};
+use std::io::{BufReader, ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
+/// How long a TraCI client waits for SUMO before it gives up with [`BridgeError::Timeout`]: a
+/// hung SUMO, or a foreign server on the port, is an error after a bounded wait rather than a
+/// hang. Cancellation and (for a SUMO this process started) SUMO's exit are noticed within
+/// [`POLL`] whatever the wait.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timeouts {
+    /// Until SUMO accepts the connection and answers its first command. SUMO listens at once
+    /// but waits for all of its `--num-clients` before it loads the network and the first
+    /// routes, and answers only then: a large city's network takes tens of seconds to load, and
+    /// a joined SUMO waits for the other clients to show up. Default 300 s.
+    pub startup: Duration,
+    /// For every later answer. A step of a busy city takes well under a second, but with
+    /// `--num-clients` an answer also waits for every other client's step, and a slow
+    /// controller can take its time. Default 60 s: sixty times the slowest step seen, and still
+    /// a short wait for someone watching a hung run.
+    pub answer: Duration,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self {
+            startup: Duration::from_secs(300),
+            answer: Duration::from_secs(60),
+        }
+    }
+}
+
+/// How often a wait for an answer looks at the cancellation token (and at SUMO).
+pub const POLL: Duration = Duration::from_millis(50);
+
 /// One TraCI connection. Answers are read through a buffer (one read for an answer's length
-/// and body rather than two).
+/// and body rather than two), each within its [`Timeouts`].
 pub struct Connection {
     addr: SocketAddr,
     stream: TcpStream,
     answers: BufReader<TcpStream>,
+    timeouts: Timeouts,
+    cancel: Cancel,
+    /// Whether SUMO has answered yet (the first answer may take [`Timeouts::startup`]).
+    answered: bool,
 }
 
 impl Connection {
-    /// Connects to `addr`, polling every 30 ms until `timeout` (SUMO needs a moment to listen);
-    /// `alive` says whether to keep trying (e.g. the SUMO child still runs), and `cancel` stops.
+    /// Connects to `addr`, polling every 30 ms for up to `timeouts.startup` (SUMO needs a
+    /// moment to listen); `alive` says whether to keep trying (e.g. the SUMO child still runs),
+    /// and `cancel` stops the attempt and, later, any wait for an answer.
     pub fn connect(
         addr: SocketAddr,
-        timeout: Duration,
+        timeouts: Timeouts,
         cancel: &Cancel,
         alive: &mut dyn FnMut() -> Result<()>,
     ) -> Result<Self> {
         let start = Instant::now();
+        let error = |source| BridgeError::Connection { addr, source };
         loop {
             cancel.check()?;
             match TcpStream::connect_timeout(&addr, Duration::from_millis(200)) {
                 Ok(stream) => {
                     stream.set_nodelay(true).ok();
-                    let answers = stream
-                        .try_clone()
-                        .map_err(|source| BridgeError::Connection { addr, source })?;
+                    stream.set_read_timeout(Some(POLL)).map_err(error)?;
+                    stream
+                        .set_write_timeout(Some(timeouts.answer))
+                        .map_err(error)?;
+                    let answers = stream.try_clone().map_err(error)?;
                     return Ok(Self {
                         addr,
                         stream,
                         answers: BufReader::with_capacity(1 << 16, answers),
+                        timeouts,
+                        cancel: cancel.clone(),
+                        answered: false,
                     });
                 }
-                Err(source) if start.elapsed() > timeout => {
-                    return Err(BridgeError::Connection { addr, source })
+                Err(_) if start.elapsed() > timeouts.startup => {
+                    return Err(BridgeError::Timeout {
+                        from: format!("the TraCI server at {addr}"),
+                        waiting_for: "it to accept the connection".into(),
+                        waited: timeouts.startup,
+                    })
                 }
                 Err(_) => {
                     alive()?;
@@ -52,13 +97,49 @@ impl Connection {
         }
     }
 
-    /// Sends one message and returns the answer's body (after its length).
+    /// The address connected to.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Sends one message and returns the answer's body (after its length), which must come
+    /// within the wait of [`Timeouts`].
     pub fn exchange(&mut self, commands: &[(u8, Content)]) -> Result<Vec<u8>> {
-        let addr = self.addr;
-        let io = |source| BridgeError::Connection { addr, source };
-        self.stream.write_all(&message(commands)).map_err(io)?;
+        self.exchange_watching(commands, &mut || Ok(()))
+    }
+
+    /// [`Connection::exchange`], calling `watch` while it waits for the answer (every
+    /// [`POLL`]): an error from it ends the wait (e.g. the SUMO child has exited).
+    pub fn exchange_watching(
+        &mut self,
+        commands: &[(u8, Content)],
+        watch: &mut dyn FnMut() -> Result<()>,
+    ) -> Result<Vec<u8>> {
+        let what = commands
+            .first()
+            .map(|(id, _)| format!("the answer to {}", describe_command(*id)))
+            .unwrap_or_else(|| "an answer".into());
+        let wait = if self.answered {
+            self.timeouts.answer
+        } else {
+            self.timeouts.startup
+        };
+        self.stream
+            .write_all(&message(commands))
+            .map_err(|source| match source.kind() {
+                ErrorKind::WouldBlock | ErrorKind::TimedOut => BridgeError::Timeout {
+                    from: format!("the TraCI server at {}", self.addr),
+                    waiting_for: format!("it to take the command before {what}"),
+                    waited: self.timeouts.answer,
+                },
+                _ => BridgeError::Connection {
+                    addr: self.addr,
+                    source,
+                },
+            })?;
+        let deadline = Instant::now() + wait;
         let mut length = [0u8; 4];
-        self.answers.read_exact(&mut length).map_err(io)?;
+        self.read_answer(&mut length, deadline, wait, &what, watch)?;
         let length = i32::from_be_bytes(length);
         let body_len = usize::try_from(length - 4)
             .map_err(|_| protocol("a message length of 4 or more", length.to_string()))?;
@@ -69,8 +150,57 @@ impl Connection {
             ));
         }
         let mut body = vec![0u8; body_len];
-        self.answers.read_exact(&mut body).map_err(io)?;
+        self.read_answer(&mut body, deadline, wait, &what, watch)?;
+        self.answered = true;
         Ok(body)
+    }
+
+    /// Fills `out` from the connection by `deadline`, looking at the cancellation token and
+    /// `watch` whenever no byte came for [`POLL`].
+    fn read_answer(
+        &mut self,
+        out: &mut [u8],
+        deadline: Instant,
+        wait: Duration,
+        what: &str,
+        watch: &mut dyn FnMut() -> Result<()>,
+    ) -> Result<()> {
+        let mut filled = 0;
+        while filled < out.len() {
+            match self.answers.read(&mut out[filled..]) {
+                Ok(0) => {
+                    watch()?; // SUMO's own exit says more than the closed connection
+                    return Err(BridgeError::Connection {
+                        addr: self.addr,
+                        source: std::io::Error::new(
+                            ErrorKind::UnexpectedEof,
+                            format!("the connection was closed while waiting for {what}"),
+                        ),
+                    });
+                }
+                Ok(n) => filled += n,
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    self.cancel.check()?;
+                    watch()?;
+                    if Instant::now() >= deadline {
+                        return Err(BridgeError::Timeout {
+                            from: format!("the TraCI server at {}", self.addr),
+                            waiting_for: what.to_string(),
+                            waited: wait,
+                        });
+                    }
+                }
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(source) => {
+                    watch()?;
+                    return Err(BridgeError::Connection {
+                        addr: self.addr,
+                        source,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// (API version, SUMO's name for itself).

@@ -14,6 +14,6 @@ pub mod simulation;
 pub mod source;
 pub mod vehicle;
 
-pub use client::Connection;
+pub use client::{Connection, Timeouts};
 pub use inductionloop::LoopVehicle;
 pub use source::{free_port, TraciClient, TraciSource};

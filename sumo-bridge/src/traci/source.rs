@@ -1,7 +1,7 @@
 //! The `traci` crossing sources: a SUMO this process starts, or one that someone else runs and
 //! this process joins; induction loops subscribed, one step at a time.
 
-use super::client::Connection;
+use super::client::{Connection, Timeouts};
 use super::constants::TRACI_VERSION;
 use super::{inductionloop, simulation, vehicle};
 use crate::detectors::Detector;
@@ -13,7 +13,6 @@ use crate::{Cancel, Crossing, CrossingSource};
 use std::ffi::OsString;
 use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
-use std::time::Duration;
 
 /// A free TCP port on loopback (bound and released at once).
 pub fn free_port() -> Result<u16> {
@@ -31,6 +30,8 @@ pub struct TraciSource {
     pub work: PathBuf,
     /// Simulation end (s): the client stops there or when no vehicle is left to come.
     pub end_s: f64,
+    /// How long to wait for SUMO ([`Timeouts::default`]: 300 s to start, 60 s an answer).
+    pub timeouts: Timeouts,
     /// Cancelling it ends SUMO and the run.
     pub cancel: Cancel,
 }
@@ -53,10 +54,9 @@ impl CrossingSource for TraciSource {
             &self.cancel,
         )?;
         let addr: SocketAddr = ([127, 0, 0, 1], port).into();
-        let mut conn =
-            Connection::connect(addr, Duration::from_secs(30), &self.cancel, &mut || {
-                sumo.check_running()
-            })?;
+        let mut conn = Connection::connect(addr, self.timeouts, &self.cancel, &mut || {
+            sumo.check_running()
+        })?;
         let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
         let closed = conn.close();
         match result {
@@ -81,18 +81,15 @@ pub struct TraciClient {
     pub order: i32,
     pub detectors: Vec<Detector>,
     pub end_s: f64,
+    /// How long to wait for SUMO ([`Timeouts::default`]: 300 s to start, 60 s an answer).
+    pub timeouts: Timeouts,
     /// Cancelling it leaves the shared simulation (the connection is dropped).
     pub cancel: Cancel,
 }
 
 impl CrossingSource for TraciClient {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let mut conn = Connection::connect(
-            self.addr,
-            Duration::from_secs(30),
-            &self.cancel,
-            &mut || Ok(()),
-        )?;
+        let mut conn = Connection::connect(self.addr, self.timeouts, &self.cancel, &mut || Ok(()))?;
         conn.set_order(self.order)?;
         let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
         let closed = conn.close();
