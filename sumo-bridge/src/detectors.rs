@@ -1,6 +1,9 @@
 //! The detectors a run needs: one `instantInductionLoop` per lane at each site.
 
+use crate::confine::check_path;
+use crate::error::Result;
 use crate::net::SitePlacement;
+use std::path::Path;
 
 /// One detector: its id and where it is.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,8 +30,10 @@ pub fn detectors(sites: &[SitePlacement]) -> Vec<Detector> {
 }
 
 /// An additional file with the detectors writing to `output` (a file name, or
-/// `127.0.0.1:PORT` to stream to a listener).
-pub fn additional_file(detectors: &[Detector], output: &str) -> String {
+/// `127.0.0.1:PORT` to stream to a listener); a name with a comma is refused
+/// ([`crate::confine::check_path`]).
+pub fn additional_file(detectors: &[Detector], output: &str) -> Result<String> {
+    check_path(Path::new(output))?;
     let mut xml = String::from("<additional>\n");
     for d in detectors {
         xml.push_str(&format!(
@@ -40,7 +45,7 @@ pub fn additional_file(detectors: &[Detector], output: &str) -> String {
         ));
     }
     xml.push_str("</additional>\n");
-    xml
+    Ok(xml)
 }
 
 /// An additional file with an E1 induction loop per detector, for stepped clients (TraCI,

@@ -5,11 +5,13 @@
 //! - [`instant`]: crossings from instant-loop output (a file, or a live stream).
 //! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
 //! - [`traci`]: a TraCI client (codec and a live co-simulation source).
-//! - [`sumo`]: finding and running SUMO.
+//! - [`sumo`]: finding and running SUMO, in the run's folder.
+//! - [`confine`]: what a scenario may not make SUMO do (write outside the run's folder).
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
 //!   its FFI part).
 
 mod cancel;
+pub mod confine;
 pub mod detectors;
 pub mod error;
 pub mod instant;

@@ -2,6 +2,7 @@
 //! around the site into a short edge with a low speed limit (netconvert, SUMO-NOTES), so that
 //! SUMO's vehicles brake for it and cross at realistic speeds.
 
+use crate::confine::check_path;
 use crate::error::{BridgeError, Result};
 use crate::net::{read_network, SitePlacement};
 use crate::sumo::write;
@@ -86,6 +87,9 @@ pub fn prepare_network(
     }
     patch.push_str("</edges>\n");
     let patch_file = out.with_extension("bumps.edg.xml");
+    for path in [net, &patch_file, out] {
+        check_path(path)?; // netconvert splits its list options at commas too
+    }
     write(&patch_file, &patch)?;
     let netconvert = netconvert()?;
     let status = Command::new(&netconvert)

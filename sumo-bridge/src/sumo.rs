@@ -2,6 +2,7 @@
 //! cancellation and when the caller unwinds), with the tail of its standard error kept for
 //! messages.
 
+use crate::confine::{check_path, check_route_file, check_run_folder};
 use crate::detectors::{additional_file, Detector};
 use crate::error::{BridgeError, Result};
 use crate::instant::read_instant_output;
@@ -29,12 +30,69 @@ pub fn sumo_binary() -> Result<PathBuf> {
     }
 }
 
-/// What to simulate: SUMO's own arguments (network, routes, begin/end, seed, ...), run in `dir`.
+/// What to simulate: the network, the route files and SUMO's other options.
+///
+/// SUMO runs in the run's own folder (`work`, see [`SumoJob::command_line`]) with
+/// `--output-prefix <work>/`, so that a scenario cannot make it write elsewhere (see
+/// [`crate::confine`]): the files are named here, not in `options`.
 #[derive(Debug, Clone)]
 pub struct SumoJob {
+    /// The folder that relative `net` and `routes` paths are in (the scenario's).
     pub dir: PathBuf,
-    pub args: Vec<OsString>,
+    /// The network (`-n`).
+    pub net: PathBuf,
+    /// The route files (`-r`), read before SUMO starts: device outputs in them are refused.
+    pub routes: Vec<PathBuf>,
+    /// SUMO's other options, naming no files: e.g. `--seed 7 --begin 0 --end 86400`.
+    pub options: Vec<OsString>,
 }
+
+impl SumoJob {
+    /// SUMO's arguments for a run whose files are in `work`: the network and route files by
+    /// absolute paths (refused with a comma), the route files checked
+    /// ([`crate::confine::check_route_file`]), the options, `--output-prefix <work>/` and quiet
+    /// logs. The caller adds its additional files, named relative to `work` without a folder
+    /// if they have outputs (which then land in `work`).
+    pub fn command_line(&self, work: &Path) -> Result<Vec<OsString>> {
+        let work = absolute(work)?;
+        check_run_folder(&work)?;
+        let net = absolute(&self.dir.join(&self.net))?;
+        check_path(&net)?;
+        let mut routes = OsString::new();
+        for (i, r) in self.routes.iter().enumerate() {
+            let r = absolute(&self.dir.join(r))?;
+            check_route_file(&r)?;
+            if i > 0 {
+                routes.push(",");
+            }
+            routes.push(&r);
+        }
+        let mut prefix = work.into_os_string();
+        prefix.push(std::path::MAIN_SEPARATOR_STR);
+        let mut args = vec![OsString::from("-n"), net.into_os_string()];
+        if !self.routes.is_empty() {
+            args.extend([OsString::from("-r"), routes]);
+        }
+        args.extend(self.options.iter().cloned());
+        args.extend([
+            OsString::from("--output-prefix"),
+            prefix,
+            OsString::from("--no-step-log"),
+            OsString::from("--no-warnings"),
+        ]);
+        Ok(args)
+    }
+}
+
+fn absolute(path: &Path) -> Result<PathBuf> {
+    std::path::absolute(path).map_err(|source| BridgeError::Read {
+        file: path.to_path_buf(),
+        source,
+    })
+}
+
+/// SUMO's standard error, in the run's folder.
+pub const STDERR_FILE: &str = "sumo-stderr.txt";
 
 /// How often waits for SUMO look at the cancellation token and at the child.
 pub(crate) const POLL: Duration = Duration::from_millis(10);
@@ -50,26 +108,22 @@ pub struct SumoProcess {
 }
 
 impl SumoProcess {
-    /// Starts SUMO with the job's arguments and `extra`; its standard error goes to
-    /// `stderr_file`. `cancel` ends it: every wait on it polls the token.
-    pub fn start(
-        job: &SumoJob,
-        extra: &[OsString],
-        stderr_file: &Path,
-        cancel: &Cancel,
-    ) -> Result<Self> {
+    /// Starts SUMO in `work` with the job's [`SumoJob::command_line`] and `extra` (options
+    /// of the caller's, e.g. `-a bumpyield.det.xml`, relative to `work`); its standard error goes
+    /// to `work/sumo-stderr.txt`. `cancel` ends it: every wait on it polls the token.
+    pub fn start(job: &SumoJob, work: &Path, extra: &[OsString], cancel: &Cancel) -> Result<Self> {
         cancel.check()?;
+        let args = job.command_line(work)?;
+        let stderr_file = work.join(STDERR_FILE);
         let bin = sumo_binary()?;
-        let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Write {
-            file: stderr_file.to_path_buf(),
+        let stderr = std::fs::File::create(&stderr_file).map_err(|source| BridgeError::Write {
+            file: stderr_file.clone(),
             source,
         })?;
         let child = Command::new(&bin)
-            .current_dir(&job.dir)
-            .args(&job.args)
+            .current_dir(work)
+            .args(&args)
             .args(extra)
-            .arg("--no-step-log")
-            .arg("--no-warnings")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(stderr)
@@ -81,7 +135,7 @@ impl SumoProcess {
         Ok(Self {
             child,
             ended: None,
-            stderr_file: stderr_file.to_path_buf(),
+            stderr_file,
             cancel: cancel.clone(),
         })
     }
@@ -166,7 +220,8 @@ pub struct InstantOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
     pub vtypes: BTreeMap<String, VType>,
-    /// Folder for the additional and output files.
+    /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional and
+    /// output files, SUMO's messages).
     pub work: PathBuf,
     /// Cancelling it ends SUMO and the run.
     pub cancel: Cancel,
@@ -174,19 +229,15 @@ pub struct InstantOutputSource {
 
 impl CrossingSource for InstantOutputSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.det.xml");
+        // Both named without a folder: SUMO runs in `work` and prefixes outputs with it.
+        let additional = "bumpyield.det.xml";
         let output = self.work.join("bumpyield-instant.xml");
         write(
-            &additional,
-            &additional_file(&self.detectors, &output.to_string_lossy()),
+            &self.work.join(additional),
+            &additional_file(&self.detectors, "bumpyield-instant.xml")?,
         )?;
-        let extra = [OsString::from("-a"), additional.clone().into_os_string()];
-        let sumo = SumoProcess::start(
-            &self.job,
-            &extra,
-            &self.work.join("sumo-stderr.txt"),
-            &self.cancel,
-        )?;
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
         sumo.wait()?;
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)
@@ -200,7 +251,8 @@ pub struct LiveOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
     pub vtypes: BTreeMap<String, VType>,
-    /// Folder for the additional file and SUMO's messages.
+    /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional file,
+    /// SUMO's messages).
     pub work: PathBuf,
     /// Cancelling it ends SUMO and the run.
     pub cancel: Cancel,
@@ -214,18 +266,13 @@ impl CrossingSource for LiveOutputSource {
         let addr = listener.local_addr().map_err(socket_error(loopback))?;
         let port = addr.port();
         listener.set_nonblocking(true).map_err(socket_error(addr))?;
-        let additional = self.work.join("bumpyield.det.xml");
+        let additional = "bumpyield.det.xml";
         write(
-            &additional,
-            &additional_file(&self.detectors, &format!("127.0.0.1:{port}")),
+            &self.work.join(additional),
+            &additional_file(&self.detectors, &format!("127.0.0.1:{port}"))?,
         )?;
-        let extra = [OsString::from("-a"), additional.into_os_string()];
-        let mut sumo = SumoProcess::start(
-            &self.job,
-            &extra,
-            &self.work.join("sumo-stderr.txt"),
-            &self.cancel,
-        )?;
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
         let start = Instant::now();
         let stream = loop {
             match listener.accept() {
@@ -312,4 +359,103 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
         file: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(dir: &Path, routes: &[&str]) -> SumoJob {
+        SumoJob {
+            dir: dir.to_path_buf(),
+            net: "city.net.xml".into(),
+            routes: routes.iter().map(PathBuf::from).collect(),
+            options: vec!["--seed".into(), "7".into()],
+        }
+    }
+
+    #[test]
+    fn the_command_line_names_files_absolutely_and_prefixes_outputs_with_the_run_folder() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        for r in ["a.rou.xml", "b.rou.xml"] {
+            std::fs::write(scenario.path().join(r), "<routes/>").expect("write");
+        }
+        let args = job(scenario.path(), &["a.rou.xml", "b.rou.xml"])
+            .command_line(work.path())
+            .expect("command line");
+        let s = |p: &Path| p.to_string_lossy().into_owned();
+        let expected = [
+            "-n".to_string(),
+            s(&scenario.path().join("city.net.xml")),
+            "-r".into(),
+            format!(
+                "{},{}",
+                s(&scenario.path().join("a.rou.xml")),
+                s(&scenario.path().join("b.rou.xml"))
+            ),
+            "--seed".into(),
+            "7".into(),
+            "--output-prefix".into(),
+            format!("{}/", s(work.path())),
+            "--no-step-log".into(),
+            "--no-warnings".into(),
+        ];
+        let got: Vec<String> = args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn commas_in_file_names_are_refused_before_sumo_starts() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        std::fs::write(scenario.path().join("a,b.rou.xml"), "<routes/>").expect("write");
+        let err = job(scenario.path(), &["a,b.rou.xml"])
+            .command_line(work.path())
+            .expect_err("comma");
+        assert!(
+            matches!(&err, BridgeError::UnsafePath { path, .. } if path.ends_with("a,b.rou.xml")),
+            "{err:?}"
+        );
+        let comma_work = work.path().join("x,y");
+        std::fs::create_dir(&comma_work).expect("dir");
+        std::fs::write(scenario.path().join("ok.rou.xml"), "<routes/>").expect("write");
+        let err = job(scenario.path(), &["ok.rou.xml"])
+            .command_line(&comma_work)
+            .expect_err("comma in the run folder");
+        assert!(err.to_string().contains("comma"), "{err}");
+        let err = additional_file(&[], "out,put.xml").expect_err("comma in an output");
+        assert!(err.to_string().contains("out,put.xml"), "{err}");
+    }
+
+    #[test]
+    fn a_route_file_with_a_device_output_stops_the_run_before_sumo_starts() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        std::fs::write(
+            scenario.path().join("spy.rou.xml"),
+            "<routes>\n<vType id=\"t\"><param key=\"device.ssm.file\" value=\"/tmp/x.xml\"/></vType>\n</routes>",
+        )
+        .expect("write");
+        let err = SumoProcess::start(
+            &job(scenario.path(), &["spy.rou.xml"]),
+            work.path(),
+            &[],
+            &Cancel::new(),
+        )
+        .err()
+        .expect("refused");
+        assert!(
+            matches!(&err, BridgeError::ScenarioOutput { line: 2, .. }),
+            "{err:?}"
+        );
+        assert_eq!(
+            std::fs::read_dir(work.path()).expect("dir").count(),
+            0,
+            "nothing ran, nothing written"
+        );
+    }
 }

@@ -85,6 +85,17 @@ pub fn for_each_element<R: BufRead>(
     names: &[&str],
     visit: &mut dyn FnMut(&Element) -> Result<()>,
 ) -> Result<()> {
+    for_each_element_and_doctype(source, file, names, visit, &mut |_, _| Ok(()))
+}
+
+/// [`for_each_element`], also calling `doctype` with the text of a `<!DOCTYPE …>` and its line.
+pub fn for_each_element_and_doctype<R: BufRead>(
+    source: R,
+    file: &Path,
+    names: &[&str],
+    visit: &mut dyn FnMut(&Element) -> Result<()>,
+    doctype: &mut dyn FnMut(&str, usize) -> Result<()>,
+) -> Result<()> {
     let mut reader = quick_xml::Reader::from_reader(source);
     reader.config_mut().check_end_names = true;
     let mut buf = Vec::new();
@@ -101,6 +112,7 @@ pub fn for_each_element<R: BufRead>(
             {
                 visit(&element(e, line, file)?)?;
             }
+            Event::DocType(t) => doctype(&String::from_utf8_lossy(t.as_ref()), line)?,
             _ => {}
         }
         line += newlines;

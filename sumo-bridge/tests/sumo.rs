@@ -9,7 +9,7 @@ use sumo_bridge::net::read_network;
 use sumo_bridge::sumo::{sumo_binary, InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
-use sumo_bridge::{Cancel, Crossing, CrossingSource};
+use sumo_bridge::{BridgeError, Cancel, Crossing, CrossingSource};
 
 fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campus-lot-sumo")
@@ -32,21 +32,13 @@ fn sumo_available(test: &str) -> bool {
 fn job(hours: u32) -> SumoJob {
     SumoJob {
         dir: scenario_dir(),
-        args: [
-            "-n",
-            "campus.net.xml",
-            "-r",
-            "weekday.rou.xml",
-            "--seed",
-            "7",
-            "--begin",
-            "0",
-            "--end",
-        ]
-        .iter()
-        .map(OsString::from)
-        .chain([OsString::from((hours * 3600).to_string())])
-        .collect(),
+        net: "campus.net.xml".into(),
+        routes: vec!["weekday.rou.xml".into()],
+        options: ["--seed", "7", "--begin", "0", "--end"]
+            .iter()
+            .map(OsString::from)
+            .chain([OsString::from((hours * 3600).to_string())])
+            .collect(),
     }
 }
 
@@ -137,7 +129,7 @@ fn sumo_failures_carry_its_message() {
     }
     let work = tempfile::tempdir().expect("temp dir");
     let mut bad = job(1);
-    bad.args[1] = OsString::from("missing.net.xml");
+    bad.net = "missing.net.xml".into();
     let mut source = InstantOutputSource {
         job: bad,
         detectors: detectors(&placements()),
@@ -195,7 +187,7 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
     }
     // A bad configuration is an error from libsumo, not a crash.
     let mut bad = job(1);
-    bad.args[1] = "missing.net.xml".into();
+    bad.net = "missing.net.xml".into();
     let err = sumo_bridge::libsumo::LibsumoSource {
         job: bad,
         detectors: vec![],
@@ -234,13 +226,8 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
     .iter()
     .map(OsString::from)
     .collect();
-    let sumo = sumo_bridge::sumo::SumoProcess::start(
-        &job(10),
-        &extra,
-        &work.path().join("stderr.txt"),
-        &Cancel::new(),
-    )
-    .expect("sumo");
+    let sumo = sumo_bridge::sumo::SumoProcess::start(&job(10), work.path(), &extra, &Cancel::new())
+        .expect("sumo");
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     // Another client (say, a traffic-light controller) that only steps.
     let other = std::thread::spawn(move || {
@@ -304,4 +291,81 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
         .iter()
         .zip(&from_file)
         .all(|(a, b)| a.vehicle_id == b.vehicle_id && (a.time_s - b.time_s).abs() <= 1.0));
+}
+
+/// A route file that switches on vehicle devices: their outputs land in the run's folder, and
+/// one that names a device output anywhere is refused before SUMO runs.
+#[test]
+fn a_scenario_cannot_make_sumo_write_outside_the_run_folder() {
+    if !sumo_available("a_scenario_cannot_make_sumo_write_outside_the_run_folder") {
+        return;
+    }
+    let scenario = tempfile::tempdir().expect("scenario dir");
+    let work = tempfile::tempdir().expect("run dir");
+    std::fs::copy(
+        scenario_dir().join("campus.net.xml"),
+        scenario.path().join("campus.net.xml"),
+    )
+    .expect("net");
+    let vehicle = |id: &str, extra: &str| {
+        format!(
+            "    <vehicle id=\"{id}\" route=\"in\" depart=\"0\">\n        <param key=\"has.ssm.device\" value=\"true\"/>\n        <param key=\"device.ssm.measures\" value=\"TTC\"/>{extra}\n    </vehicle>\n"
+        )
+    };
+    let routes = |vehicles: String| {
+        format!("<routes>\n    <route id=\"in\" edges=\"entry entry.98 entry.102\"/>\n{vehicles}</routes>\n")
+    };
+    std::fs::write(
+        scenario.path().join("devices.rou.xml"),
+        routes(vehicle("d", "")),
+    )
+    .expect("routes");
+    let mut devices = job(1);
+    devices.dir = scenario.path().into();
+    devices.routes = vec!["devices.rou.xml".into()];
+    InstantOutputSource {
+        job: devices.clone(),
+        detectors: detectors(&placements()),
+        vtypes: Default::default(),
+        work: work.path().into(),
+        cancel: Cancel::new(),
+    }
+    .crossings()
+    .expect("a run with an SSM device");
+    assert!(
+        work.path().join("ssm_d.xml").is_file(),
+        "the device's output is in the run's folder"
+    );
+    let mut scenario_files: Vec<String> = std::fs::read_dir(scenario.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    scenario_files.sort();
+    assert_eq!(scenario_files, ["campus.net.xml", "devices.rou.xml"]);
+
+    let outside = tempfile::tempdir().expect("outside");
+    let target = outside.path().join("ssm.xml");
+    let param = format!(
+        "\n        <param key=\"device.ssm.file\" value=\"{}\"/>",
+        target.display()
+    );
+    std::fs::write(
+        scenario.path().join("devices.rou.xml"),
+        routes(vehicle("e", &param)),
+    )
+    .expect("routes");
+    let err = InstantOutputSource {
+        job: devices,
+        detectors: detectors(&placements()),
+        vtypes: Default::default(),
+        work: work.path().into(),
+        cancel: Cancel::new(),
+    }
+    .crossings()
+    .expect_err("refused");
+    assert!(
+        matches!(&err, BridgeError::ScenarioOutput { line: 6, .. }),
+        "{err:?}"
+    );
+    assert!(!target.exists(), "nothing written outside");
 }

@@ -21,6 +21,7 @@ pub const BUILT: bool = cfg!(feature = "libsumo");
 pub struct LibsumoSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
+    /// The run's folder (its additional file; SUMO writes nothing elsewhere).
     pub work: PathBuf,
     pub end_s: f64,
     /// Cancelling it ends the simulation at its next step.
@@ -30,27 +31,24 @@ pub struct LibsumoSource {
 impl CrossingSource for LibsumoSource {
     #[cfg(feature = "libsumo")]
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.e1.xml");
+        // libsumo runs in this process's folder: the additional file goes by its absolute path
+        // (its loops write nowhere, so the run's --output-prefix does not touch them).
+        let additional =
+            std::path::absolute(self.work.join("bumpyield.e1.xml")).map_err(|source| {
+                crate::BridgeError::Write {
+                    file: self.work.join("bumpyield.e1.xml"),
+                    source,
+                }
+            })?;
+        crate::confine::check_path(&additional)?;
         crate::sumo::write(&additional, &crate::detectors::e1_file(&self.detectors))?;
         let mut args: Vec<String> = self
             .job
-            .args
+            .command_line(&self.work)?
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
-        // libsumo resolves relative paths against the process's folder, not the job's.
-        for a in args.iter_mut() {
-            let candidate = self.job.dir.join(&*a);
-            if !a.starts_with('-') && candidate.exists() {
-                *a = candidate.to_string_lossy().into_owned();
-            }
-        }
-        args.extend([
-            "-a".into(),
-            additional.to_string_lossy().into_owned(),
-            "--no-step-log".into(),
-            "--no-warnings".into(),
-        ]);
+        args.extend(["-a".into(), additional.to_string_lossy().into_owned()]);
         let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
         let mut sim = Libsumo::load(&args, &loops)?;
         crate::stepping::collect_crossings(&mut sim, &self.detectors, self.end_s, &self.cancel)

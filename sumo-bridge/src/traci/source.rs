@@ -38,21 +38,19 @@ pub struct TraciSource {
 
 impl CrossingSource for TraciSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.e1.xml");
-        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
+        let additional = "bumpyield.e1.xml";
+        write(
+            &self.work.join(additional),
+            &crate::detectors::e1_file(&self.detectors),
+        )?;
         let port = free_port()?;
         let extra = [
             OsString::from("-a"),
-            additional.into_os_string(),
+            OsString::from(additional),
             OsString::from("--remote-port"),
             OsString::from(port.to_string()),
         ];
-        let mut sumo = SumoProcess::start(
-            &self.job,
-            &extra,
-            &self.work.join("sumo-stderr.txt"),
-            &self.cancel,
-        )?;
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
         let addr: SocketAddr = ([127, 0, 0, 1], port).into();
         let mut conn = Connection::connect(addr, self.timeouts, &self.cancel, &mut || {
             sumo.check_running()
