@@ -54,8 +54,7 @@ impl SumoJob {
     /// logs. The caller adds its additional files, named relative to `work` without a folder
     /// if they have outputs (which then land in `work`).
     pub fn command_line(&self, work: &Path) -> Result<Vec<OsString>> {
-        let work = absolute(work)?;
-        check_run_folder(&work)?;
+        let prefix = self.output_prefix(work)?;
         let net = absolute(&self.dir.join(&self.net))?;
         check_path(&net)?;
         let mut routes = OsString::new();
@@ -67,8 +66,6 @@ impl SumoJob {
             }
             routes.push(&r);
         }
-        let mut prefix = work.into_os_string();
-        prefix.push(std::path::MAIN_SEPARATOR_STR);
         let mut args = vec![OsString::from("-n"), net.into_os_string()];
         if !self.routes.is_empty() {
             args.extend([OsString::from("-r"), routes]);
@@ -81,6 +78,18 @@ impl SumoJob {
             OsString::from("--no-warnings"),
         ]);
         Ok(args)
+    }
+}
+
+impl SumoJob {
+    /// SUMO's `--output-prefix` for a run in `work`: its absolute path and a separator
+    /// (refused with a comma or `TIME`, [`crate::confine::check_run_folder`]).
+    pub fn output_prefix(&self, work: &Path) -> Result<OsString> {
+        let work = absolute(work)?;
+        check_run_folder(&work)?;
+        let mut prefix = work.into_os_string();
+        prefix.push(std::path::MAIN_SEPARATOR_STR);
+        Ok(prefix)
     }
 }
 
@@ -164,7 +173,7 @@ impl SumoProcess {
     }
 
     /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once.
-    pub fn wait(mut self) -> Result<()> {
+    pub fn wait(&mut self) -> Result<()> {
         loop {
             self.cancel.check()?;
             match self.exited() {
@@ -237,7 +246,7 @@ impl CrossingSource for InstantOutputSource {
             &additional_file(&self.detectors, "bumpyield-instant.xml")?,
         )?;
         let extra = [OsString::from("-a"), OsString::from(additional)];
-        let sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
         sumo.wait()?;
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)

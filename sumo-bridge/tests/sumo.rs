@@ -226,8 +226,9 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
     .iter()
     .map(OsString::from)
     .collect();
-    let sumo = sumo_bridge::sumo::SumoProcess::start(&job(10), work.path(), &extra, &Cancel::new())
-        .expect("sumo");
+    let mut sumo =
+        sumo_bridge::sumo::SumoProcess::start(&job(10), work.path(), &extra, &Cancel::new())
+            .expect("sumo");
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     // Another client (say, a traffic-light controller) that only steps.
     let other = std::thread::spawn(move || {
@@ -368,4 +369,140 @@ fn a_scenario_cannot_make_sumo_write_outside_the_run_folder() {
         "{err:?}"
     );
     assert!(!target.exists(), "nothing written outside");
+}
+
+/// A TraCI source on a port that another process holds: SUMO cannot listen there, and the
+/// source starts it again on the next port.
+#[test]
+fn a_taken_traci_port_is_retried_on_another() {
+    if !sumo_available("a_taken_traci_port_is_retried_on_another") {
+        return;
+    }
+    let held = std::net::TcpListener::bind("127.0.0.1:0").expect("hold a port");
+    let taken = held.local_addr().expect("addr").port();
+    let work = tempfile::tempdir().expect("temp dir");
+    let mut ports = vec![taken];
+    let mut choose = || match ports.pop() {
+        Some(p) => Ok(p),
+        None => sumo_bridge::traci::free_port(),
+    };
+    let (crossings, port) = TraciSource {
+        job: job(8),
+        detectors: detectors(&placements()),
+        work: work.path().into(),
+        end_s: 8.0 * 3600.0,
+        timeouts: Default::default(),
+        cancel: Cancel::new(),
+    }
+    .crossings_on_ports(&mut choose)
+    .expect("a run on the second port");
+    assert_eq!(port.attempts, 2, "{port:?}");
+    assert_ne!(port.port, taken);
+    assert!(!crossings.is_empty());
+    drop(held);
+}
+
+/// A server on the chosen port that answers getVersion as SUMO 1.28.0 would, but is not this
+/// run's SUMO: it is not trusted, and SUMO is started again on another port.
+#[test]
+fn a_foreign_server_answering_as_sumo_is_not_taken_for_this_runs_sumo() {
+    use std::io::{Read, Write};
+    use sumo_bridge::traci::codec::Content;
+    use sumo_bridge::traci::constants::*;
+    if !sumo_available("a_foreign_server_answering_as_sumo_is_not_taken_for_this_runs_sumo") {
+        return;
+    }
+    // Listening on all interfaces, as SUMO would: SUMO cannot bind the port.
+    let foreign = std::net::TcpListener::bind("0.0.0.0:0").expect("bind");
+    let taken = foreign.local_addr().expect("addr").port();
+    let answered = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let count = answered.clone();
+    std::thread::spawn(move || {
+        for mut stream in foreign.incoming().flatten() {
+            let status = |id: u8| vec![0x07, id, RTYPE_OK, 0, 0, 0, 0];
+            let mut version = status(CMD_GETVERSION);
+            let content = Content::default()
+                .i32(TRACI_VERSION)
+                .string("SUMO 1.28.0")
+                .0;
+            version.push((content.len() + 2) as u8);
+            version.push(CMD_GETVERSION);
+            version.extend(content);
+            let mut option = status(CMD_GET_SIM_VARIABLE);
+            let content = Content::default()
+                .u8(VAR_OPTION)
+                .string("output-prefix")
+                .u8(TYPE_STRING)
+                .string("/somebody/else/")
+                .0;
+            option.push((content.len() + 2) as u8);
+            option.push(RESPONSE_GET_SIM_VARIABLE);
+            option.extend(content);
+            for answer in [version, option] {
+                let mut length = [0u8; 4];
+                if stream.read_exact(&mut length).is_err() {
+                    break;
+                }
+                let mut body = vec![0u8; (i32::from_be_bytes(length) - 4).max(0) as usize];
+                let _ = stream.read_exact(&mut body);
+                let mut out = ((answer.len() + 4) as i32).to_be_bytes().to_vec();
+                out.extend(answer);
+                let _ = stream.write_all(&out);
+                count.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            }
+        }
+    });
+    let work = tempfile::tempdir().expect("temp dir");
+    let mut ports = vec![taken];
+    let mut choose = || match ports.pop() {
+        Some(p) => Ok(p),
+        None => sumo_bridge::traci::free_port(),
+    };
+    let (_, port) = TraciSource {
+        job: job(1),
+        detectors: detectors(&placements()),
+        work: work.path().into(),
+        end_s: 600.0,
+        timeouts: Default::default(),
+        cancel: Cancel::new(),
+    }
+    .crossings_on_ports(&mut choose)
+    .expect("a run on the second port");
+    assert_eq!(port.attempts, 2, "{port:?}");
+    assert_ne!(port.port, taken);
+    eprintln!(
+        "the foreign server answered {} commands before it was left",
+        answered.load(std::sync::atomic::Ordering::SeqCst)
+    );
+}
+
+/// Every port taken: the source gives up after a bounded number of attempts.
+#[test]
+fn ports_that_are_always_taken_end_in_a_clear_error() {
+    if !sumo_available("ports_that_are_always_taken_end_in_a_clear_error") {
+        return;
+    }
+    let held = std::net::TcpListener::bind("127.0.0.1:0").expect("hold a port");
+    let taken = held.local_addr().expect("addr").port();
+    let work = tempfile::tempdir().expect("temp dir");
+    let err = TraciSource {
+        job: job(1),
+        detectors: detectors(&placements()),
+        work: work.path().into(),
+        end_s: 600.0,
+        timeouts: Default::default(),
+        cancel: Cancel::new(),
+    }
+    .crossings_on_ports(&mut || Ok(taken))
+    .expect_err("no port");
+    match err {
+        BridgeError::PortsTaken {
+            attempts,
+            last_port,
+        } => assert_eq!(
+            (attempts, last_port),
+            (sumo_bridge::traci::PORT_ATTEMPTS, taken)
+        ),
+        other => panic!("expected PortsTaken, got {other:?}"),
+    }
 }

@@ -4,6 +4,7 @@
 use super::codec::*;
 use super::constants::*;
 use crate::error::{BridgeError, Result};
+use crate::sumo::SumoProcess;
 use crate::Cancel;
 use std::io::{BufReader, ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpStream};
@@ -49,6 +50,9 @@ pub struct Connection {
     cancel: Cancel,
     /// Whether SUMO has answered yet (the first answer may take [`Timeouts::startup`]).
     answered: bool,
+    /// The SUMO child on the other end, if this process started it: its exit ends any wait
+    /// for an answer, and it is ended with the connection.
+    sumo: Option<SumoProcess>,
 }
 
 impl Connection {
@@ -80,6 +84,7 @@ impl Connection {
                         timeouts,
                         cancel: cancel.clone(),
                         answered: false,
+                        sumo: None,
                     });
                 }
                 Err(_) if start.elapsed() > timeouts.startup => {
@@ -102,19 +107,34 @@ impl Connection {
         self.addr
     }
 
+    /// Hands the connection the SUMO child it talks to: every wait for an answer then also
+    /// watches it (its exit ends the wait with SUMO's message), and dropping the connection
+    /// ends it.
+    pub fn own(&mut self, sumo: SumoProcess) {
+        self.sumo = Some(sumo);
+    }
+
+    /// The SUMO child handed over with [`Connection::own`].
+    pub fn sumo(&mut self) -> Option<&mut SumoProcess> {
+        self.sumo.as_mut()
+    }
+
+    /// Closes the connection and gives back the SUMO child it owned.
+    pub fn into_sumo(mut self) -> Option<SumoProcess> {
+        self.sumo.take()
+    }
+
+    /// `Err` once the SUMO child (if the connection owns one) has exited.
+    fn watch(&mut self) -> Result<()> {
+        match self.sumo.as_mut() {
+            Some(sumo) => sumo.check_running(),
+            None => Ok(()),
+        }
+    }
+
     /// Sends one message and returns the answer's body (after its length), which must come
     /// within the wait of [`Timeouts`].
     pub fn exchange(&mut self, commands: &[(u8, Content)]) -> Result<Vec<u8>> {
-        self.exchange_watching(commands, &mut || Ok(()))
-    }
-
-    /// [`Connection::exchange`], calling `watch` while it waits for the answer (every
-    /// [`POLL`]): an error from it ends the wait (e.g. the SUMO child has exited).
-    pub fn exchange_watching(
-        &mut self,
-        commands: &[(u8, Content)],
-        watch: &mut dyn FnMut() -> Result<()>,
-    ) -> Result<Vec<u8>> {
         let what = commands
             .first()
             .map(|(id, _)| format!("the answer to {}", describe_command(*id)))
@@ -139,7 +159,7 @@ impl Connection {
             })?;
         let deadline = Instant::now() + wait;
         let mut length = [0u8; 4];
-        self.read_answer(&mut length, deadline, wait, &what, watch)?;
+        self.read_answer(&mut length, deadline, wait, &what)?;
         let length = i32::from_be_bytes(length);
         let body_len = usize::try_from(length - 4)
             .map_err(|_| protocol("a message length of 4 or more", length.to_string()))?;
@@ -150,26 +170,25 @@ impl Connection {
             ));
         }
         let mut body = vec![0u8; body_len];
-        self.read_answer(&mut body, deadline, wait, &what, watch)?;
+        self.read_answer(&mut body, deadline, wait, &what)?;
         self.answered = true;
         Ok(body)
     }
 
     /// Fills `out` from the connection by `deadline`, looking at the cancellation token and
-    /// `watch` whenever no byte came for [`POLL`].
+    /// the SUMO child whenever no byte came for [`POLL`].
     fn read_answer(
         &mut self,
         out: &mut [u8],
         deadline: Instant,
         wait: Duration,
         what: &str,
-        watch: &mut dyn FnMut() -> Result<()>,
     ) -> Result<()> {
         let mut filled = 0;
         while filled < out.len() {
             match self.answers.read(&mut out[filled..]) {
                 Ok(0) => {
-                    watch()?; // SUMO's own exit says more than the closed connection
+                    self.watch()?; // SUMO's own exit says more than the closed connection
                     return Err(BridgeError::Connection {
                         addr: self.addr,
                         source: std::io::Error::new(
@@ -181,7 +200,7 @@ impl Connection {
                 Ok(n) => filled += n,
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
                     self.cancel.check()?;
-                    watch()?;
+                    self.watch()?;
                     if Instant::now() >= deadline {
                         return Err(BridgeError::Timeout {
                             from: format!("the TraCI server at {}", self.addr),
@@ -192,7 +211,7 @@ impl Connection {
                 }
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
                 Err(source) => {
-                    watch()?;
+                    self.watch()?;
                     return Err(BridgeError::Connection {
                         addr: self.addr,
                         source,

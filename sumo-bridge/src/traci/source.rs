@@ -3,24 +3,17 @@
 
 use super::client::{Connection, Timeouts};
 use super::constants::TRACI_VERSION;
+use super::spawn::{free_port, start_sumo, PortUse, SpawnedSumo};
 use super::{inductionloop, simulation, vehicle};
 use crate::detectors::Detector;
 use crate::error::{BridgeError, Result};
 use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
-use crate::sumo::{write, SumoJob, SumoProcess};
+use crate::sumo::{write, SumoJob};
 use crate::vtypes::VType;
 use crate::{Cancel, Crossing, CrossingSource};
 use std::ffi::OsString;
-use std::net::{SocketAddr, TcpListener};
+use std::net::SocketAddr;
 use std::path::PathBuf;
-
-/// A free TCP port on loopback (bound and released at once).
-pub fn free_port() -> Result<u16> {
-    let addr: SocketAddr = ([127, 0, 0, 1], 0).into();
-    let error = |source| BridgeError::Connection { addr, source };
-    let listener = TcpListener::bind(addr).map_err(error)?;
-    listener.local_addr().map(|a| a.port()).map_err(error)
-}
 
 /// The `traci` source: SUMO started with `--remote-port`, an E1 induction loop per site lane,
 /// their vehicle data subscribed, one step at a time.
@@ -36,38 +29,50 @@ pub struct TraciSource {
     pub cancel: Cancel,
 }
 
-impl CrossingSource for TraciSource {
-    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+impl TraciSource {
+    /// [`CrossingSource::crossings`] with the TraCI port from `choose_port` rather than
+    /// [`free_port`] (for tests of port collisions), and the port SUMO got.
+    pub fn crossings_on_ports(
+        &mut self,
+        choose_port: &mut dyn FnMut() -> Result<u16>,
+    ) -> Result<(Vec<Crossing>, PortUse)> {
         let additional = "bumpyield.e1.xml";
         write(
             &self.work.join(additional),
             &crate::detectors::e1_file(&self.detectors),
         )?;
-        let port = free_port()?;
-        let extra = [
-            OsString::from("-a"),
-            OsString::from(additional),
-            OsString::from("--remote-port"),
-            OsString::from(port.to_string()),
-        ];
-        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
-        let addr: SocketAddr = ([127, 0, 0, 1], port).into();
-        let mut conn = Connection::connect(addr, self.timeouts, &self.cancel, &mut || {
-            sumo.check_running()
-        })?;
-        let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let SpawnedSumo { mut conn, port } = start_sumo(
+            &self.job,
+            &self.work,
+            &extra,
+            self.timeouts,
+            &self.cancel,
+            choose_port,
+        )?;
+        let result = subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
         let closed = conn.close();
-        match result {
-            Err(e) => match sumo.exited() {
+        let mut sumo = conn.into_sumo();
+        match (result, sumo.as_mut()) {
+            (Err(e), Some(sumo)) => match sumo.exited() {
                 Some(status) if !status.success() => Err(sumo.failure(status)),
                 _ => Err(e),
             },
-            Ok(crossings) => {
+            (Err(e), None) => Err(e),
+            (Ok(crossings), sumo) => {
                 closed?;
-                sumo.wait()?;
-                Ok(crossings)
+                if let Some(sumo) = sumo {
+                    sumo.wait()?;
+                }
+                Ok((crossings, port))
             }
         }
+    }
+}
+
+impl CrossingSource for TraciSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        Ok(self.crossings_on_ports(&mut free_port)?.0)
     }
 }
 
@@ -89,7 +94,9 @@ impl CrossingSource for TraciClient {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
         let mut conn = Connection::connect(self.addr, self.timeouts, &self.cancel, &mut || Ok(()))?;
         conn.set_order(self.order)?;
-        let result = collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
+        let result = check_version(&mut conn).and_then(|()| {
+            subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel)
+        });
         let closed = conn.close();
         let crossings = result?;
         closed?;
@@ -140,13 +147,8 @@ impl Stepper for TraciStepper<'_> {
     }
 }
 
-/// Checks the API version, subscribes to the loops and the clock, and collects the crossings.
-fn collect(
-    conn: &mut Connection,
-    detectors: &[Detector],
-    end_s: f64,
-    cancel: &Cancel,
-) -> Result<Vec<Crossing>> {
+/// Checks that the server speaks [`TRACI_VERSION`].
+fn check_version(conn: &mut Connection) -> Result<()> {
     let (api, sumo) = conn.version()?;
     if api != TRACI_VERSION {
         return Err(BridgeError::ApiVersion {
@@ -155,6 +157,16 @@ fn collect(
             sumo,
         });
     }
+    Ok(())
+}
+
+/// Subscribes to the loops and the clock, and collects the crossings.
+fn subscribe_and_collect(
+    conn: &mut Connection,
+    detectors: &[Detector],
+    end_s: f64,
+    cancel: &Cancel,
+) -> Result<Vec<Crossing>> {
     for d in detectors {
         inductionloop::subscribe_vehicle_data(conn, &d.id)?;
     }
