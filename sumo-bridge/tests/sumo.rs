@@ -1,6 +1,9 @@
 //! The bridge against a real SUMO 1.28.0 on the shipped campus-lot-sumo network: every source
-//! gives the same crossings (counts, times within one step, speeds). Skipped, loudly, only
-//! where SUMO is absent outside CI.
+//! gives the same crossings (counts, times within one step, speeds), SUMO writes only into the
+//! run's folder, taken TraCI ports are retried, and a cancelled run ends its SUMO at once.
+//!
+//! These tests need SUMO, so they are ignored by a plain `cargo test`: `cargo xtask test` runs
+//! them (`--include-ignored`). Run without SUMO_HOME, they fail rather than pass unseen.
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -15,17 +18,11 @@ fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campus-lot-sumo")
 }
 
-fn sumo_available(test: &str) -> bool {
-    match sumo_binary() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI must install SUMO: {e}"
-            );
-            eprintln!("\n!!! SKIPPED {test}: {e}\n");
-            false
-        }
+/// Fails the test when SUMO is not installed: an ignored test that is run must not pass
+/// without having run.
+fn require_sumo() {
+    if let Err(e) = sumo_binary() {
+        panic!("this test needs SUMO 1.28.0: {e}");
     }
 }
 
@@ -53,10 +50,9 @@ fn placements() -> Vec<sumo_bridge::net::SitePlacement> {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn traci_output_file_and_socket_sources_agree_on_a_morning() {
-    if !sumo_available("traci_output_file_and_socket_sources_agree_on_a_morning") {
-        return;
-    }
+    require_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
@@ -123,10 +119,9 @@ fn traci_output_file_and_socket_sources_agree_on_a_morning() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn sumo_failures_carry_its_message() {
-    if !sumo_available("sumo_failures_carry_its_message") {
-        return;
-    }
+    require_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let mut bad = job(1);
     bad.net = "missing.net.xml".into();
@@ -146,10 +141,9 @@ fn sumo_failures_carry_its_message() {
 
 #[cfg(feature = "libsumo")]
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn libsumo_gives_the_crossings_of_the_output_file() {
-    if !sumo_available("libsumo_gives_the_crossings_of_the_output_file") {
-        return;
-    }
+    require_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let vtypes = read_vtypes(&[&scenario_dir().join("weekday.rou.xml")]).expect("vtypes");
@@ -201,15 +195,14 @@ fn libsumo_gives_the_crossings_of_the_output_file() {
 }
 
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn joins_a_running_sumo_as_one_of_two_clients() {
     use sumo_bridge::traci::constants::{
         CMD_SUBSCRIBE_SIM_VARIABLE, RESPONSE_SUBSCRIBE_SIM_VARIABLE, VAR_MIN_EXPECTED_VEHICLES,
         VAR_TIME,
     };
     use sumo_bridge::traci::{free_port, Connection, Timeouts, TraciClient};
-    if !sumo_available("joins_a_running_sumo_as_one_of_two_clients") {
-        return;
-    }
+    require_sumo();
     let work = tempfile::tempdir().expect("temp dir");
     let dets = detectors(&placements());
     let e1 = work.path().join("e1.xml");
@@ -297,10 +290,9 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
 /// A route file that switches on vehicle devices: their outputs land in the run's folder, and
 /// one that names a device output anywhere is refused before SUMO runs.
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn a_scenario_cannot_make_sumo_write_outside_the_run_folder() {
-    if !sumo_available("a_scenario_cannot_make_sumo_write_outside_the_run_folder") {
-        return;
-    }
+    require_sumo();
     let scenario = tempfile::tempdir().expect("scenario dir");
     let work = tempfile::tempdir().expect("run dir");
     std::fs::copy(
@@ -374,10 +366,9 @@ fn a_scenario_cannot_make_sumo_write_outside_the_run_folder() {
 /// A TraCI source on a port that another process holds: SUMO cannot listen there, and the
 /// source starts it again on the next port.
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn a_taken_traci_port_is_retried_on_another() {
-    if !sumo_available("a_taken_traci_port_is_retried_on_another") {
-        return;
-    }
+    require_sumo();
     let held = std::net::TcpListener::bind("127.0.0.1:0").expect("hold a port");
     let taken = held.local_addr().expect("addr").port();
     let work = tempfile::tempdir().expect("temp dir");
@@ -405,13 +396,12 @@ fn a_taken_traci_port_is_retried_on_another() {
 /// A server on the chosen port that answers getVersion as SUMO 1.28.0 would, but is not this
 /// run's SUMO: it is not trusted, and SUMO is started again on another port.
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn a_foreign_server_answering_as_sumo_is_not_taken_for_this_runs_sumo() {
     use std::io::{Read, Write};
     use sumo_bridge::traci::codec::Content;
     use sumo_bridge::traci::constants::*;
-    if !sumo_available("a_foreign_server_answering_as_sumo_is_not_taken_for_this_runs_sumo") {
-        return;
-    }
+    require_sumo();
     // Listening on all interfaces, as SUMO would: SUMO cannot bind the port.
     let foreign = std::net::TcpListener::bind("0.0.0.0:0").expect("bind");
     let taken = foreign.local_addr().expect("addr").port();
@@ -478,10 +468,9 @@ fn a_foreign_server_answering_as_sumo_is_not_taken_for_this_runs_sumo() {
 
 /// Every port taken: the source gives up after a bounded number of attempts.
 #[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
 fn ports_that_are_always_taken_end_in_a_clear_error() {
-    if !sumo_available("ports_that_are_always_taken_end_in_a_clear_error") {
-        return;
-    }
+    require_sumo();
     let held = std::net::TcpListener::bind("127.0.0.1:0").expect("hold a port");
     let taken = held.local_addr().expect("addr").port();
     let work = tempfile::tempdir().expect("temp dir");
@@ -505,4 +494,117 @@ fn ports_that_are_always_taken_end_in_a_clear_error() {
         ),
         other => panic!("expected PortsTaken, got {other:?}"),
     }
+}
+
+/// The processes running in `folder` (Linux: /proc/PID/cwd): a run's SUMO runs in its folder.
+fn processes_in(folder: &Path) -> Vec<u32> {
+    let folder = std::fs::canonicalize(folder).expect("folder");
+    std::fs::read_dir("/proc")
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
+                .filter(|pid| {
+                    std::fs::read_link(format!("/proc/{pid}/cwd")).is_ok_and(|cwd| cwd == folder)
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A SUMO waiting for a TraCI client (it ignores SIGTERM then) is killed and reaped as soon as
+/// its run is cancelled.
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn cancelling_kills_a_waiting_sumo_at_once() {
+    require_sumo();
+    let work = tempfile::tempdir().expect("temp dir");
+    let port = sumo_bridge::traci::free_port().expect("port");
+    let cancel = Cancel::new();
+    let mut sumo = sumo_bridge::sumo::SumoProcess::start(
+        &job(1),
+        work.path(),
+        &["--remote-port".into(), port.to_string().into()],
+        &cancel,
+    )
+    .expect("sumo");
+    let pid = sumo.id();
+    let canceller = cancel.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        canceller.cancel();
+    });
+    let start = std::time::Instant::now();
+    let err = sumo.wait().expect_err("cancelled");
+    assert!(matches!(err, BridgeError::Cancelled), "{err:?}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(2));
+    drop(sumo);
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "SUMO {pid} is still there"
+    );
+}
+
+/// A TraCI run cancelled mid-day stops within moments, and leaves no SUMO behind; so does one
+/// that fails mid-run.
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn a_cancelled_or_failed_traci_run_leaves_no_sumo_behind() {
+    require_sumo();
+    let work = tempfile::tempdir().expect("temp dir");
+    let cancel = Cancel::new();
+    let mut source = TraciSource {
+        job: job(24),
+        detectors: detectors(&placements()),
+        work: work.path().into(),
+        end_s: 86_400.0,
+        timeouts: Default::default(),
+        cancel: cancel.clone(),
+    };
+    let folder = work.path().to_path_buf();
+    let watcher = std::thread::spawn(move || {
+        // Cancel once SUMO runs in the folder.
+        let start = std::time::Instant::now();
+        while processes_in(&folder).is_empty() && start.elapsed().as_secs() < 20 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        cancel.cancel();
+        std::time::Instant::now()
+    });
+    let result = source.crossings();
+    let stopped = std::time::Instant::now();
+    let cancelled_at = watcher.join().expect("watcher");
+    assert!(matches!(result, Err(BridgeError::Cancelled)), "{result:?}");
+    assert!(
+        stopped.duration_since(cancelled_at) < std::time::Duration::from_millis(500),
+        "stopped {:?} after the cancellation",
+        stopped.duration_since(cancelled_at)
+    );
+    assert_eq!(processes_in(work.path()), Vec::<u32>::new());
+
+    // A command that SUMO refuses mid-run: the error comes back, and dropping the connection
+    // (as every source does on its way out) ends the SUMO it owns.
+    let failing = tempfile::tempdir().expect("temp dir");
+    let mut spawned = sumo_bridge::traci::start_sumo(
+        &job(1),
+        failing.path(),
+        &[],
+        Default::default(),
+        &Cancel::new(),
+        &mut sumo_bridge::traci::free_port,
+    )
+    .expect("sumo");
+    let err = sumo_bridge::traci::inductionloop::subscribe_vehicle_data(
+        &mut spawned.conn,
+        "no_such_loop",
+    )
+    .expect_err("an unknown loop");
+    assert!(
+        matches!(&err, BridgeError::Command { message, .. } if message.contains("no_such_loop")),
+        "{err:?}"
+    );
+    assert_eq!(processes_in(failing.path()).len(), 1, "SUMO runs on");
+    drop(spawned);
+    assert_eq!(processes_in(failing.path()), Vec::<u32>::new());
 }
