@@ -4,7 +4,8 @@
 //! - [`detectors`]: the `instantInductionLoop`s a run needs.
 //! - [`instant`]: crossings from instant-loop output (a file, or a live stream).
 //! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
-//! - [`traci`]: a TraCI client (codec and a live co-simulation source).
+//! - [`traci`]: a TraCI client (codec and a live co-simulation source). SUMO's TraCI server
+//!   listens on all interfaces; the default source, `sumo-output`, opens no port.
 //! - [`sumo`]: finding and running SUMO, in the run's folder.
 //! - [`confine`]: what a scenario may not make SUMO do (write outside the run's folder).
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in

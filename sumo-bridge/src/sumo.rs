@@ -223,8 +223,9 @@ impl Drop for SumoProcess {
     }
 }
 
-/// The `sumo-output` source: runs SUMO with instant induction loops at the sites and replays
-/// their output file (streamed, so a large day needs little memory).
+/// The `sumo-output` source, the default: runs SUMO with instant induction loops at the sites
+/// and replays their output file (streamed, so a large day needs little memory). SUMO opens no
+/// port and writes only into the run's folder.
 pub struct InstantOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
@@ -253,9 +254,10 @@ impl CrossingSource for InstantOutputSource {
     }
 }
 
-/// The live `sumo-output` source: SUMO streams its instant-loop output to a TCP socket that this
-/// process listens on (any output `file="127.0.0.1:PORT"` does that), and crossings are read as
-/// they are written; nothing goes to disk.
+/// The `sumo-output-socket` source: SUMO streams its instant-loop output to a TCP socket that
+/// this process listens on, on loopback only (any output `file="127.0.0.1:PORT"` makes SUMO
+/// connect there), and crossings are read as they are written; nothing goes to disk. SUMO
+/// itself opens no listening port.
 pub struct LiveOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,

@@ -287,7 +287,7 @@ pub fn step_response(body: &[u8]) -> Result<Vec<Subscription>> {
     Ok(out)
 }
 
-/// A GET response: status, then [len][response id][var][object][typed value].
+/// A GET response: status, then `[len][response id][var][object][typed value]`.
 pub fn get_response(body: &[u8], command: u8, var: u8) -> Result<Value> {
     let mut c = Cursor::new(body);
     check_status(&mut c, command)?;

@@ -17,6 +17,10 @@ use std::path::PathBuf;
 
 /// The `traci` source: SUMO started with `--remote-port`, an E1 induction loop per site lane,
 /// their vehicle data subscribed, one step at a time.
+///
+/// SUMO's TraCI server listens on all interfaces while the run lasts (see [`crate::traci`]):
+/// other hosts can reach it as far as the firewall allows. The default source,
+/// `sumo-output` ([`crate::sumo::InstantOutputSource`]), opens no port.
 pub struct TraciSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
@@ -78,7 +82,8 @@ impl CrossingSource for TraciSource {
 
 /// Joins a SUMO that someone else started with `--remote-port PORT --num-clients N` (and this
 /// run's detectors, [`crate::detectors::e1_file`], in its additional files) as client number
-/// `order`: SUMO advances only when every client has stepped.
+/// `order`: SUMO advances only when every client has stepped. That SUMO listens on all
+/// interfaces (see [`crate::traci`]); `addr` may be another host's.
 pub struct TraciClient {
     pub addr: SocketAddr,
     pub order: i32,
