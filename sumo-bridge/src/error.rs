@@ -174,7 +174,7 @@ mod tests {
                 found: "a status of CMD_SIMSTEP (0x02)".into(),
             },
             BridgeError::Command {
-                command: 0xa4,
+                command: crate::traci::constants::CMD_GET_VEHICLE_VARIABLE,
                 message: "Vehicle 'x' is not known.".into(),
             },
             BridgeError::ApiVersion {

@@ -228,6 +228,36 @@ fn long_commands_use_the_extended_length() {
     assert_eq!((id, content.len()), (CMD_GET_VEHICLE_VARIABLE, 1 + 4 + 300));
 }
 
+#[test]
+fn status_results_are_told_apart() {
+    let status = |result: u8| vec![0x07, CMD_CLOSE, result, 0, 0, 0, 0];
+    check_status(&mut Cursor::new(&status(RTYPE_OK)), CMD_CLOSE).expect("ok");
+    match check_status(&mut Cursor::new(&status(RTYPE_NOTIMPLEMENTED)), CMD_CLOSE) {
+        Err(BridgeError::Command { command, message }) => {
+            assert_eq!(
+                (command, message.as_str()),
+                (CMD_CLOSE, "not implemented: ")
+            )
+        }
+        other => panic!("expected a command error, got {other:?}"),
+    }
+    assert!(matches!(
+        check_status(&mut Cursor::new(&status(RTYPE_ERR)), CMD_CLOSE),
+        Err(BridgeError::Command { .. })
+    ));
+    // A result byte no SUMO sends: not SUMO speaking.
+    match check_status(&mut Cursor::new(&status(0x42)), CMD_CLOSE) {
+        Err(BridgeError::Protocol { found, .. }) => assert_eq!(found, "result 0x42"),
+        other => panic!("expected a protocol error, got {other:?}"),
+    }
+    // The status of another command.
+    let err = check_status(&mut Cursor::new(&status(RTYPE_OK)), CMD_SIMSTEP).expect_err("echo");
+    assert_eq!(
+        err.to_string(),
+        "TraCI protocol error: expected the status of CMD_SIMSTEP (0x02), found a status of CMD_CLOSE (0x7f)"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 

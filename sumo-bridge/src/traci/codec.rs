@@ -231,10 +231,14 @@ pub fn check_status(cursor: &mut Cursor<'_>, expected: u8) -> Result<()> {
             command: id,
             message: format!("not implemented: {description}"),
         }),
-        _ => Err(BridgeError::Command {
+        RTYPE_ERR => Err(BridgeError::Command {
             command: id,
             message: description,
         }),
+        other => Err(protocol(
+            "a result of RTYPE_OK, RTYPE_NOTIMPLEMENTED or RTYPE_ERR",
+            format!("result 0x{other:02x}"),
+        )),
     }
 }
 
