@@ -165,7 +165,7 @@ impl SumoProcess {
     /// `Err` once the run is cancelled or SUMO has exited (with its message): for waits on
     /// something SUMO should do while it runs.
     pub fn check_running(&mut self) -> Result<()> {
-        self.cancel.check()?;
+        self.end_if_cancelled()?;
         match self.exited() {
             Some(status) => Err(self.failure(status)),
             None => Ok(()),
@@ -175,12 +175,29 @@ impl SumoProcess {
     /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once.
     pub fn wait(&mut self) -> Result<()> {
         loop {
-            self.cancel.check()?;
+            self.end_if_cancelled()?;
             match self.exited() {
                 Some(status) if status.success() => return Ok(()),
                 Some(status) => return Err(self.failure(status)),
                 None => std::thread::sleep(POLL),
             }
+        }
+    }
+
+    /// Once the run is cancelled: ends SUMO and says [`BridgeError::Cancelled`].
+    fn end_if_cancelled(&mut self) -> Result<()> {
+        if self.cancel.is_cancelled() {
+            self.end();
+            return Err(BridgeError::Cancelled);
+        }
+        Ok(())
+    }
+
+    /// Kills SUMO (SIGKILL: it ignores SIGTERM while it waits for a TraCI client) and reaps it.
+    pub fn end(&mut self) {
+        if self.ended.is_none() {
+            let _ = self.child.kill();
+            self.ended = self.child.wait().ok();
         }
     }
 
@@ -215,11 +232,7 @@ fn stderr_tail(file: &Path) -> String {
 
 impl Drop for SumoProcess {
     fn drop(&mut self) {
-        if self.ended.is_none() {
-            // SIGKILL (SUMO ignores SIGTERM while it waits for a TraCI client), then reap it.
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
+        self.end();
     }
 }
 

@@ -55,7 +55,7 @@ impl TraciSource {
             choose_port,
         )?;
         let result = subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
-        let closed = conn.close();
+        let closed = close_after(&mut conn, &result);
         let mut sumo = conn.into_sumo();
         match (result, sumo.as_mut()) {
             (Err(e), Some(sumo)) => match sumo.exited() {
@@ -102,10 +102,20 @@ impl CrossingSource for TraciClient {
         let result = check_version(&mut conn).and_then(|()| {
             subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel)
         });
-        let closed = conn.close();
+        let closed = close_after(&mut conn, &result);
         let crossings = result?;
         closed?;
         Ok(crossings)
+    }
+}
+
+/// Closes the connection after a run that went well, or that SUMO ended with an error answer
+/// (the connection is still in step then); not after a timeout, a broken connection or a
+/// cancellation, where CMD_CLOSE would only wait again: dropping the connection is enough.
+fn close_after<T>(conn: &mut Connection, result: &Result<T>) -> Result<()> {
+    match result {
+        Ok(_) | Err(BridgeError::Command { .. }) => conn.close(),
+        Err(_) => Ok(()),
     }
 }
 
