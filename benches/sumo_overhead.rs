@@ -23,7 +23,7 @@ use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::{InstantOutputSource, SumoJob, SumoProcess};
 use sumo_bridge::traci::TraciSource;
 use sumo_bridge::vtypes::read_vtypes;
-use sumo_bridge::{Crossing, CrossingSource};
+use sumo_bridge::{Cancel, Crossing, CrossingSource};
 
 struct Setup {
     _folder: tempfile::TempDir,
@@ -59,26 +59,20 @@ fn setup() -> Option<Setup> {
     )
     .expect("bumps");
     let routes = dir.join("weekday.rou.xml");
-    let args = [
-        "-n",
-        &prepared.to_string_lossy(),
-        "-r",
-        &routes.to_string_lossy(),
-        "--seed",
-        "1",
-        "--begin",
-        "0",
-        "--end",
-        "86400",
-    ]
-    .iter()
-    .map(OsString::from)
-    .collect();
+    let options = ["--seed", "1", "--begin", "0", "--end", "86400"]
+        .iter()
+        .map(OsString::from)
+        .collect();
     let work = folder.path().join("work");
     std::fs::create_dir_all(&work).expect("work dir");
     Some(Setup {
         work,
-        job: SumoJob { dir, args },
+        job: SumoJob {
+            dir,
+            net: prepared,
+            routes: vec![routes.clone()],
+            options,
+        },
         detectors: detectors(&placed),
         routes,
         _folder: folder,
@@ -122,6 +116,7 @@ fn overhead(c: &mut Criterion) {
         detectors: s.detectors.clone(),
         vtypes: vtypes.clone(),
         work: s.work.clone(),
+        cancel: Cancel::default(),
     }
     .crossings()
     .expect("the day's crossings");
@@ -129,7 +124,7 @@ fn overhead(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("sumo alone", |b| {
         b.iter(|| {
-            SumoProcess::start(&s.job, &[], &s.work.join("alone.txt"))
+            SumoProcess::start(&s.job, &s.work, &[], &Cancel::default())
                 .expect("sumo")
                 .wait()
                 .expect("sumo ran")
@@ -142,6 +137,8 @@ fn overhead(c: &mut Criterion) {
                 detectors: Vec::new(),
                 work: s.work.clone(),
                 end_s: 86_400.0,
+                timeouts: Default::default(),
+                cancel: Cancel::default(),
             }
             .crossings()
             .expect("traci")
@@ -154,6 +151,8 @@ fn overhead(c: &mut Criterion) {
                 detectors: s.detectors.clone(),
                 work: s.work.clone(),
                 end_s: 86_400.0,
+                timeouts: Default::default(),
+                cancel: Cancel::default(),
             };
             harvest(&source.crossings().expect("traci"))
         })
@@ -165,6 +164,7 @@ fn overhead(c: &mut Criterion) {
                 detectors: s.detectors.clone(),
                 vtypes: vtypes.clone(),
                 work: s.work.clone(),
+                cancel: Cancel::default(),
             };
             harvest(&source.crossings().expect("sumo-output"))
         })
@@ -177,6 +177,7 @@ fn overhead(c: &mut Criterion) {
                 detectors: Vec::new(),
                 work: s.work.clone(),
                 end_s: 86_400.0,
+                cancel: Cancel::default(),
             }
             .crossings()
             .expect("libsumo")
@@ -190,6 +191,7 @@ fn overhead(c: &mut Criterion) {
                 detectors: s.detectors.clone(),
                 work: s.work.clone(),
                 end_s: 86_400.0,
+                cancel: Cancel::default(),
             };
             harvest(&source.crossings().expect("libsumo"))
         })

@@ -6,23 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-
-/// Set once, by an interrupt: the stages stop at their next check.
-#[derive(Clone, Debug, Default)]
-pub struct Cancel(Arc<AtomicBool>);
-
-impl Cancel {
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::SeqCst);
-        sumo_bridge::sumo::interrupt();
-    }
-
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::SeqCst)
-    }
-}
+pub use sumo_bridge::Cancel;
 
 /// Temporary folders to remove if the program must exit at once.
 static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());

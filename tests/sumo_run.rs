@@ -386,6 +386,8 @@ fn a_joined_sumo_gives_the_crossings_of_a_spawned_one() {
             order: 1,
             detectors: Vec::new(),
             end_s: 86_400.0,
+            timeouts: Default::default(),
+            cancel: Default::default(),
         }
         .crossings()
     });

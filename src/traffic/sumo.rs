@@ -15,8 +15,9 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use sumo_bridge::detectors::{detectors, e1_file, Detector};
+use sumo_bridge::libsumo::LibsumoSource;
 use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
-use sumo_bridge::traci::{TraciClient, TraciSource};
+use sumo_bridge::traci::{Timeouts, TraciClient, TraciSource};
 use sumo_bridge::{Crossing, CrossingSource};
 
 /// What `bumpyield sumo prepare` wrote, for running a scenario's SUMO outside bumpyield (to
@@ -53,15 +54,16 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
     let loops = e1_file(&detectors(&placements));
     crate::output::write_file(&detectors_file, loops.as_bytes(), "sumo prepare")?;
     let detectors_file = absolute(&detectors_file)?;
+    let out = absolute(out)?;
     let mut sumo_args_of = BTreeMap::new();
-    for (day_type, routes) in &setup.raw.routes {
-        let routes = absolute(&setup.dir.join(routes))
-            .with_context(|| format!("key `sumo.routes.{day_type}`"))?;
-        let mut args: Vec<String> =
-            sumo_args(&net, &routes.to_string_lossy(), setup.seed, setup.end_s)
-                .iter()
-                .map(|a| a.to_string_lossy().into_owned())
-                .collect();
+    for day_type in setup.raw.routes.keys() {
+        // SUMO's outputs (a route file's, the detectors') go into the prepared folder.
+        let mut args: Vec<String> = sumo_job(setup, &net, day_type, setup.seed)
+            .command_line(&out)
+            .with_context(|| format!("key `sumo.routes.{day_type}`"))?
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
         args.extend(["-a".into(), detectors_file.to_string_lossy().into_owned()]);
         sumo_args_of.insert(day_type.clone(), args);
     }
@@ -72,13 +74,39 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
     })
 }
 
-/// What one SUMO run was, for the record.
+/// What one SUMO run was, for the record: the same for the same scenario and seed (no
+/// temporary folder in it).
 #[derive(Debug, Clone, Serialize)]
 pub struct SumoRunRecord {
     pub day_type: String,
     pub replication: u32,
     pub source: String,
-    pub args: Vec<String>,
+    /// `[sumo] net`, as the scenario names it.
+    pub net: String,
+    /// Whether the bumps were written into the network first (netconvert).
+    pub bumps: bool,
+    pub routes: String,
+    /// SUMO's options besides the files (seed, begin, end).
+    pub options: Vec<String>,
+}
+
+/// SUMO's job for one day type: the network it runs, the day type's routes, seed, begin, end.
+fn sumo_job(setup: &SumoSetup, net: &Path, day_type: &str, seed: u64) -> SumoJob {
+    SumoJob {
+        dir: setup.dir.clone(),
+        net: net.to_path_buf(),
+        routes: vec![PathBuf::from(&setup.raw.routes[day_type])],
+        options: [
+            "--seed".to_string(),
+            seed.to_string(),
+            "--begin".into(),
+            "0".into(),
+            "--end".into(),
+            setup.end_s.to_string(),
+        ]
+        .map(OsString::from)
+        .to_vec(),
+    }
 }
 
 /// One SUMO run's crossings, from the source the scenario chose (or the joined SUMO).
@@ -88,31 +116,25 @@ fn run_one(
     dets: &[Detector],
     day_type: &str,
     rep: u32,
+    cancel: &Cancel,
 ) -> Result<(Vec<Crossing>, SumoRunRecord)> {
     let work = tempfile::tempdir().context("temporary folder for SUMO")?;
     crate::cancel::register_temporary(work.path());
-    let routes = setup.dir.join(&setup.raw.routes[day_type]);
-    let args = sumo_args(
-        net,
-        &routes.to_string_lossy(),
-        setup.seed + u64::from(rep),
-        setup.end_s,
-    );
+    // SUMO runs in the run's own temporary folder with its outputs prefixed by it, so no
+    // output lands beside the scenario (sumo-bridge's `SumoJob::command_line`).
+    let job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
     let record = SumoRunRecord {
         day_type: day_type.to_string(),
         replication: rep,
         source: format!("{:?}", setup.source),
-        args: args
+        net: setup.raw.net.clone(),
+        bumps: setup.bump.is_some(),
+        routes: setup.raw.routes[day_type].clone(),
+        options: job
+            .options
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect(),
-    };
-    // SUMO runs in the run's own temporary folder (every path it is given is absolute), so
-    // an output a route file asks for with a relative path lands there, not beside the
-    // scenario.
-    let job = SumoJob {
-        dir: work.path().to_path_buf(),
-        args,
     };
     let joined = setup.join.as_ref().filter(|j| j.day_type == day_type);
     let end_s = setup.end_s;
@@ -122,6 +144,8 @@ fn run_one(
             order: j.order,
             detectors: dets.to_vec(),
             end_s,
+            timeouts: Timeouts::default(),
+            cancel: cancel.clone(),
         }
         .crossings(),
         (None, Source::SumoOutput) => InstantOutputSource {
@@ -129,6 +153,7 @@ fn run_one(
             detectors: dets.to_vec(),
             vtypes: setup.vtypes.clone(),
             work: work.path().into(),
+            cancel: cancel.clone(),
         }
         .crossings(),
         (None, Source::SumoOutputSocket) => LiveOutputSource {
@@ -136,14 +161,24 @@ fn run_one(
             detectors: dets.to_vec(),
             vtypes: setup.vtypes.clone(),
             work: work.path().into(),
+            cancel: cancel.clone(),
         }
         .crossings(),
-        (None, Source::Libsumo) => libsumo_source(job, dets, work.path(), end_s),
+        (None, Source::Libsumo) => LibsumoSource {
+            job,
+            detectors: dets.to_vec(),
+            work: work.path().into(),
+            end_s,
+            cancel: cancel.clone(),
+        }
+        .crossings(),
         (None, Source::Traci) => TraciSource {
             job,
             detectors: dets.to_vec(),
             work: work.path().into(),
             end_s,
+            timeouts: Timeouts::default(),
+            cancel: cancel.clone(),
         }
         .crossings(),
     };
@@ -177,7 +212,7 @@ pub fn run_sumo(
     if spawns || setup.bump.is_some() {
         sumo_bridge::sumo::sumo_binary()?;
     }
-    if setup.source == Source::Libsumo && !cfg!(feature = "libsumo") {
+    if setup.source == Source::Libsumo && !sumo_bridge::libsumo::BUILT {
         bail!("key `sumo.source`: \"libsumo\" needs a bumpyield built with it: cargo build --release --features libsumo");
     }
     let folder = tempfile::tempdir().context("temporary folder for the prepared network")?;
@@ -195,7 +230,7 @@ pub fn run_sumo(
             if cancel.is_cancelled() {
                 bail!("interrupted before SUMO on {day_type} (replication {rep})");
             }
-            run_one(setup, &net, &dets, day_type, *rep)
+            run_one(setup, &net, &dets, day_type, *rep, cancel)
         })
         .collect();
     // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the
@@ -242,54 +277,6 @@ pub fn run_sumo(
             .insert(key, LaneTraffic::Recorded(Arc::new(per_rep)));
     }
     Ok(())
-}
-
-#[cfg(feature = "libsumo")]
-fn libsumo_source(
-    job: SumoJob,
-    dets: &[Detector],
-    work: &Path,
-    end_s: f64,
-) -> sumo_bridge::Result<Vec<Crossing>> {
-    sumo_bridge::libsumo::LibsumoSource {
-        job,
-        detectors: dets.to_vec(),
-        work: work.into(),
-        end_s,
-    }
-    .crossings()
-}
-
-#[cfg(not(feature = "libsumo"))]
-fn libsumo_source(
-    _: SumoJob,
-    _: &[Detector],
-    _: &Path,
-    _: f64,
-) -> sumo_bridge::Result<Vec<Crossing>> {
-    Err(sumo_bridge::BridgeError::SumoMissing {
-        looked:
-            "this bumpyield was built without libsumo: cargo build --release --features libsumo"
-                .into(),
-    })
-}
-
-fn sumo_args(net: &Path, routes: &str, seed: u64, end_s: f64) -> Vec<OsString> {
-    let mut args = vec![OsString::from("-n"), net.as_os_str().to_owned()];
-    args.extend(
-        [
-            "-r",
-            routes,
-            "--seed",
-            &seed.to_string(),
-            "--begin",
-            "0",
-            "--end",
-            &end_s.to_string(),
-        ]
-        .map(OsString::from),
-    );
-    args
 }
 
 /// A SUMO crossing as a recorded one, its vehicle resolved by the scenario's one rule

@@ -4,13 +4,18 @@
 //! - [`detectors`]: the `instantInductionLoop`s a run needs.
 //! - [`instant`]: crossings from instant-loop output (a file, or a live stream).
 //! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
-//! - [`traci`]: a TraCI client (codec and a live co-simulation source).
-//! - [`sumo`]: finding and running SUMO.
+//! - [`traci`]: a TraCI client (codec and a live co-simulation source). SUMO's TraCI server
+//!   listens on all interfaces; the default source, `sumo-output`, opens no port.
+//! - [`sumo`]: finding and running SUMO, in the run's folder.
+//! - [`confine`]: what a scenario may not make SUMO do (write outside the run's folder).
+//! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
+//!   its FFI part).
 
+mod cancel;
+pub mod confine;
 pub mod detectors;
 pub mod error;
 pub mod instant;
-#[cfg(feature = "libsumo")]
 pub mod libsumo;
 pub mod net;
 pub mod prepare;
@@ -20,6 +25,7 @@ pub mod traci;
 pub mod vtypes;
 mod xml;
 
+pub use cancel::Cancel;
 pub use error::{BridgeError, Result};
 
 /// A vehicle crossing a harvester site, on one clock: seconds of simulation time as SUMO's output

@@ -1,17 +1,19 @@
-//! Finding SUMO and running it: a child process that is always ended (on success, on error and
-//! when the caller unwinds), with the tail of its standard error kept for messages.
+//! Finding SUMO and running it: a child process that is always ended (on success, on error, on
+//! cancellation and when the caller unwinds), with the tail of its standard error kept for
+//! messages.
 
+use crate::confine::{check_path, check_route_file, check_run_folder};
 use crate::detectors::{additional_file, Detector};
 use crate::error::{BridgeError, Result};
 use crate::instant::read_instant_output;
 use crate::vtypes::VType;
+use crate::Cancel;
 use crate::{Crossing, CrossingSource};
 use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, Weak};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// The `sumo` binary: `$SUMO_HOME/bin/sumo` (the real binary, not PyPI's Python wrapper).
 pub fn sumo_binary() -> Result<PathBuf> {
@@ -28,224 +30,456 @@ pub fn sumo_binary() -> Result<PathBuf> {
     }
 }
 
-/// What to simulate: SUMO's own arguments (network, routes, begin/end, seed, ...), run in `dir`.
+/// What to simulate: the network, the route files and SUMO's other options.
+///
+/// SUMO runs in the run's own folder (`work`, see [`SumoJob::command_line`]) with
+/// `--output-prefix <work>/`, so that a scenario cannot make it write elsewhere (see
+/// [`crate::confine`]): the files are named here, not in `options`.
 #[derive(Debug, Clone)]
 pub struct SumoJob {
+    /// The folder that relative `net` and `routes` paths are in (the scenario's).
     pub dir: PathBuf,
-    pub args: Vec<OsString>,
+    /// The network (`-n`).
+    pub net: PathBuf,
+    /// The route files (`-r`), read before SUMO starts: device outputs in them are refused.
+    pub routes: Vec<PathBuf>,
+    /// SUMO's other options, naming no files: e.g. `--seed 7 --begin 0 --end 86400`.
+    pub options: Vec<OsString>,
 }
 
-type SharedChild = Arc<Mutex<Option<Child>>>;
-
-/// Every SUMO this process runs, so that an interrupt can end them all.
-static RUNNING: Mutex<Vec<Weak<Mutex<Option<Child>>>>> = Mutex::new(Vec::new());
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Ends every running SUMO and makes every later SUMO step or wait fail with
-/// [`BridgeError::Interrupted`] (for a Ctrl-C handler).
-pub fn interrupt() {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-    let running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
-    for child in running.iter().filter_map(Weak::upgrade) {
-        if let Some(c) = child.lock().unwrap_or_else(|p| p.into_inner()).as_mut() {
-            let _ = c.kill();
+impl SumoJob {
+    /// SUMO's arguments for a run whose files are in `work`: the network and route files by
+    /// absolute paths (refused with a comma), the route files checked
+    /// ([`crate::confine::check_route_file`]), the options, `--output-prefix <work>/` and quiet
+    /// logs. The caller adds its additional files, named relative to `work` without a folder
+    /// if they have outputs (which then land in `work`).
+    pub fn command_line(&self, work: &Path) -> Result<Vec<OsString>> {
+        let prefix = self.output_prefix(work)?;
+        let net = absolute(&self.dir.join(&self.net))?;
+        check_path(&net)?;
+        let mut routes = OsString::new();
+        for (i, r) in self.routes.iter().enumerate() {
+            let r = absolute(&self.dir.join(r))?;
+            check_route_file(&r)?;
+            if i > 0 {
+                routes.push(",");
+            }
+            routes.push(&r);
         }
+        let mut args = vec![OsString::from("-n"), net.into_os_string()];
+        if !self.routes.is_empty() {
+            args.extend([OsString::from("-r"), routes]);
+        }
+        args.extend(self.options.iter().cloned());
+        args.extend([
+            OsString::from("--output-prefix"),
+            prefix,
+            OsString::from("--no-step-log"),
+            OsString::from("--no-warnings"),
+        ]);
+        Ok(args)
     }
 }
 
-/// Whether [`interrupt`] was called.
-pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
+impl SumoJob {
+    /// SUMO's `--output-prefix` for a run in `work`: its absolute path and a separator
+    /// (refused with a comma or `TIME`, [`crate::confine::check_run_folder`]).
+    pub fn output_prefix(&self, work: &Path) -> Result<OsString> {
+        let work = absolute(work)?;
+        check_run_folder(&work)?;
+        let mut prefix = work.into_os_string();
+        prefix.push(std::path::MAIN_SEPARATOR_STR);
+        Ok(prefix)
+    }
 }
 
-/// A running SUMO, ended when dropped (or on [`interrupt`]).
+fn absolute(path: &Path) -> Result<PathBuf> {
+    std::path::absolute(path).map_err(|source| BridgeError::Read {
+        file: path.to_path_buf(),
+        source,
+    })
+}
+
+/// SUMO's standard error, in the run's folder.
+pub const STDERR_FILE: &str = "sumo-stderr.txt";
+
+/// How often waits for SUMO look at the cancellation token and at the child.
+pub(crate) const POLL: Duration = Duration::from_millis(10);
+
+/// A running SUMO child: killed and reaped when dropped, so that no exit path (an error, a
+/// cancellation, a panic unwinding) leaves a SUMO behind.
 pub struct SumoProcess {
-    child: SharedChild,
+    child: Child,
+    /// Its exit status, once reaped.
+    ended: Option<ExitStatus>,
     stderr_file: PathBuf,
+    cancel: Cancel,
 }
 
 impl SumoProcess {
-    /// Starts SUMO with the job's arguments and `extra`; its standard error goes to `stderr_file`.
-    pub fn start(job: &SumoJob, extra: &[OsString], stderr_file: &Path) -> Result<Self> {
-        if interrupted() {
-            return Err(BridgeError::Interrupted);
-        }
+    /// Starts SUMO in `work` with the job's [`SumoJob::command_line`] and `extra` (options
+    /// of the caller's, e.g. `-a bumpyield.det.xml`, relative to `work`); its standard error goes
+    /// to `work/sumo-stderr.txt`. `cancel` ends it: every wait on it polls the token.
+    pub fn start(job: &SumoJob, work: &Path, extra: &[OsString], cancel: &Cancel) -> Result<Self> {
+        cancel.check()?;
+        let args = job.command_line(work)?;
+        let stderr_file = work.join(STDERR_FILE);
         let bin = sumo_binary()?;
-        let stderr = std::fs::File::create(stderr_file).map_err(|source| BridgeError::Io {
-            file: stderr_file.to_path_buf(),
+        let stderr = std::fs::File::create(&stderr_file).map_err(|source| BridgeError::Write {
+            file: stderr_file.clone(),
             source,
         })?;
         let child = Command::new(&bin)
-            .current_dir(&job.dir)
-            .args(&job.args)
+            .current_dir(work)
+            .args(&args)
             .args(extra)
-            .arg("--no-step-log")
-            .arg("--no-warnings")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(stderr)
             .spawn()
-            .map_err(|e| BridgeError::SumoMissing {
-                looked: format!("cannot start {}: {e}", bin.display()),
+            .map_err(|source| BridgeError::Spawn {
+                program: bin.clone(),
+                source,
             })?;
-        let child = Arc::new(Mutex::new(Some(child)));
-        let mut running = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
-        running.retain(|w| w.strong_count() > 0);
-        running.push(Arc::downgrade(&child));
         Ok(Self {
             child,
-            stderr_file: stderr_file.to_path_buf(),
+            ended: None,
+            stderr_file,
+            cancel: cancel.clone(),
         })
     }
 
-    fn child(&self) -> std::sync::MutexGuard<'_, Option<Child>> {
-        self.child.lock().unwrap_or_else(|p| p.into_inner())
+    /// The child's process id.
+    pub fn id(&self) -> u32 {
+        self.child.id()
     }
 
-    /// Whether SUMO has exited, and with what.
-    pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child()
-            .as_mut()
-            .and_then(|c| c.try_wait().ok().flatten())
+    /// Whether SUMO has exited, and with what (the child is reaped then).
+    pub fn exited(&mut self) -> Option<ExitStatus> {
+        if self.ended.is_none() {
+            self.ended = self.child.try_wait().ok().flatten();
+        }
+        self.ended
     }
 
-    /// Waits for SUMO to end; an error carries its stderr tail.
-    pub fn wait(mut self) -> Result<()> {
+    /// `Err` once the run is cancelled or SUMO has exited (with its message): for waits on
+    /// something SUMO should do while it runs.
+    pub fn check_running(&mut self) -> Result<()> {
+        self.end_if_cancelled()?;
+        match self.exited() {
+            Some(status) => Err(self.failure(status)),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once.
+    pub fn wait(&mut self) -> Result<()> {
         loop {
-            if interrupted() {
-                return Err(BridgeError::Interrupted);
+            self.end_if_cancelled()?;
+            match self.exited() {
+                Some(status) if status.success() => return Ok(()),
+                Some(status) => return Err(self.failure(status)),
+                None => std::thread::sleep(POLL),
             }
-            if let Some(status) = self.exited() {
-                self.child().take();
-                return if status.success() {
-                    Ok(())
-                } else {
-                    Err(self.failure(status.to_string()))
-                };
-            }
-            std::thread::sleep(std::time::Duration::from_millis(10));
         }
     }
 
-    /// The error for a SUMO that failed, with the last lines it printed.
-    pub fn failure(&self, status: String) -> BridgeError {
-        if interrupted() {
-            return BridgeError::Interrupted;
+    /// Once the run is cancelled: ends SUMO and says [`BridgeError::Cancelled`].
+    fn end_if_cancelled(&mut self) -> Result<()> {
+        if self.cancel.is_cancelled() {
+            self.end();
+            return Err(BridgeError::Cancelled);
         }
-        let text = std::fs::read_to_string(&self.stderr_file).unwrap_or_default();
-        let lines: Vec<&str> = text.lines().collect();
-        let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
-        BridgeError::SumoFailed {
-            status,
-            stderr_tail: if tail.is_empty() {
-                "(no output)".into()
-            } else {
-                tail
-            },
+        Ok(())
+    }
+
+    /// Kills SUMO (SIGKILL: it ignores SIGTERM while it waits for a TraCI client) and reaps it.
+    pub fn end(&mut self) {
+        if self.ended.is_none() {
+            let _ = self.child.kill();
+            self.ended = self.child.wait().ok();
         }
+    }
+
+    /// The error for a SUMO that ended with `status`, with the last lines it printed.
+    pub fn failure(&self, status: ExitStatus) -> BridgeError {
+        if self.cancel.is_cancelled() {
+            return BridgeError::Cancelled;
+        }
+        BridgeError::Exited {
+            program: "sumo".into(),
+            status: status.to_string(),
+            stderr_tail: stderr_tail(&self.stderr_file),
+        }
+    }
+
+    /// The last lines SUMO wrote to its standard error so far.
+    pub fn stderr_tail(&self) -> String {
+        stderr_tail(&self.stderr_file)
+    }
+}
+
+fn stderr_tail(file: &Path) -> String {
+    let text = std::fs::read_to_string(file).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    let tail = lines[lines.len().saturating_sub(8)..].join(" | ");
+    if tail.is_empty() {
+        "(no output)".into()
+    } else {
+        tail
     }
 }
 
 impl Drop for SumoProcess {
     fn drop(&mut self) {
-        if let Some(mut child) = self.child().take() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
+        self.end();
     }
 }
 
-/// The `sumo-output` source: runs SUMO with instant induction loops at the sites and replays
-/// their output file (streamed, so a large day needs little memory).
+/// The `sumo-output` source, the default: runs SUMO with instant induction loops at the sites
+/// and replays their output file (streamed, so a large day needs little memory). SUMO opens no
+/// port and writes only into the run's folder.
 pub struct InstantOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
     pub vtypes: BTreeMap<String, VType>,
-    /// Folder for the additional and output files.
+    /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional and
+    /// output files, SUMO's messages).
     pub work: PathBuf,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for InstantOutputSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.det.xml");
+        // Both named without a folder: SUMO runs in `work` and prefixes outputs with it.
+        let additional = "bumpyield.det.xml";
         let output = self.work.join("bumpyield-instant.xml");
         write(
-            &additional,
-            &additional_file(&self.detectors, &output.to_string_lossy()),
+            &self.work.join(additional),
+            &additional_file(&self.detectors, "bumpyield-instant.xml")?,
         )?;
-        let extra = [OsString::from("-a"), additional.clone().into_os_string()];
-        let sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
         sumo.wait()?;
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)
     }
 }
 
-/// The live `sumo-output` source: SUMO streams its instant-loop output to a TCP socket that this
-/// process listens on (any output `file="127.0.0.1:PORT"` does that), and crossings are read as
-/// they are written; nothing goes to disk.
+/// The `sumo-output-socket` source: SUMO streams its instant-loop output to a TCP socket that
+/// this process listens on, on loopback only (any output `file="127.0.0.1:PORT"` makes SUMO
+/// connect there), and crossings are read as they are written; nothing goes to disk. SUMO
+/// itself opens no listening port.
 pub struct LiveOutputSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
     pub vtypes: BTreeMap<String, VType>,
-    /// Folder for the additional file and SUMO's messages.
+    /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional file,
+    /// SUMO's messages).
     pub work: PathBuf,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for LiveOutputSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let listener = std::net::TcpListener::bind("127.0.0.1:0")
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
-        let port = listener
-            .local_addr()
-            .map_err(|e| BridgeError::Connection(e.to_string()))?
-            .port();
-        listener
-            .set_nonblocking(true)
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
-        let additional = self.work.join("bumpyield.det.xml");
+        let loopback: std::net::SocketAddr = ([127, 0, 0, 1], 0).into();
+        let socket_error = |addr| move |source| BridgeError::OutputSocket { addr, source };
+        let listener = std::net::TcpListener::bind(loopback).map_err(socket_error(loopback))?;
+        let addr = listener.local_addr().map_err(socket_error(loopback))?;
+        let port = addr.port();
+        listener.set_nonblocking(true).map_err(socket_error(addr))?;
+        let additional = "bumpyield.det.xml";
         write(
-            &additional,
-            &additional_file(&self.detectors, &format!("127.0.0.1:{port}")),
+            &self.work.join(additional),
+            &additional_file(&self.detectors, &format!("127.0.0.1:{port}"))?,
         )?;
-        let extra = [OsString::from("-a"), additional.into_os_string()];
-        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
-        let start = std::time::Instant::now();
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
+        let start = Instant::now();
         let stream = loop {
             match listener.accept() {
                 Ok((stream, _)) => break stream,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    if let Some(status) = sumo.exited() {
-                        return Err(sumo.failure(status.to_string()));
+                    sumo.check_running()?;
+                    if start.elapsed() > OUTPUT_CONNECT_WAIT {
+                        return Err(BridgeError::Timeout {
+                            from: "SUMO".into(),
+                            waiting_for: format!("its connection to the output stream at {addr}"),
+                            waited: OUTPUT_CONNECT_WAIT,
+                        });
                     }
-                    if start.elapsed() > std::time::Duration::from_secs(30) {
-                        return Err(BridgeError::Connection(
-                            "SUMO did not connect to the output socket".into(),
-                        ));
-                    }
-                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    std::thread::sleep(POLL);
                 }
-                Err(e) => return Err(BridgeError::Connection(e.to_string())),
+                Err(e) => return Err(socket_error(addr)(e)),
             }
         };
+        stream.set_nonblocking(false).map_err(socket_error(addr))?;
         stream
-            .set_nonblocking(false)
-            .map_err(|e| BridgeError::Connection(e.to_string()))?;
+            .set_read_timeout(Some(STREAM_POLL))
+            .map_err(socket_error(addr))?;
         let name = PathBuf::from(format!("127.0.0.1:{port}"));
+        let reader = CancellableStream {
+            stream,
+            cancel: &self.cancel,
+        };
         let crossings = read_instant_output(
-            std::io::BufReader::new(stream),
+            std::io::BufReader::with_capacity(1 << 16, reader),
             &name,
             &self.detectors,
             &self.vtypes,
         );
-        sumo.wait()?;
-        crossings
+        self.cancel.check()?;
+        match crossings {
+            Ok(crossings) => {
+                sumo.wait()?;
+                Ok(crossings)
+            }
+            // A broken stream is most often SUMO's failure: say that rather than "bad XML".
+            Err(e) => match sumo.exited() {
+                Some(status) if !status.success() => Err(sumo.failure(status)),
+                _ => Err(e),
+            },
+        }
+    }
+}
+
+/// The longest wait for SUMO to connect to the output stream: it connects once it has loaded
+/// the network and the additional files, which takes seconds even for a large city.
+const OUTPUT_CONNECT_WAIT: Duration = Duration::from_secs(300);
+/// How often a read of the output stream looks at the cancellation token.
+const STREAM_POLL: Duration = Duration::from_millis(50);
+
+/// The output stream, read with a short timeout so that a cancellation ends a quiet wait
+/// (SUMO writes to it only when a vehicle crosses a loop).
+struct CancellableStream<'c> {
+    stream: std::net::TcpStream,
+    cancel: &'c Cancel,
+}
+
+impl std::io::Read for CancellableStream<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            match self.stream.read(buf) {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    if self.cancel.is_cancelled() {
+                        return Err(std::io::Error::other("cancelled"));
+                    }
+                }
+                other => return other,
+            }
+        }
     }
 }
 
 pub fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| BridgeError::Io {
+    std::fs::write(path, text).map_err(|source| BridgeError::Write {
         file: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(dir: &Path, routes: &[&str]) -> SumoJob {
+        SumoJob {
+            dir: dir.to_path_buf(),
+            net: "city.net.xml".into(),
+            routes: routes.iter().map(PathBuf::from).collect(),
+            options: vec!["--seed".into(), "7".into()],
+        }
+    }
+
+    #[test]
+    fn the_command_line_names_files_absolutely_and_prefixes_outputs_with_the_run_folder() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        for r in ["a.rou.xml", "b.rou.xml"] {
+            std::fs::write(scenario.path().join(r), "<routes/>").expect("write");
+        }
+        let args = job(scenario.path(), &["a.rou.xml", "b.rou.xml"])
+            .command_line(work.path())
+            .expect("command line");
+        let s = |p: &Path| p.to_string_lossy().into_owned();
+        let expected = [
+            "-n".to_string(),
+            s(&scenario.path().join("city.net.xml")),
+            "-r".into(),
+            format!(
+                "{},{}",
+                s(&scenario.path().join("a.rou.xml")),
+                s(&scenario.path().join("b.rou.xml"))
+            ),
+            "--seed".into(),
+            "7".into(),
+            "--output-prefix".into(),
+            format!("{}/", s(work.path())),
+            "--no-step-log".into(),
+            "--no-warnings".into(),
+        ];
+        let got: Vec<String> = args
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn commas_in_file_names_are_refused_before_sumo_starts() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        std::fs::write(scenario.path().join("a,b.rou.xml"), "<routes/>").expect("write");
+        let err = job(scenario.path(), &["a,b.rou.xml"])
+            .command_line(work.path())
+            .expect_err("comma");
+        assert!(
+            matches!(&err, BridgeError::UnsafePath { path, .. } if path.ends_with("a,b.rou.xml")),
+            "{err:?}"
+        );
+        let comma_work = work.path().join("x,y");
+        std::fs::create_dir(&comma_work).expect("dir");
+        std::fs::write(scenario.path().join("ok.rou.xml"), "<routes/>").expect("write");
+        let err = job(scenario.path(), &["ok.rou.xml"])
+            .command_line(&comma_work)
+            .expect_err("comma in the run folder");
+        assert!(err.to_string().contains("comma"), "{err}");
+        let err = additional_file(&[], "out,put.xml").expect_err("comma in an output");
+        assert!(err.to_string().contains("out,put.xml"), "{err}");
+    }
+
+    #[test]
+    fn a_route_file_with_a_device_output_stops_the_run_before_sumo_starts() {
+        let scenario = tempfile::tempdir().expect("dir");
+        let work = tempfile::tempdir().expect("dir");
+        std::fs::write(
+            scenario.path().join("spy.rou.xml"),
+            "<routes>\n<vType id=\"t\"><param key=\"device.ssm.file\" value=\"/tmp/x.xml\"/></vType>\n</routes>",
+        )
+        .expect("write");
+        let err = SumoProcess::start(
+            &job(scenario.path(), &["spy.rou.xml"]),
+            work.path(),
+            &[],
+            &Cancel::new(),
+        )
+        .err()
+        .expect("refused");
+        assert!(
+            matches!(&err, BridgeError::ScenarioOutput { line: 2, .. }),
+            "{err:?}"
+        );
+        assert_eq!(
+            std::fs::read_dir(work.path()).expect("dir").count(),
+            0,
+            "nothing ran, nothing written"
+        );
+    }
 }

@@ -45,11 +45,10 @@ impl Value {
 
 /// A protocol error: what the client expected and what it found instead.
 pub fn protocol(expected: impl Into<String>, found: impl Into<String>) -> BridgeError {
-    BridgeError::Protocol(format!(
-        "expected {}, found {}",
-        expected.into(),
-        found.into()
-    ))
+    BridgeError::Protocol {
+        expected: expected.into(),
+        found: found.into(),
+    }
 }
 
 /// Builds command contents.
@@ -232,10 +231,14 @@ pub fn check_status(cursor: &mut Cursor<'_>, expected: u8) -> Result<()> {
             command: id,
             message: format!("not implemented: {description}"),
         }),
-        _ => Err(BridgeError::Command {
+        RTYPE_ERR => Err(BridgeError::Command {
             command: id,
             message: description,
         }),
+        other => Err(protocol(
+            "a result of RTYPE_OK, RTYPE_NOTIMPLEMENTED or RTYPE_ERR",
+            format!("result 0x{other:02x}"),
+        )),
     }
 }
 
@@ -288,7 +291,7 @@ pub fn step_response(body: &[u8]) -> Result<Vec<Subscription>> {
     Ok(out)
 }
 
-/// A GET response: status, then [len][response id][var][object][typed value].
+/// A GET response: status, then `[len][response id][var][object][typed value]`.
 pub fn get_response(body: &[u8], command: u8, var: u8) -> Result<Value> {
     let mut c = Cursor::new(body);
     check_status(&mut c, command)?;

@@ -1,93 +1,121 @@
 //! The `traci` crossing sources: a SUMO this process starts, or one that someone else runs and
 //! this process joins; induction loops subscribed, one step at a time.
 
-use super::client::Connection;
+use super::client::{Connection, Timeouts};
 use super::constants::TRACI_VERSION;
+use super::spawn::{free_port, start_sumo, PortUse, SpawnedSumo};
 use super::{inductionloop, simulation, vehicle};
 use crate::detectors::Detector;
 use crate::error::{BridgeError, Result};
 use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper};
-use crate::sumo::{write, SumoJob, SumoProcess};
+use crate::sumo::{write, SumoJob};
 use crate::vtypes::VType;
-use crate::{Crossing, CrossingSource};
+use crate::{Cancel, Crossing, CrossingSource};
 use std::ffi::OsString;
-use std::net::{SocketAddr, TcpListener};
+use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::time::Duration;
-
-/// A free TCP port on loopback (bound and released at once).
-pub fn free_port() -> Result<u16> {
-    let listener =
-        TcpListener::bind("127.0.0.1:0").map_err(|e| BridgeError::Connection(e.to_string()))?;
-    listener
-        .local_addr()
-        .map(|a| a.port())
-        .map_err(|e| BridgeError::Connection(e.to_string()))
-}
 
 /// The `traci` source: SUMO started with `--remote-port`, an E1 induction loop per site lane,
 /// their vehicle data subscribed, one step at a time.
+///
+/// SUMO's TraCI server listens on all interfaces while the run lasts (see [`crate::traci`]):
+/// other hosts can reach it as far as the firewall allows. The default source,
+/// `sumo-output` ([`crate::sumo::InstantOutputSource`]), opens no port.
 pub struct TraciSource {
     pub job: SumoJob,
     pub detectors: Vec<Detector>,
     pub work: PathBuf,
     /// Simulation end (s): the client stops there or when no vehicle is left to come.
     pub end_s: f64,
+    /// How long to wait for SUMO ([`Timeouts::default`]: 300 s to start, 60 s an answer).
+    pub timeouts: Timeouts,
+    /// Cancelling it ends SUMO and the run.
+    pub cancel: Cancel,
 }
 
-impl CrossingSource for TraciSource {
-    fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let additional = self.work.join("bumpyield.e1.xml");
-        write(&additional, &crate::detectors::e1_file(&self.detectors))?;
-        let port = free_port()?;
-        let extra = [
-            OsString::from("-a"),
-            additional.into_os_string(),
-            OsString::from("--remote-port"),
-            OsString::from(port.to_string()),
-        ];
-        let mut sumo = SumoProcess::start(&self.job, &extra, &self.work.join("sumo-stderr.txt"))?;
-        let addr: SocketAddr = ([127, 0, 0, 1], port).into();
-        let mut alive = || match sumo.exited() {
-            Some(status) => Err(sumo.failure(status.to_string())),
-            None => Ok(()),
-        };
-        let mut conn = Connection::connect(addr, Duration::from_secs(30), &mut alive)?;
-        let result = collect(&mut conn, &self.detectors, self.end_s);
-        let closed = conn.close();
-        match result {
-            Err(e) => match sumo.exited() {
-                Some(status) if !status.success() => Err(sumo.failure(status.to_string())),
+impl TraciSource {
+    /// [`CrossingSource::crossings`] with the TraCI port from `choose_port` rather than
+    /// [`free_port`] (for tests of port collisions), and the port SUMO got.
+    pub fn crossings_on_ports(
+        &mut self,
+        choose_port: &mut dyn FnMut() -> Result<u16>,
+    ) -> Result<(Vec<Crossing>, PortUse)> {
+        let additional = "bumpyield.e1.xml";
+        write(
+            &self.work.join(additional),
+            &crate::detectors::e1_file(&self.detectors),
+        )?;
+        let extra = [OsString::from("-a"), OsString::from(additional)];
+        let SpawnedSumo { mut conn, port } = start_sumo(
+            &self.job,
+            &self.work,
+            &extra,
+            self.timeouts,
+            &self.cancel,
+            choose_port,
+        )?;
+        let result = subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel);
+        let closed = close_after(&mut conn, &result);
+        let mut sumo = conn.into_sumo();
+        match (result, sumo.as_mut()) {
+            (Err(e), Some(sumo)) => match sumo.exited() {
+                Some(status) if !status.success() => Err(sumo.failure(status)),
                 _ => Err(e),
             },
-            Ok(crossings) => {
+            (Err(e), None) => Err(e),
+            (Ok(crossings), sumo) => {
                 closed?;
-                sumo.wait()?;
-                Ok(crossings)
+                if let Some(sumo) = sumo {
+                    sumo.wait()?;
+                }
+                Ok((crossings, port))
             }
         }
     }
 }
 
+impl CrossingSource for TraciSource {
+    fn crossings(&mut self) -> Result<Vec<Crossing>> {
+        Ok(self.crossings_on_ports(&mut free_port)?.0)
+    }
+}
+
 /// Joins a SUMO that someone else started with `--remote-port PORT --num-clients N` (and this
 /// run's detectors, [`crate::detectors::e1_file`], in its additional files) as client number
-/// `order`: SUMO advances only when every client has stepped.
+/// `order`: SUMO advances only when every client has stepped. That SUMO listens on all
+/// interfaces (see [`crate::traci`]); `addr` may be another host's.
 pub struct TraciClient {
     pub addr: SocketAddr,
     pub order: i32,
     pub detectors: Vec<Detector>,
     pub end_s: f64,
+    /// How long to wait for SUMO ([`Timeouts::default`]: 300 s to start, 60 s an answer).
+    pub timeouts: Timeouts,
+    /// Cancelling it leaves the shared simulation (the connection is dropped).
+    pub cancel: Cancel,
 }
 
 impl CrossingSource for TraciClient {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        let mut conn = Connection::connect(self.addr, Duration::from_secs(30), &mut || Ok(()))?;
+        let mut conn = Connection::connect(self.addr, self.timeouts, &self.cancel, &mut || Ok(()))?;
         conn.set_order(self.order)?;
-        let result = collect(&mut conn, &self.detectors, self.end_s);
-        let closed = conn.close();
+        let result = check_version(&mut conn).and_then(|()| {
+            subscribe_and_collect(&mut conn, &self.detectors, self.end_s, &self.cancel)
+        });
+        let closed = close_after(&mut conn, &result);
         let crossings = result?;
         closed?;
         Ok(crossings)
+    }
+}
+
+/// Closes the connection after a run that went well, or that SUMO ended with an error answer
+/// (the connection is still in step then); not after a timeout, a broken connection or a
+/// cancellation, where CMD_CLOSE would only wait again: dropping the connection is enough.
+fn close_after<T>(conn: &mut Connection, result: &Result<T>) -> Result<()> {
+    match result {
+        Ok(_) | Err(BridgeError::Command { .. }) => conn.close(),
+        Err(_) => Ok(()),
     }
 }
 
@@ -134,8 +162,8 @@ impl Stepper for TraciStepper<'_> {
     }
 }
 
-/// Checks the API version, subscribes to the loops and the clock, and collects the crossings.
-fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<Vec<Crossing>> {
+/// Checks that the server speaks [`TRACI_VERSION`].
+fn check_version(conn: &mut Connection) -> Result<()> {
     let (api, sumo) = conn.version()?;
     if api != TRACI_VERSION {
         return Err(BridgeError::ApiVersion {
@@ -144,9 +172,19 @@ fn collect(conn: &mut Connection, detectors: &[Detector], end_s: f64) -> Result<
             sumo,
         });
     }
+    Ok(())
+}
+
+/// Subscribes to the loops and the clock, and collects the crossings.
+fn subscribe_and_collect(
+    conn: &mut Connection,
+    detectors: &[Detector],
+    end_s: f64,
+    cancel: &Cancel,
+) -> Result<Vec<Crossing>> {
     for d in detectors {
         inductionloop::subscribe_vehicle_data(conn, &d.id)?;
     }
     simulation::subscribe_clock(conn)?;
-    collect_crossings(&mut TraciStepper { conn }, detectors, end_s)
+    collect_crossings(&mut TraciStepper { conn }, detectors, end_s, cancel)
 }
