@@ -257,6 +257,39 @@ fn sigterm_is_an_interrupt_too() {
 }
 
 #[test]
+fn a_killed_run_leaves_the_previous_outputs_whole() {
+    // SIGKILL runs no code: the swap is one atomic rename, so the old set is either all there
+    // or replaced whole; killed mid-batch, it is all there.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    let before = snapshot(&d.join("out"));
+    busy(d);
+    let run = interrupted_run(d, "-KILL");
+    assert_eq!(run.code, -1, "killed: {}", run.stderr);
+    assert_eq!(
+        snapshot(&d.join("out")),
+        before,
+        "the previous set is untouched"
+    );
+    assert!(!d.join("out.partial").exists());
+}
+
+#[test]
+fn traffic_that_does_not_fit_its_day_is_a_warning() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // 3 000 vehicles at least 40 s apart need 33 hours.
+    let text = SMALL
+        .replace("vehicles_per_day = 20", "vehicles_per_day = 3000")
+        .replace("mix =", "min_headway_s = 40\nmix =");
+    write(d, "scenario.toml", &text);
+    let run = run_ok(d, &["run", ".", "--out", "out", "--quiet"]);
+    assert!(run.stderr.contains("after midnight"), "{}", run.stderr);
+}
+
+#[test]
 fn output_never_follows_a_symlink() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();

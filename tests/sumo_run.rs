@@ -375,7 +375,6 @@ fn a_joined_sumo_gives_the_crossings_of_a_spawned_one() {
     let mut sumo = std::process::Command::new(Path::new(&home).join("bin/sumo"))
         .args(&args)
         .args(["--remote-port", &port.to_string(), "--num-clients", "2"])
-        .args(["--no-step-log", "--no-warnings"])
         .current_dir(&joined)
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -473,4 +472,27 @@ fn joining_a_sumo_without_the_detectors_says_what_it_needs() {
         "{}",
         r.stderr
     );
+}
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn a_day_type_pointed_at_an_empty_demand_is_a_warning() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = weekday_copy(dir.path(), "sumo-output");
+    std::fs::write(folder.join("empty.rou.xml"), "<routes>\n</routes>\n").expect("write");
+    let text = std::fs::read_to_string(folder.join("scenario.toml")).expect("scenario");
+    let text = text.replace(
+        "weekday = \"weekday.rou.xml\"\n",
+        "weekday = \"weekday.rou.xml\"\nsaturday = \"empty.rou.xml\"\n",
+    );
+    std::fs::write(folder.join("scenario.toml"), text).expect("write");
+    let r = bumpyield(&folder, &["run", ".", "--out", "out"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let said = "has no vehicles on saturday from its source, SUMO (key `sumo.routes.saturday`)";
+    assert!(r.stderr.contains(said), "{}", r.stderr);
+    let summary = std::fs::read_to_string(folder.join("out/summary.json")).expect("summary");
+    assert!(summary.contains(said), "{summary}");
+    let strict = bumpyield(&folder, &["run", ".", "--out", "out", "--strict"]);
+    assert_eq!(strict.code, 1, "{}", strict.stderr);
 }
