@@ -71,6 +71,7 @@ fn setup() -> Option<Setup> {
             dir,
             net: prepared,
             routes: vec![routes.clone()],
+            additional: Vec::new(),
             options,
         },
         detectors: detectors(&placed),
@@ -124,7 +125,7 @@ fn overhead(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("sumo alone", |b| {
         b.iter(|| {
-            SumoProcess::start(&s.job, &s.work, &[], &Cancel::default())
+            SumoProcess::start(&s.job, &s.work, &[], &[], &Cancel::default())
                 .expect("sumo")
                 .wait()
                 .expect("sumo ran")

@@ -496,3 +496,141 @@ fn a_day_type_pointed_at_an_empty_demand_is_a_warning() {
     let strict = bumpyield(&folder, &["run", ".", "--out", "out", "--strict"]);
     assert_eq!(strict.code, 1, "{}", strict.stderr);
 }
+
+/// Every file below `dir`, with its bytes.
+fn tree(dir: &Path) -> BTreeMap<std::path::PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for entry in std::fs::read_dir(dir).expect("folder") {
+        let path = entry.expect("entry").path();
+        if path.is_dir() {
+            out.extend(tree(&path));
+        } else {
+            let bytes = std::fs::read(&path).expect("read");
+            out.insert(path, bytes);
+        }
+    }
+    out
+}
+
+/// The shipped bologna-pasubio scenario (its SUMO files exactly as published) in `dir`.
+fn pasubio_copy(dir: &Path) -> std::path::PathBuf {
+    let folder = dir.join("bologna-pasubio");
+    std::fs::create_dir_all(folder.join("sumo")).expect("folder");
+    for (from, _) in tree(&here().join("scenarios/bologna-pasubio")) {
+        let rel = from
+            .strip_prefix(here().join("scenarios/bologna-pasubio"))
+            .expect("inside");
+        std::fs::copy(&from, folder.join(rel)).expect("copy");
+    }
+    folder
+}
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn pasubio_as_published_gives_the_crossings_of_sumos_own_loops() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = pasubio_copy(dir.path());
+    let before = tree(&folder);
+    let out = dir.path().join("out");
+    let r = bumpyield(
+        &folder,
+        &["run", ".", "--out", &out.to_string_lossy(), "--quiet"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(tree(&folder), before, "nothing written beside the scenario");
+    let ours = records(&std::fs::read_to_string(out.join("crossings.csv")).expect("crossings"));
+
+    // A plain SUMO run of the same configuration and seed, with SUMO's own instant loops at
+    // the sites' detectors (lane and position), in a copy of the SUMO files.
+    let plain = dir.path().join("plain");
+    std::fs::create_dir_all(&plain).expect("folder");
+    for (from, _) in tree(&folder.join("sumo")) {
+        std::fs::copy(&from, plain.join(from.file_name().expect("name"))).expect("copy");
+    }
+    let stations = [
+        ("via-pasubio-north", "2.19_0.127_8_1__l0"),
+        ("station-2.20-2.19", "2.20_2.19_4_1__l0"),
+        ("station-0.127-2.20", "0.127_2.20_2_1__l1"),
+        ("station-0.127-2.33", "0.127_2.33_2_1__l0"),
+    ];
+    let detectors = std::fs::read_to_string(plain.join("pasubio_detectors.add.xml")).expect("dets");
+    let mut loops = String::from("<additional>\n");
+    for (site, id) in stations {
+        let line = detectors
+            .lines()
+            .find(|l| l.contains(&format!("id=\"{id}\"")) && !l.trim_start().starts_with("<!--"))
+            .expect("the city's detector");
+        let attr = |name: &str| {
+            let start = line.find(&format!("{name}=\"")).expect(name) + name.len() + 2;
+            line[start..].split('"').next().expect("value").to_string()
+        };
+        loops.push_str(&format!(
+            "<instantInductionLoop id=\"{site}\" lane=\"{}\" pos=\"{}\" file=\"instant.xml\"/>\n",
+            attr("lane"),
+            attr("pos")
+        ));
+    }
+    loops.push_str("</additional>\n");
+    std::fs::write(plain.join("loops.add.xml"), loops).expect("write");
+    let config = std::fs::read_to_string(plain.join("run.sumocfg")).expect("config");
+    let additional = config
+        .split("additional-files value=\"")
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .expect("the config's additional files")
+        .to_string();
+    let home = std::env::var_os("SUMO_HOME").expect("SUMO_HOME");
+    let status = std::process::Command::new(Path::new(&home).join("bin/sumo"))
+        .args(["-c", "run.sumocfg", "--seed", "42", "--no-warnings"])
+        .args(["-a", &format!("{additional},loops.add.xml")])
+        .current_dir(&plain)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("sumo runs");
+    assert!(status.success());
+    let instant = std::fs::read_to_string(plain.join("instant.xml")).expect("instant output");
+    let mut theirs: Vec<(String, String, f64, f64)> = instant
+        .lines()
+        .filter(|l| l.contains("state=\"enter\""))
+        .map(|l| {
+            let attr = |name: &str| {
+                let start = l.find(&format!(" {name}=\"")).expect(name) + name.len() + 3;
+                l[start..].split('"').next().expect("value").to_string()
+            };
+            (
+                attr("id"),
+                attr("vehID"),
+                attr("time").parse().expect("time"),
+                attr("speed").parse().expect("speed"),
+            )
+        })
+        .collect();
+    theirs.sort_by(|a, b| (&a.0, &a.1).cmp(&(&b.0, &b.1)));
+    let mut mine: Vec<(String, String, f64, f64)> = ours
+        .iter()
+        .map(|c| {
+            (
+                c["site"].clone(),
+                c["vehicle_id"].clone(),
+                // When SUMO's vehicle reached the loop (it may then wait for the harvester).
+                f(c, "time_s") - f(c, "waited_s"),
+                f(c, "speed_mps"),
+            )
+        })
+        .collect();
+    mine.sort_by(|a, b| (&a.0, &a.1).cmp(&(&b.0, &b.1)));
+    assert!(
+        theirs.len() > 1000,
+        "{} crossings at the city's stations",
+        theirs.len()
+    );
+    assert_eq!(mine.len(), theirs.len(), "vehicle for vehicle");
+    for (m, t) in mine.iter().zip(&theirs) {
+        assert_eq!((&m.0, &m.1), (&t.0, &t.1));
+        // One step of the configuration (1 s), speeds as SUMO prints them (two decimals).
+        assert!((m.2 - t.2).abs() <= 1.0 + 1e-9, "{m:?} vs {t:?}");
+        assert!((m.3 - t.3).abs() <= 0.01 + 1e-9, "{m:?} vs {t:?}");
+    }
+}

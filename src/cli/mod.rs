@@ -82,9 +82,11 @@ struct ScenarioArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Largest energy-balance residual of a crossing, relative to the work on the cover (else
-    /// the run fails with exit 1, naming the crossing).
-    #[arg(long, default_value_t = DEFAULT_BALANCE_TOL)]
-    balance_tol: f64,
+    /// the run fails with exit 1, naming the crossing). Default: 10 × the scenario's rtol, at
+    /// most 1e-5 (the balance closes to a few rtol: 5.4e-6 for a small car at 60 km/h at the
+    /// run's default rtol of 1e-6).
+    #[arg(long)]
+    balance_tol: Option<f64>,
     /// Warnings (a source with no vehicles, traffic past midnight, ...) fail the run (exit 1).
     #[arg(long)]
     strict: bool,

@@ -24,6 +24,9 @@ fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
     PathBuf::from("bumpyield-out").join(format!("{name}{suffix}"))
 }
 
+/// The default balance tolerance of a run: 10 × its solver tolerance, at most 1e-5.
+const MAX_DEFAULT_BALANCE_TOL: f64 = 1e-5;
+
 /// Everything the batch needs from the command line.
 struct Context<'a> {
     threads: Option<usize>,
@@ -33,10 +36,18 @@ struct Context<'a> {
 }
 
 impl<'a> Context<'a> {
-    fn new(args: &ScenarioArgs, cancel: &'a Cancel) -> Result<Self> {
+    fn new(args: &ScenarioArgs, scenario: &Scenario, cancel: &'a Cancel) -> Result<Self> {
+        let balance_tol = match args.balance_tol {
+            Some(tol) => tol,
+            // Rounded to three digits: 10 × 1e-6 is 1e-5, not 9.999999999999999e-6.
+            None => format!("{:.3e}", 10.0 * scenario.options.rtol)
+                .parse::<f64>()
+                .unwrap_or(MAX_DEFAULT_BALANCE_TOL)
+                .min(MAX_DEFAULT_BALANCE_TOL),
+        };
         Ok(Self {
             threads: super::checked_threads(args.threads)?,
-            balance_tol: super::checked_balance_tol(args.balance_tol)?,
+            balance_tol: super::checked_balance_tol(balance_tol)?,
             quiet: args.quiet,
             cancel,
         })
@@ -120,8 +131,8 @@ fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Va
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let args = &run_args.common;
-    let ctx = Context::new(args, cancel)?;
     let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let ctx = Context::new(args, &scenario, cancel)?;
     let out = args
         .out
         .clone()
@@ -149,6 +160,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     }
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
+        balance_tol_defaulted: args.balance_tol.is_none(),
     };
     let timing = timing(started, ctx.threads);
     let record = summary(&scenario, &plan, &year, &settings, &warnings, timing);
@@ -272,8 +284,8 @@ fn rank_designs(
 pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let run = &args.run;
-    let ctx = Context::new(run, cancel)?;
     let scenario = Scenario::load(&run.scenario, run.seed)?;
+    let ctx = Context::new(run, &scenario, cancel)?;
     let (what, file) = match args.by {
         CompareBy::Site => ("site", "compare-sites.csv"),
         CompareBy::Design => ("design", "compare-designs.csv"),

@@ -8,6 +8,8 @@ use serde_json::{json, Map, Value};
 /// What a run was asked for beyond its scenario.
 pub struct RunSettings {
     pub balance_tol: f64,
+    /// Whether `--balance-tol` was left to its default.
+    pub balance_tol_defaulted: bool,
 }
 
 /// The summary of a finished run. `timing` is the only part that varies between identical runs.
@@ -33,6 +35,12 @@ pub fn summary(
         .collect();
     let mut defaults = scenario.defaults.clone();
     defaults.extend(plan.defaults.iter().cloned());
+    if settings.balance_tol_defaulted {
+        defaults.push(format!(
+            "--balance-tol = {:e} (10 × rtol, at most 1e-5)",
+            settings.balance_tol
+        ));
+    }
     let mut summary = json!({
         "scenario": scenario.name,
         "file": scenario.file.display().to_string(),

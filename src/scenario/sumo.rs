@@ -10,20 +10,66 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use sumo_bridge::net::{read_network, SitePlacement};
+use sumo_bridge::config::read_config;
+use sumo_bridge::detectors::{holds_only_detectors, read_loops, UserLoop};
+use sumo_bridge::net::{read_network, Network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::vtypes::{read_vtypes, VType};
 
-/// A day: SUMO runs until then unless `[sumo] end_s` says otherwise (s).
+/// A day: SUMO runs until then unless `[sumo] end_s` says otherwise (s); with a `config`, SUMO's
+/// own `end` (or, without one, until the network is empty).
 const DEFAULT_END_S: f64 = 86_400.0;
+
+/// Options bumpyield sets itself, left out of a configuration's: the seed (the scenario's),
+/// the files (given explicitly), the clients and the logs' verbosity.
+const OWN_OPTIONS: &[&str] = &[
+    "seed",
+    "begin",
+    "end",
+    "remote-port",
+    "num-clients",
+    "no-step-log",
+    "no-warnings",
+    "configuration-file",
+    "output-prefix",
+];
+
+/// Route files of a day type: one file or a list.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+pub(crate) enum RouteFiles {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl RouteFiles {
+    fn files(&self) -> Vec<&str> {
+        match self {
+            RouteFiles::One(f) => vec![f.as_str()],
+            RouteFiles::Many(list) => list.iter().map(String::as_str).collect(),
+        }
+    }
+}
 
 /// `[sumo]`.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawSumo {
-    pub(crate) net: String,
+    pub(crate) net: Option<String>,
+    /// The scenario's SUMO configuration (`.sumocfg`): network, demand, additional files and
+    /// every other option, as the user runs SUMO.
+    pub(crate) config: Option<String>,
+    /// The day types the configuration's own demand stands for.
+    pub(crate) day_types: Option<Vec<String>>,
+    #[serde(default)]
+    pub(crate) routes: BTreeMap<String, RouteFiles>,
+    /// Additional files for every day type, after the configuration's.
+    #[serde(default)]
+    pub(crate) additional: Vec<String>,
+    /// SUMO options that override the configuration's, e.g. `{ "step-length" = "0.5" }`.
+    #[serde(default)]
+    pub(crate) options: BTreeMap<String, toml::Value>,
     pub(crate) source: Option<Source>,
-    pub(crate) routes: BTreeMap<String, String>,
     #[serde(default)]
     pub(crate) vtypes: BTreeMap<String, String>,
     #[serde(default)]
@@ -61,14 +107,33 @@ pub(crate) struct RawBumps {
     pub(crate) speed: toml::Value,
 }
 
-/// A site's place on the network: `edge` (all its lanes) or `lanes`, at `pos` (m).
+/// A site's place on the network: `edge` (all its lanes) or `lanes`, at `pos` (m), or at an
+/// induction loop of the scenario's additional files (`detector`: its lane and position).
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawPlacement {
     edge: Option<String>,
     #[serde(default)]
     lanes: Vec<String>,
-    pos: f64,
+    pos: Option<f64>,
+    detector: Option<String>,
+}
+
+/// SUMO's network and demand, resolved: per day type its route files, the additional files
+/// SUMO loads, the user's detectors (read for sites) and the options SUMO runs with.
+#[derive(Debug, Clone)]
+pub(crate) struct Demand {
+    /// The network as given (absolute).
+    pub(crate) net: PathBuf,
+    pub(crate) routes: BTreeMap<String, Vec<PathBuf>>,
+    pub(crate) additional: Vec<PathBuf>,
+    /// The induction loops of the configuration's and `[sumo] additional` files.
+    pub(crate) loops: Vec<UserLoop>,
+    /// `--name=value` options (the configuration's, `[sumo] options` over them; the
+    /// configuration's outputs renamed into the run's folder).
+    pub(crate) options: Vec<String>,
+    pub(crate) begin_s: Option<f64>,
+    pub(crate) end_s: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,15 +154,13 @@ pub struct SumoSetup {
     pub(crate) raw: RawSumo,
     /// The scenario's folder: SUMO's relative paths are relative to it.
     pub(crate) dir: PathBuf,
-    /// The network as given (absolute).
-    pub(crate) net_file: PathBuf,
+    pub(crate) demand: Demand,
     /// The sites on the given network, in the scenario's order.
     pub placements: Vec<SitePlacement>,
     pub(crate) bump: Option<Bump>,
     pub(crate) vtypes: BTreeMap<String, VType>,
     pub(crate) map: VehicleMap,
     pub(crate) source: Source,
-    pub(crate) end_s: f64,
     pub(crate) scale_mass: bool,
     pub(crate) join: Option<Join>,
     pub(crate) replications: u32,
@@ -106,23 +169,216 @@ pub struct SumoSetup {
 
 /// Places each site on the network: `sites` gives each site's id and `site[i].sumo`.
 fn place_on_network(
-    raw: &RawSumo,
+    demand: &Demand,
     sites: &[(String, Option<RawPlacement>)],
-    dir: &Path,
-) -> Result<(PathBuf, Vec<SitePlacement>)> {
-    let net = read_network(&dir.join(&raw.net)).context("key `sumo.net`")?;
+) -> Result<Vec<SitePlacement>> {
+    let net = read_network(&demand.net).context("the network")?;
     let mut placements = Vec::new();
     for (i, (id, placement)) in sites.iter().enumerate() {
         let p = placement
             .as_ref()
-            .ok_or_else(|| anyhow!("key `site[{i}].sumo`: a scenario with [sumo] needs each site's place: {{ edge = \"...\", pos = ... }}"))?;
-        placements.push(
-            net.place(id, p.edge.as_deref(), &p.lanes, p.pos)
-                .with_context(|| format!("key `site[{i}].sumo`"))?,
+            .ok_or_else(|| anyhow!("key `site[{i}].sumo`: a scenario with [sumo] needs each site's place: {{ edge = \"...\", pos = ... }} or {{ detector = \"...\" }}"))?;
+        placements
+            .push(place(&net, demand, id, p).with_context(|| format!("key `site[{i}].sumo`"))?);
+    }
+    Ok(placements)
+}
+
+fn place(net: &Network, demand: &Demand, id: &str, p: &RawPlacement) -> Result<SitePlacement> {
+    let Some(detector) = &p.detector else {
+        let pos = p
+            .pos
+            .ok_or_else(|| anyhow!("missing `pos` (m from the lane's start)"))?;
+        return Ok(net.place(id, p.edge.as_deref(), &p.lanes, pos)?);
+    };
+    if p.edge.is_some() || !p.lanes.is_empty() || p.pos.is_some() {
+        bail!("`detector` gives the lane and the position: no `edge`, `lanes` or `pos` beside it");
+    }
+    let found = demand
+        .loops
+        .iter()
+        .find(|l| &l.id == detector)
+        .ok_or_else(|| {
+            anyhow!(
+                "no induction loop `{detector}` in the configuration's or [sumo] additional files"
+            )
+        })?;
+    let length = net.lanes.get(&found.lane).map_or(0.0, |l| l.length_m);
+    // SUMO counts a negative position back from the lane's end.
+    let pos = if found.pos_m < 0.0 {
+        length + found.pos_m
+    } else {
+        found.pos_m
+    };
+    Ok(net.place(id, None, std::slice::from_ref(&found.lane), pos)?)
+}
+
+/// The network and demand of `[sumo]`: from `config` (with `routes`, `additional` and
+/// `options` over it), or from `net` and `routes`.
+fn resolve_demand(
+    raw: &RawSumo,
+    dir: &Path,
+    defaults: &mut dyn FnMut(&str, String),
+) -> Result<Demand> {
+    let exists = |file: PathBuf, key: &str| -> Result<PathBuf> {
+        check_sumo_path(&file.to_string_lossy(), key)?;
+        std::fs::canonicalize(&file)
+            .with_context(|| format!("key `{key}`: cannot find {}", file.display()))
+    };
+    let config = match &raw.config {
+        Some(c) => Some(read_config(&dir.join(c)).context("key `sumo.config`")?),
+        None => None,
+    };
+    let config_file = |what: &str, file: &Path| {
+        let cfg = raw.config.as_deref().unwrap_or_default();
+        exists(file.to_path_buf(), "sumo.config")
+            .with_context(|| format!("{cfg} names the {what} {}", file.display()))
+    };
+    let net = match (&raw.net, &config) {
+        (Some(n), _) => exists(dir.join(n), "sumo.net")?,
+        (None, Some(c)) => match c.files("net-file").first() {
+            Some(f) => config_file("net-file", f)?,
+            None => {
+                bail!("key `sumo.config`: the configuration names no net-file: give [sumo] net")
+            }
+        },
+        (None, None) => bail!("key `sumo`: expected `net` (and `routes`) or `config`"),
+    };
+    let mut routes: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
+    if let Some(c) = &config {
+        let files = c
+            .files("route-files")
+            .iter()
+            .map(|f| config_file("route file", f))
+            .collect::<Result<Vec<_>>>()?;
+        let day_types = raw.day_types.clone().ok_or_else(|| {
+            anyhow!("key `sumo.day_types`: with a `config`, say which day types its demand stands for, e.g. [\"weekday\"]")
+        })?;
+        for d in day_types {
+            routes.insert(d, files.clone());
+        }
+    } else if raw.day_types.is_some() {
+        bail!("key `sumo.day_types`: day types of a configuration's demand: give `config` too");
+    }
+    for (day_type, files) in &raw.routes {
+        let key = format!("sumo.routes.{day_type}");
+        let files = files
+            .files()
+            .iter()
+            .map(|f| exists(dir.join(f), &key))
+            .collect::<Result<Vec<_>>>()?;
+        routes.insert(day_type.clone(), files);
+    }
+    let mut additional = Vec::new();
+    if let Some(c) = &config {
+        for f in c.files("additional-files") {
+            additional.push(config_file("additional file", &f)?);
+        }
+    }
+    for (i, f) in raw.additional.iter().enumerate() {
+        additional.push(exists(dir.join(f), &format!("sumo.additional[{i}]"))?);
+    }
+    let loops = read_loops(&additional).context("the additional files")?;
+    let mut loaded = Vec::new();
+    for file in additional {
+        if holds_only_detectors(&file)? {
+            // Detectors do not change the traffic; theirs would write beside the scenario.
+            let shown = file
+                .strip_prefix(&std::fs::canonicalize(dir)?)
+                .unwrap_or(&file);
+            defaults(
+                &format!("sumo: additional file {}", shown.display()),
+                "detectors only: read for sites, not loaded into SUMO".into(),
+            );
+        } else {
+            loaded.push(file);
+        }
+    }
+    let mut options: Vec<(String, String)> = Vec::new();
+    let mut outputs = Vec::new();
+    if let Some(c) = &config {
+        for o in c.plain_options() {
+            options.push((o.name.clone(), o.value.clone()));
+        }
+        for o in c.output_options() {
+            // Into the run's folder, under its own name.
+            let name = Path::new(&o.value)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| o.value.clone());
+            defaults(
+                &format!("sumo: the configuration's {}", o.name),
+                format!("\"{name}\" in the run's folder"),
+            );
+            outputs.push((o.name.clone(), name));
+        }
+    }
+    for (name, value) in &raw.options {
+        let value = match value {
+            toml::Value::String(v) => v.clone(),
+            other => other.to_string(),
+        };
+        if sumo_bridge::config::is_output_option(name)
+            || sumo_bridge::config::INPUT_FILE_OPTIONS.contains(&name.as_str())
+        {
+            bail!("key `sumo.options.{name}`: files are given by `config`, `net`, `routes` and `additional`; outputs go into the run's folder");
+        }
+        match options.iter_mut().find(|(n, _)| n == name) {
+            Some(o) => o.1 = value,
+            None => options.push((name.clone(), value)),
+        }
+    }
+    let number = |name: &str| -> Result<Option<f64>> {
+        options
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| anyhow!("SUMO option `{name}` = \"{v}\": expected seconds"))
+            })
+            .transpose()
+    };
+    let begin_s = number("begin")?;
+    let mut end_s = number("end")?;
+    if let Some(step) = number("step-length")? {
+        if !(0.001..=10.0).contains(&step) {
+            bail!("SUMO option `step-length` = {step}: expected 0.001 to 10 s");
+        }
+    }
+    if let Some(e) = raw.end_s {
+        end_s = Some(e);
+    } else if config.is_none() {
+        defaults("sumo.end_s", format!("{DEFAULT_END_S}"));
+        end_s = Some(DEFAULT_END_S);
+    } else if end_s.is_none() {
+        defaults(
+            "sumo.end_s",
+            "none: SUMO runs until the network is empty".into(),
         );
     }
-    let net_file = std::fs::canonicalize(dir.join(&raw.net)).context("key `sumo.net`")?;
-    Ok((net_file, placements))
+    if let Some(e) = end_s {
+        if !(e > 0.0 && e <= crate::units::DAY_S) {
+            bail!("key `sumo.end_s`: expected seconds from above 0 to 86400 (a day), got {e}");
+        }
+    }
+    let mut args: Vec<String> = options
+        .iter()
+        .filter(|(n, _)| !OWN_OPTIONS.contains(&n.as_str()))
+        .map(|(n, v)| format!("--{n}={v}"))
+        .collect();
+    args.extend(outputs.iter().map(|(n, v)| format!("--{n}={v}")));
+    Ok(Demand {
+        net,
+        routes,
+        additional: loaded,
+        loops,
+        options: args,
+        begin_s,
+        end_s,
+    })
 }
 
 fn checked_bump(raw: &RawSumo) -> Result<Option<Bump>> {
@@ -156,31 +412,27 @@ pub fn check_sumo(
     warnings: &mut Vec<String>,
 ) -> Result<SumoSetup> {
     let raw = inputs.raw;
-    let (net_file, placements) = place_on_network(raw, inputs.sites, inputs.dir)?;
-    let bump = checked_bump(raw)?;
-    let join = check_join(raw, inputs.replications)?;
     let source = raw.source.unwrap_or_else(|| {
         defaults("sumo.source", "\"sumo-output\"".into());
         Source::SumoOutput
     });
-    let end_s = raw.end_s.unwrap_or_else(|| {
-        defaults("sumo.end_s", format!("{DEFAULT_END_S}"));
-        DEFAULT_END_S
-    });
-    if !(end_s > 0.0 && end_s <= crate::units::DAY_S) {
-        bail!("key `sumo.end_s`: expected seconds from above 0 to 86400 (a day), got {end_s}");
-    }
+    let demand = resolve_demand(raw, inputs.dir, defaults)?;
+    let placements = place_on_network(&demand, inputs.sites)?;
+    let bump = checked_bump(raw)?;
+    let join = check_join(raw, &demand, inputs.replications)?;
     let scale_mass = raw.scale_mass.unwrap_or_else(|| {
         defaults("sumo.scale_mass", "false".into());
         false
     });
-    for (day_type, file) in &raw.routes {
-        check_sumo_path(file, &format!("sumo.routes.{day_type}"))?;
+    // SUMO's vTypes wherever it finds them: route files and additional files.
+    let mut vtype_files: Vec<&Path> = Vec::new();
+    for f in demand.routes.values().flatten().chain(&demand.additional) {
+        if !vtype_files.contains(&f.as_path()) {
+            vtype_files.push(f);
+        }
     }
-    check_sumo_path(&raw.net, "sumo.net")?;
-    let route_files: Vec<PathBuf> = raw.routes.values().map(|f| inputs.dir.join(f)).collect();
-    let route_refs: Vec<&Path> = route_files.iter().map(|p| p.as_path()).collect();
-    let vtypes = read_vtypes(&route_refs).context("key `sumo.routes`")?;
+    let vtypes =
+        read_vtypes(&vtype_files).context("the vTypes of the route and additional files")?;
     for (table, map) in [("vtypes", &raw.vtypes), ("gui_shapes", &raw.gui_shapes)] {
         for (key, vehicle) in map {
             if !inputs.vehicles.contains_key(vehicle) {
@@ -209,7 +461,7 @@ pub fn check_sumo(
         raw: raw.clone(),
         dir: std::fs::canonicalize(inputs.dir)
             .with_context(|| format!("cannot find {}", inputs.dir.display()))?,
-        net_file,
+        demand,
         placements,
         bump,
         vtypes,
@@ -218,7 +470,6 @@ pub fn check_sumo(
             by_gui_shape: raw.gui_shapes.clone(),
         },
         source,
-        end_s,
         scale_mass,
         join,
         replications: inputs.replications,
@@ -235,27 +486,28 @@ fn check_sumo_path(file: &str, key: &str) -> Result<()> {
 }
 
 impl SumoSetup {
-    /// The day types that have a route file.
+    /// The day types that have a demand (route files).
     pub fn day_types(&self) -> impl Iterator<Item = &str> {
-        self.raw.routes.keys().map(String::as_str)
+        self.demand.routes.keys().map(String::as_str)
     }
 
     /// Where SUMO runs: the sites on the network SUMO runs (the bumps written in when asked,
     /// in `folder`).
     pub(crate) fn network(&self, folder: &Path) -> Result<(PathBuf, Vec<SitePlacement>)> {
         match self.bump {
-            None => Ok((self.net_file.clone(), self.placements.clone())),
+            None => Ok((self.demand.net.clone(), self.placements.clone())),
             Some(bump) => {
                 let prepared = folder.join("bumps.net.xml");
-                let placements = prepare_network(&self.net_file, &self.placements, bump, &prepared)
-                    .context("key `sumo.bumps`")?;
+                let placements =
+                    prepare_network(&self.demand.net, &self.placements, bump, &prepared)
+                        .context("key `sumo.bumps`")?;
                 Ok((prepared, placements))
             }
         }
     }
 }
 
-fn check_join(raw: &RawSumo, replications: u32) -> Result<Option<Join>> {
+fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Option<Join>> {
     let Some(join) = &raw.join else {
         return Ok(None);
     };
@@ -265,7 +517,7 @@ fn check_join(raw: &RawSumo, replications: u32) -> Result<Option<Join>> {
             join.address
         )
     })?;
-    if !raw.routes.contains_key(&join.day_type) {
+    if !demand.routes.contains_key(&join.day_type) {
         bail!(
             "key `sumo.join.day_type`: `{}` has no route file in [sumo.routes] (its vTypes come from there)",
             join.day_type

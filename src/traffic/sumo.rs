@@ -48,7 +48,7 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
             crate::output::write_file(&net_out, &bytes, "sumo prepare")?;
             (absolute(&net_out)?, placements)
         }
-        None => (setup.net_file.clone(), setup.placements.clone()),
+        None => (setup.demand.net.clone(), setup.placements.clone()),
     };
     let detectors_file = out.join("bumpyield.e1.xml");
     let loops = e1_file(&detectors(&placements));
@@ -56,16 +56,16 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
     let detectors_file = absolute(&detectors_file)?;
     let out = absolute(out)?;
     let mut sumo_args_of = BTreeMap::new();
-    for day_type in setup.raw.routes.keys() {
+    for day_type in setup.day_types() {
         // SUMO's outputs (a route file's, the detectors') go into the prepared folder.
         let mut args: Vec<String> = sumo_job(setup, &net, day_type, setup.seed)
-            .command_line(&out)
+            .command_line(&out, &[])
             .with_context(|| format!("key `sumo.routes.{day_type}`"))?
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
         args.extend(["-a".into(), detectors_file.to_string_lossy().into_owned()]);
-        sumo_args_of.insert(day_type.clone(), args);
+        sumo_args_of.insert(day_type.to_string(), args);
     }
     Ok(PreparedSumo {
         net,
@@ -81,32 +81,47 @@ pub struct SumoRunRecord {
     pub day_type: String,
     pub replication: u32,
     pub source: String,
-    /// `[sumo] net`, as the scenario names it.
+    /// The network, relative to the scenario's folder where it is inside it.
     pub net: String,
     /// Whether the bumps were written into the network first (netconvert).
     pub bumps: bool,
-    pub routes: String,
-    /// SUMO's options besides the files (seed, begin, end).
+    pub routes: Vec<String>,
+    pub additional: Vec<String>,
+    /// SUMO's options besides the files: the configuration's and `[sumo] options`, the seed,
+    /// begin and end.
     pub options: Vec<String>,
 }
 
-/// SUMO's job for one day type: the network it runs, the day type's routes, seed, begin, end.
+/// SUMO's job for one day type: the network it runs, the day type's routes, the additional
+/// files, the options with the seed, begin and end.
 fn sumo_job(setup: &SumoSetup, net: &Path, day_type: &str, seed: u64) -> SumoJob {
+    let demand = &setup.demand;
+    let mut options: Vec<OsString> = demand.options.iter().map(OsString::from).collect();
+    options.push(format!("--seed={seed}").into());
+    // Without a configuration, a day from midnight (as before configurations were read).
+    match (demand.begin_s, setup.raw.config.is_none()) {
+        (Some(b), _) => options.push(format!("--begin={b}").into()),
+        (None, true) => options.push("--begin=0".into()),
+        (None, false) => {}
+    }
+    if let Some(e) = demand.end_s {
+        options.push(format!("--end={e}").into());
+    }
     SumoJob {
         dir: setup.dir.clone(),
         net: net.to_path_buf(),
-        routes: vec![PathBuf::from(&setup.raw.routes[day_type])],
-        options: [
-            "--seed".to_string(),
-            seed.to_string(),
-            "--begin".into(),
-            "0".into(),
-            "--end".into(),
-            setup.end_s.to_string(),
-        ]
-        .map(OsString::from)
-        .to_vec(),
+        routes: demand.routes[day_type].clone(),
+        additional: demand.additional.clone(),
+        options,
     }
+}
+
+/// A path for the record: relative to the scenario's folder where it is inside it.
+fn recorded_path(setup: &SumoSetup, path: &Path) -> String {
+    path.strip_prefix(&setup.dir)
+        .unwrap_or(path)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// One SUMO run's crossings, from the source the scenario chose (or the joined SUMO).
@@ -127,9 +142,14 @@ fn run_one(
         day_type: day_type.to_string(),
         replication: rep,
         source: format!("{:?}", setup.source),
-        net: setup.raw.net.clone(),
+        net: recorded_path(setup, &setup.demand.net),
         bumps: setup.bump.is_some(),
-        routes: setup.raw.routes[day_type].clone(),
+        routes: job.routes.iter().map(|r| recorded_path(setup, r)).collect(),
+        additional: job
+            .additional
+            .iter()
+            .map(|a| recorded_path(setup, a))
+            .collect(),
         options: job
             .options
             .iter()
@@ -137,7 +157,8 @@ fn run_one(
             .collect(),
     };
     let joined = setup.join.as_ref().filter(|j| j.day_type == day_type);
-    let end_s = setup.end_s;
+    // Stepped sources step until the network is empty when SUMO has no end.
+    let end_s = setup.demand.end_s.unwrap_or(f64::INFINITY);
     let crossings = match (joined, setup.source) {
         (Some(j), _) => TraciClient {
             addr: j.addr,
@@ -190,7 +211,7 @@ fn run_one(
         ),
         None => format!(
             "SUMO on {day_type} (replication {rep}, routes {})",
-            setup.raw.routes[day_type]
+            record.routes.join(", ")
         ),
     })?;
     Ok((crossings, record))
@@ -206,8 +227,8 @@ pub fn run_sumo(
     plan: &mut TrafficPlan,
 ) -> Result<()> {
     // Without SUMO nothing can run: said once, before any run (exit 2), not once per day.
-    let spawns = setup.raw.routes.keys().any(|d| {
-        setup.join.as_ref().is_none_or(|j| &j.day_type != d) && setup.source != Source::Libsumo
+    let spawns = setup.day_types().any(|d| {
+        setup.join.as_ref().is_none_or(|j| j.day_type != d) && setup.source != Source::Libsumo
     });
     if spawns || setup.bump.is_some() {
         sumo_bridge::sumo::sumo_binary()?;
@@ -219,10 +240,8 @@ pub fn run_sumo(
     let (net, placements) = setup.network(folder.path())?;
     let dets = detectors(&placements);
     let jobs: Vec<(String, u32)> = setup
-        .raw
-        .routes
-        .keys()
-        .flat_map(|d| (0..setup.replications).map(move |r| (d.clone(), r)))
+        .day_types()
+        .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
         .collect();
     let results: Vec<Result<(Vec<Crossing>, SumoRunRecord)>> = jobs
         .par_iter()

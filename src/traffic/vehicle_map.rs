@@ -1,8 +1,8 @@
 //! One rule for every source: which vehicle of the scenario simulates a vehicle that a
 //! recording or SUMO describes, and which row of the reports it lands in.
 //!
-//! Resolution: the vType id (`[sumo.vtypes]`), else its guiShape (`[sumo.gui_shapes]`), else its
-//! vClass (MODEL.md §3.1). A recording names the scenario's vehicle (`vehicle` column) or a
+//! Resolution: the vType id (`[sumo.vtypes]`), else its guiShape (`[sumo.gui_shapes]`, then the
+//! library's own [`GUI_SHAPES`] table), else its vClass (MODEL.md §3.1). A recording names the scenario's vehicle (`vehicle` column) or a
 //! vClass (`vclass` column). The label is the resolved vehicle's key, so the same vehicle lands
 //! in the same row whatever its source; a vehicle that is counted but not simulated (a bicycle,
 //! a pedestrian) is labelled with its vClass.
@@ -10,6 +10,31 @@
 use anyhow::{bail, Result};
 use bumpyield_core::{vclass_model, VClassModel};
 use std::collections::BTreeMap;
+
+/// The library's guiShapes (SUMO's names) and the vehicle of each: how a vType with
+/// `vClass="ignoring"` (or any vClass) is simulated when the scenario maps neither its id nor
+/// its shape. None: counted, not simulated.
+pub const GUI_SHAPES: &[(&str, Option<&str>)] = &[
+    ("passenger", Some("class-c")),
+    ("passenger/sedan", Some("class-c")),
+    ("passenger/hatchback", Some("class-a")),
+    ("passenger/wagon", Some("class-d")),
+    ("passenger/van", Some("class-e")),
+    ("evehicle", Some("class-c")),
+    ("delivery", Some("pickup")),
+    ("truck", Some("class-f")),
+    ("truck/semitrailer", Some("class-f")),
+    ("truck/trailer", Some("class-f")),
+    ("bus", Some("bus")),
+    ("bus/coach", Some("bus")),
+    ("bus/flexible", Some("bus")),
+    ("bus/trolley", Some("bus")),
+    ("motorcycle", Some("motorcycle")),
+    ("moped", Some("motorcycle")),
+    ("scooter", Some("motorcycle")),
+    ("bicycle", None),
+    ("pedestrian", None),
+];
 
 /// A vehicle as resolved: its key in the scenario's vehicle set (None: counted, not
 /// simulated) and its label in the outputs.
@@ -52,10 +77,23 @@ impl VehicleMap {
         if let Some(key) = chosen {
             return Ok(Resolved::simulated(key));
         }
+        if let Some((shape, vehicle)) = d
+            .gui_shape
+            .and_then(|s| GUI_SHAPES.iter().find(|(name, _)| *name == s))
+        {
+            return Ok(match vehicle {
+                Some(key) => Resolved::simulated(key),
+                None => Resolved {
+                    vehicle: None,
+                    label: shape.to_string(),
+                },
+            });
+        }
         by_vclass(d.vclass).or_else(|e| match d.vtype {
             Some(vtype) => bail!(
-                "SUMO vType `{vtype}` has vClass `{}`, which has no vehicle model: map it in [sumo.vtypes]",
-                d.vclass
+                "SUMO vType `{vtype}` (vClass `{}`, guiShape `{}`) has no vehicle model: map it in [sumo.vtypes] (by id) or [sumo.gui_shapes]",
+                d.vclass,
+                d.gui_shape.unwrap_or("none")
             ),
             None => Err(e),
         })
@@ -99,6 +137,14 @@ mod tests {
             by_vtype: BTreeMap::from([("van".into(), "pickup".into())]),
             by_gui_shape: BTreeMap::from([("passenger/van".into(), "class-e".into())]),
         };
+        let ignoring = map
+            .resolve(&Described {
+                vtype: Some("ignoring1"),
+                gui_shape: Some("passenger/wagon"),
+                vclass: "ignoring",
+            })
+            .expect("by the library's guiShape table");
+        assert_eq!(ignoring.label, "class-d");
         let resolve = |vtype| {
             map.resolve(&Described {
                 vtype: Some(vtype),

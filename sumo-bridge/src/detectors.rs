@@ -1,9 +1,12 @@
-//! The detectors a run needs: one `instantInductionLoop` per lane at each site.
+//! The detectors a run needs (one `instantInductionLoop` per lane at each site), and the
+//! induction loops of a user's additional files (sites can be placed at them).
 
 use crate::confine::check_path;
 use crate::error::Result;
 use crate::net::SitePlacement;
-use std::path::Path;
+use crate::xml::{for_each_element, open, xml_error};
+use quick_xml::events::Event;
+use std::path::{Path, PathBuf};
 
 /// One detector: its id and where it is.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,4 +69,79 @@ pub fn e1_file(detectors: &[Detector]) -> String {
 
 fn escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
+}
+
+/// The elements of an induction loop in a user's additional file.
+pub const LOOP_ELEMENTS: &[&str] = &["e1Detector", "inductionLoop", "instantInductionLoop"];
+
+/// Detectors: they measure and write outputs, and never change the traffic.
+const DETECTOR_ELEMENTS: &[&str] = &[
+    "e1Detector",
+    "inductionLoop",
+    "instantInductionLoop",
+    "e2Detector",
+    "laneAreaDetector",
+    "e3Detector",
+    "entryExitDetector",
+    "routeProbe",
+];
+
+/// An induction loop of a user's additional file: where it is, and where it is written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UserLoop {
+    pub id: String,
+    pub lane: String,
+    /// As written: negative counts back from the lane's end (SUMO's rule).
+    pub pos_m: f64,
+    pub file: PathBuf,
+    pub line: usize,
+}
+
+/// The induction loops of the given additional files, in file order.
+pub fn read_loops(files: &[PathBuf]) -> Result<Vec<UserLoop>> {
+    let mut out = Vec::new();
+    for path in files {
+        for_each_element(open(path)?, path, LOOP_ELEMENTS, &mut |e| {
+            out.push(UserLoop {
+                id: e.require("id", path)?.to_string(),
+                lane: e.require("lane", path)?.to_string(),
+                pos_m: e.number("pos", path)?.unwrap_or(0.0),
+                file: path.clone(),
+                line: e.line,
+            });
+            Ok(())
+        })?;
+    }
+    Ok(out)
+}
+
+/// Whether an additional file holds detectors only (its outputs are then all it adds to a run).
+pub fn holds_only_detectors(path: &Path) -> Result<bool> {
+    let mut reader = quick_xml::Reader::from_reader(open(path)?);
+    let mut buf = Vec::new();
+    let mut depth = 0usize;
+    let mut only = true;
+    loop {
+        let event = reader
+            .read_event_into(&mut buf)
+            .map_err(|e| xml_error(path, 0, e.to_string()))?;
+        match &event {
+            Event::Eof => return Ok(only),
+            Event::Start(e) | Event::Empty(e) => {
+                if depth == 1
+                    && !DETECTOR_ELEMENTS
+                        .iter()
+                        .any(|d| d.as_bytes() == e.name().as_ref())
+                {
+                    only = false;
+                }
+                if matches!(event, Event::Start(_)) {
+                    depth += 1;
+                }
+            }
+            Event::End(_) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        buf.clear();
+    }
 }

@@ -1,5 +1,6 @@
 //! The SUMO bridge of bumpyield: where vehicles cross the harvesters, from SUMO.
 //!
+//! - [`config`]: a SUMO configuration (`.sumocfg`) as SUMO reads it.
 //! - [`net`]: the lanes of a `.net.xml`, and sites placed on them.
 //! - [`detectors`]: the `instantInductionLoop`s a run needs.
 //! - [`instant`]: crossings from instant-loop output (a file, or a live stream).
@@ -12,6 +13,7 @@
 //!   its FFI part).
 
 mod cancel;
+pub mod config;
 pub mod confine;
 pub mod detectors;
 pub mod error;

@@ -43,32 +43,49 @@ pub struct SumoJob {
     pub net: PathBuf,
     /// The route files (`-r`), read before SUMO starts: device outputs in them are refused.
     pub routes: Vec<PathBuf>,
+    /// The user's additional files (`-a`, before the run's own), checked as route files are.
+    pub additional: Vec<PathBuf>,
     /// SUMO's other options, naming no files: e.g. `--seed 7 --begin 0 --end 86400`.
     pub options: Vec<OsString>,
 }
 
 impl SumoJob {
-    /// SUMO's arguments for a run whose files are in `work`: the network and route files by
-    /// absolute paths (refused with a comma), the route files checked
+    /// SUMO's arguments for a run whose files are in `work`: the network, route and additional
+    /// files by absolute paths (refused with a comma), the route and additional files checked
     /// ([`crate::confine::check_route_file`]), the options, `--output-prefix <work>/` and quiet
-    /// logs. The caller adds its additional files, named relative to `work` without a folder
-    /// if they have outputs (which then land in `work`).
-    pub fn command_line(&self, work: &Path) -> Result<Vec<OsString>> {
+    /// logs. `own_additional` are the run's own additional files, named relative to `work`
+    /// without a folder (their outputs then land in `work`), after the user's.
+    pub fn command_line(&self, work: &Path, own_additional: &[&str]) -> Result<Vec<OsString>> {
         let prefix = self.output_prefix(work)?;
         let net = absolute(&self.dir.join(&self.net))?;
         check_path(&net)?;
-        let mut routes = OsString::new();
-        for (i, r) in self.routes.iter().enumerate() {
-            let r = absolute(&self.dir.join(r))?;
-            check_route_file(&r)?;
-            if i > 0 {
-                routes.push(",");
+        let checked_list = |files: &[PathBuf]| -> Result<OsString> {
+            let mut list = OsString::new();
+            for (i, f) in files.iter().enumerate() {
+                let f = absolute(&self.dir.join(f))?;
+                check_route_file(&f)?;
+                if i > 0 {
+                    list.push(",");
+                }
+                list.push(&f);
             }
-            routes.push(&r);
+            Ok(list)
+        };
+        let routes = checked_list(&self.routes)?;
+        let mut additional = checked_list(&self.additional)?;
+        for own in own_additional {
+            check_path(Path::new(own))?;
+            if !additional.is_empty() {
+                additional.push(",");
+            }
+            additional.push(own);
         }
         let mut args = vec![OsString::from("-n"), net.into_os_string()];
         if !self.routes.is_empty() {
             args.extend([OsString::from("-r"), routes]);
+        }
+        if !additional.is_empty() {
+            args.extend([OsString::from("-a"), additional]);
         }
         args.extend(self.options.iter().cloned());
         args.extend([
@@ -117,12 +134,19 @@ pub struct SumoProcess {
 }
 
 impl SumoProcess {
-    /// Starts SUMO in `work` with the job's [`SumoJob::command_line`] and `extra` (options
-    /// of the caller's, e.g. `-a bumpyield.det.xml`, relative to `work`); its standard error goes
-    /// to `work/sumo-stderr.txt`. `cancel` ends it: every wait on it polls the token.
-    pub fn start(job: &SumoJob, work: &Path, extra: &[OsString], cancel: &Cancel) -> Result<Self> {
+    /// Starts SUMO in `work` with the job's [`SumoJob::command_line`] with the run's own
+    /// additional files `own_additional` (relative to `work`) and `extra` (other options of the
+    /// caller's); its standard error goes to `work/sumo-stderr.txt`. `cancel` ends it: every
+    /// wait on it polls the token.
+    pub fn start(
+        job: &SumoJob,
+        work: &Path,
+        own_additional: &[&str],
+        extra: &[OsString],
+        cancel: &Cancel,
+    ) -> Result<Self> {
         cancel.check()?;
-        let args = job.command_line(work)?;
+        let args = job.command_line(work, own_additional)?;
         let stderr_file = work.join(STDERR_FILE);
         let bin = sumo_binary()?;
         let stderr = std::fs::File::create(&stderr_file).map_err(|source| BridgeError::Write {
@@ -259,8 +283,7 @@ impl CrossingSource for InstantOutputSource {
             &self.work.join(additional),
             &additional_file(&self.detectors, "bumpyield-instant.xml")?,
         )?;
-        let extra = [OsString::from("-a"), OsString::from(additional)];
-        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &[additional], &[], &self.cancel)?;
         sumo.wait()?;
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)
@@ -295,8 +318,7 @@ impl CrossingSource for LiveOutputSource {
             &self.work.join(additional),
             &additional_file(&self.detectors, &format!("127.0.0.1:{port}"))?,
         )?;
-        let extra = [OsString::from("-a"), OsString::from(additional)];
-        let mut sumo = SumoProcess::start(&self.job, &self.work, &extra, &self.cancel)?;
+        let mut sumo = SumoProcess::start(&self.job, &self.work, &[additional], &[], &self.cancel)?;
         let start = Instant::now();
         let stream = loop {
             match listener.accept() {
@@ -394,6 +416,7 @@ mod tests {
             dir: dir.to_path_buf(),
             net: "city.net.xml".into(),
             routes: routes.iter().map(PathBuf::from).collect(),
+            additional: Vec::new(),
             options: vec!["--seed".into(), "7".into()],
         }
     }
@@ -406,7 +429,7 @@ mod tests {
             std::fs::write(scenario.path().join(r), "<routes/>").expect("write");
         }
         let args = job(scenario.path(), &["a.rou.xml", "b.rou.xml"])
-            .command_line(work.path())
+            .command_line(work.path(), &[])
             .expect("command line");
         let s = |p: &Path| p.to_string_lossy().into_owned();
         let expected = [
@@ -438,7 +461,7 @@ mod tests {
         let work = tempfile::tempdir().expect("dir");
         std::fs::write(scenario.path().join("a,b.rou.xml"), "<routes/>").expect("write");
         let err = job(scenario.path(), &["a,b.rou.xml"])
-            .command_line(work.path())
+            .command_line(work.path(), &[])
             .expect_err("comma");
         assert!(
             matches!(&err, BridgeError::UnsafePath { path, .. } if path.ends_with("a,b.rou.xml")),
@@ -448,7 +471,7 @@ mod tests {
         std::fs::create_dir(&comma_work).expect("dir");
         std::fs::write(scenario.path().join("ok.rou.xml"), "<routes/>").expect("write");
         let err = job(scenario.path(), &["ok.rou.xml"])
-            .command_line(&comma_work)
+            .command_line(&comma_work, &[])
             .expect_err("comma in the run folder");
         assert!(err.to_string().contains("comma"), "{err}");
         let err = additional_file(&[], "out,put.xml").expect_err("comma in an output");
@@ -467,6 +490,7 @@ mod tests {
         let err = SumoProcess::start(
             &job(scenario.path(), &["spy.rou.xml"]),
             work.path(),
+            &[],
             &[],
             &Cancel::new(),
         )

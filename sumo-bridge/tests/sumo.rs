@@ -31,6 +31,7 @@ fn job(hours: u32) -> SumoJob {
         dir: scenario_dir(),
         net: "campus.net.xml".into(),
         routes: vec!["weekday.rou.xml".into()],
+        additional: Vec::new(),
         options: ["--seed", "7", "--begin", "0", "--end"]
             .iter()
             .map(OsString::from)
@@ -220,7 +221,7 @@ fn joins_a_running_sumo_as_one_of_two_clients() {
     .map(OsString::from)
     .collect();
     let mut sumo =
-        sumo_bridge::sumo::SumoProcess::start(&job(10), work.path(), &extra, &Cancel::new())
+        sumo_bridge::sumo::SumoProcess::start(&job(10), work.path(), &[], &extra, &Cancel::new())
             .expect("sumo");
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
     // Another client (say, a traffic-light controller) that only steps.
@@ -524,6 +525,7 @@ fn cancelling_kills_a_waiting_sumo_at_once() {
     let mut sumo = sumo_bridge::sumo::SumoProcess::start(
         &job(1),
         work.path(),
+        &[],
         &["--remote-port".into(), port.to_string().into()],
         &cancel,
     )
@@ -589,6 +591,7 @@ fn a_cancelled_or_failed_traci_run_leaves_no_sumo_behind() {
     let mut spawned = sumo_bridge::traci::start_sumo(
         &job(1),
         failing.path(),
+        &[],
         &[],
         Default::default(),
         &Cancel::new(),

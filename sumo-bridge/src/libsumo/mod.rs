@@ -42,13 +42,13 @@ impl CrossingSource for LibsumoSource {
             })?;
         crate::confine::check_path(&additional)?;
         crate::sumo::write(&additional, &crate::detectors::e1_file(&self.detectors))?;
-        let mut args: Vec<String> = self
+        let own = additional.to_string_lossy().into_owned();
+        let args: Vec<String> = self
             .job
-            .command_line(&self.work)?
+            .command_line(&self.work, &[&own])?
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
-        args.extend(["-a".into(), additional.to_string_lossy().into_owned()]);
         let loops: Vec<String> = self.detectors.iter().map(|d| d.id.clone()).collect();
         let mut sim = Libsumo::load(&args, &loops)?;
         crate::stepping::collect_crossings(&mut sim, &self.detectors, self.end_s, &self.cancel)

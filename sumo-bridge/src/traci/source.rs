@@ -11,7 +11,7 @@ use crate::stepping::{collect_crossings, vtype_with_defaults, StepData, Stepper}
 use crate::sumo::{write, SumoJob};
 use crate::vtypes::VType;
 use crate::{Cancel, Crossing, CrossingSource};
-use std::ffi::OsString;
+
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
@@ -45,11 +45,11 @@ impl TraciSource {
             &self.work.join(additional),
             &crate::detectors::e1_file(&self.detectors),
         )?;
-        let extra = [OsString::from("-a"), OsString::from(additional)];
         let SpawnedSumo { mut conn, port } = start_sumo(
             &self.job,
             &self.work,
-            &extra,
+            &[additional],
+            &[],
             self.timeouts,
             &self.cancel,
             choose_port,

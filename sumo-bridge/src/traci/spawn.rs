@@ -69,6 +69,7 @@ impl From<BridgeError> for Attempt {
 pub fn start_sumo(
     job: &SumoJob,
     work: &Path,
+    own_additional: &[&str],
     extra: &[OsString],
     timeouts: Timeouts,
     cancel: &Cancel,
@@ -79,7 +80,15 @@ pub fn start_sumo(
     for attempt in 1..=PORT_ATTEMPTS {
         let port = choose_port()?;
         last_port = port;
-        match try_port(job, work, extra, timeouts, cancel, port, &prefix) {
+        match try_port(
+            job,
+            work,
+            (own_additional, extra),
+            timeouts,
+            cancel,
+            port,
+            &prefix,
+        ) {
             Ok(conn) => {
                 return Ok(SpawnedSumo {
                     conn,
@@ -133,10 +142,12 @@ fn not_ours(mut conn: Connection, e: BridgeError) -> Attempt {
     Attempt::Failed(e)
 }
 
+/// `(own_additional, extra)`: the run's additional files and other options, as for
+/// [`start_sumo`].
 fn try_port(
     job: &SumoJob,
     work: &Path,
-    extra: &[OsString],
+    (own_additional, extra): (&[&str], &[OsString]),
     timeouts: Timeouts,
     cancel: &Cancel,
     port: u16,
@@ -147,7 +158,7 @@ fn try_port(
         OsString::from("--remote-port"),
         OsString::from(port.to_string()),
     ]);
-    let mut sumo = SumoProcess::start(job, work, &args, cancel)?;
+    let mut sumo = SumoProcess::start(job, work, own_additional, &args, cancel)?;
     let addr: SocketAddr = ([127, 0, 0, 1], port).into();
     let mut conn = Connection::connect(addr, timeouts, cancel, &mut || sumo.check_running())
         .map_err(taken_or)?;
