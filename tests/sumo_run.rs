@@ -634,3 +634,30 @@ fn pasubio_as_published_gives_the_crossings_of_sumos_own_loops() {
         assert!((m.3 - t.3).abs() <= 0.01 + 1e-9, "{m:?} vs {t:?}");
     }
 }
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn a_bump_at_a_fractional_position_is_written_in() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let shipped = here().join("scenarios/street-grid");
+    let folder = dir.path().join("grid");
+    std::fs::create_dir_all(&folder).expect("folder");
+    for (from, _) in tree(&shipped) {
+        std::fs::copy(&from, folder.join(from.file_name().expect("name"))).expect("copy");
+    }
+    let text = std::fs::read_to_string(folder.join("scenario.toml")).expect("scenario");
+    // netconvert names split edges by whole metres: a bump starting at 72.5 m was lost.
+    let text = text.replacen("pos = 75.0", "pos = 74.5", 1);
+    std::fs::write(folder.join("scenario.toml"), text).expect("write");
+    let r = bumpyield(
+        &folder,
+        &["sumo", "prepare", ".", "--out", "prepared", "--json"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let net = std::fs::read_to_string(folder.join("prepared/bumps.net.xml")).expect("net");
+    assert!(
+        net.contains("B1C1.bump@72.5"),
+        "the bump edge is in the network"
+    );
+}

@@ -361,9 +361,16 @@ pub fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
     }
     println!("network:   {}", prepared.net.display());
     println!("detectors: {}", prepared.detectors.display());
-    println!("SUMO as `run` starts it, per day type (add --remote-port PORT --num-clients N for [sumo] join):");
+    println!(
+        "SUMO as `run` starts it, per day type, to run in {} (add --remote-port PORT --num-clients N for [sumo] join):",
+        out.display()
+    );
     for (day_type, sumo_args) in &prepared.sumo_args {
         println!("  {day_type}: sumo {}", sumo_args.join(" "));
+    }
+    println!("or with its configuration, to look at it: ");
+    for (day_type, config) in &prepared.configs {
+        println!("  {day_type}: sumo-gui -c {}", config.display());
     }
     Ok(Outcome::Ok)
 }

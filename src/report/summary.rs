@@ -70,7 +70,11 @@ pub fn summary(
         ],
         "timing": timing,
     });
-    if !plan.sumo_runs.is_empty() {
+    if let Some(setup) = &scenario.sumo {
+        if let Some(version) = &plan.sumo_version {
+            summary["sumo_version"] = json!(version);
+        }
+        summary["sumo_inputs_sha256"] = json!(setup.demand.inputs_sha256);
         summary["sumo_runs"] = json!(plan.sumo_runs);
     }
     summary

@@ -222,7 +222,8 @@ fn sumo_placements(sites: &[RawSite]) -> Vec<(String, Option<RawPlacement>)> {
         .collect()
 }
 
-fn hex(bytes: &[u8]) -> String {
+/// Lower-case hex of a digest.
+pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 

@@ -7,6 +7,7 @@ use crate::units::speed_value;
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::Vehicle;
 use serde::Deserialize;
+use sha2::Digest;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -129,6 +130,9 @@ pub(crate) struct Demand {
     pub(crate) additional: Vec<PathBuf>,
     /// The induction loops of the configuration's and `[sumo] additional` files.
     pub(crate) loops: Vec<UserLoop>,
+    /// SHA-256 of every SUMO input (configuration, network, route and additional files), by
+    /// path relative to the scenario's folder: editing one changes the record.
+    pub(crate) inputs_sha256: BTreeMap<String, String>,
     /// `--name=value` options (the configuration's, `[sumo] options` over them; the
     /// configuration's outputs renamed into the run's folder).
     pub(crate) options: Vec<String>,
@@ -279,6 +283,26 @@ fn resolve_demand(
         additional.push(exists(dir.join(f), &format!("sumo.additional[{i}]"))?);
     }
     let loops = read_loops(&additional).context("the additional files")?;
+    let scenario_dir = std::fs::canonicalize(dir)?;
+    let mut inputs_sha256 = BTreeMap::new();
+    let config_path = match &raw.config {
+        Some(c) => Some(std::fs::canonicalize(dir.join(c))?),
+        None => None,
+    };
+    for file in config_path
+        .iter()
+        .chain([&net])
+        .chain(routes.values().flatten())
+        .chain(&additional)
+    {
+        let bytes =
+            std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+        let shown = file.strip_prefix(&scenario_dir).unwrap_or(file);
+        inputs_sha256.insert(
+            shown.to_string_lossy().into_owned(),
+            super::hex(&sha2::Sha256::digest(&bytes)),
+        );
+    }
     let mut loaded = Vec::new();
     for file in additional {
         if holds_only_detectors(&file)? {
@@ -375,6 +399,7 @@ fn resolve_demand(
         routes,
         additional: loaded,
         loops,
+        inputs_sha256,
         options: args,
         begin_s,
         end_s,
@@ -447,6 +472,18 @@ pub fn check_sumo(
             known.join(", ")
         );
     }
+    let map = VehicleMap {
+        by_vtype: raw.vtypes.clone(),
+        by_gui_shape: raw.gui_shapes.clone(),
+    };
+    // Every vType SUMO may send must resolve, said before SUMO runs.
+    for vt in vtypes.values() {
+        map.resolve(&crate::traffic::vehicle_map::Described {
+            vtype: Some(&vt.id),
+            gui_shape: vt.gui_shape.as_deref(),
+            vclass: &vt.vclass,
+        })?;
+    }
     for shape in raw.gui_shapes.keys() {
         if !vtypes
             .values()
@@ -465,10 +502,7 @@ pub fn check_sumo(
         placements,
         bump,
         vtypes,
-        map: VehicleMap {
-            by_vtype: raw.vtypes.clone(),
-            by_gui_shape: raw.gui_shapes.clone(),
-        },
+        map,
         source,
         scale_mass,
         join,

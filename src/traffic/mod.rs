@@ -82,8 +82,10 @@ pub struct TrafficPlan {
     pub failures: Vec<String>,
     /// Defaults applied while getting the traffic (SUMO's source, end, ...).
     pub defaults: Vec<String>,
-    /// What SUMO ran, for the record (`summary.json`: `sumo`).
+    /// What SUMO ran, for the record (`summary.json`: `sumo_runs`).
     pub sumo_runs: Vec<sumo::SumoRunRecord>,
+    /// `sumo --version`'s first line, when SUMO ran.
+    pub sumo_version: Option<String>,
 }
 
 impl TrafficPlan {

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use sumo_bridge::detectors::{detectors, e1_file, Detector};
+use sumo_bridge::detectors::{detectors, e1_file_writing, Detector};
 use sumo_bridge::libsumo::LibsumoSource;
 use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
 use sumo_bridge::traci::{Timeouts, TraciClient, TraciSource};
@@ -30,6 +30,47 @@ pub struct PreparedSumo {
     pub detectors: PathBuf,
     /// Per day type, SUMO's arguments as a bumpyield run gives them (replication 0).
     pub sumo_args: BTreeMap<String, Vec<String>>,
+    /// Per day type, a SUMO configuration with those arguments (`sumo-gui -c FILE`).
+    pub configs: BTreeMap<String, PathBuf>,
+}
+
+/// A SUMO configuration holding `args` (as SUMO's command line takes them): `-n`, `-r`, `-a`
+/// as the input files, `--name=value`, `--name value` and `--flag` as options.
+fn config_text(args: &[String]) -> String {
+    let mut options: Vec<(String, String)> = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        let a = &args[i];
+        let short = match a.as_str() {
+            "-n" => Some("net-file"),
+            "-r" => Some("route-files"),
+            "-a" => Some("additional-files"),
+            _ => None,
+        };
+        let next_is_value = args.get(i + 1).is_some_and(|n| !n.starts_with('-'));
+        if let (Some(name), true) = (short, next_is_value) {
+            options.push((name.into(), args[i + 1].clone()));
+            i += 2;
+        } else if let Some((name, value)) = a.strip_prefix("--").and_then(|o| o.split_once('=')) {
+            options.push((name.into(), value.into()));
+            i += 1;
+        } else if let (Some(name), true) = (a.strip_prefix("--"), next_is_value) {
+            options.push((name.into(), args[i + 1].clone()));
+            i += 2;
+        } else {
+            options.push((a.trim_start_matches('-').into(), "true".into()));
+            i += 1;
+        }
+    }
+    let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- bumpyield sumo prepare: what `bumpyield run` runs for this day type -->\n<configuration>\n    <options>\n");
+    for (name, value) in options {
+        xml.push_str(&format!(
+            "        <{name} value=\"{}\"/>\n",
+            quick_xml::escape::escape(&value)
+        ));
+    }
+    xml.push_str("    </options>\n</configuration>\n");
+    xml
 }
 
 /// Places the sites (and writes the bumps in) as a run would, and writes the network and the
@@ -51,11 +92,12 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
         None => (setup.demand.net.clone(), setup.placements.clone()),
     };
     let detectors_file = out.join("bumpyield.e1.xml");
-    let loops = e1_file(&detectors(&placements));
+    let loops = e1_file_writing(&detectors(&placements), "bumpyield-e1-output.xml")?;
     crate::output::write_file(&detectors_file, loops.as_bytes(), "sumo prepare")?;
     let detectors_file = absolute(&detectors_file)?;
     let out = absolute(out)?;
     let mut sumo_args_of = BTreeMap::new();
+    let mut configs = BTreeMap::new();
     for day_type in setup.day_types() {
         // SUMO's outputs (a route file's, the detectors') go into the prepared folder.
         let mut args: Vec<String> = sumo_job(setup, &net, day_type, setup.seed)
@@ -64,13 +106,27 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
-        args.extend(["-a".into(), detectors_file.to_string_lossy().into_owned()]);
+        // Run in the prepared folder, SUMO writes its outputs there: the prefix `run` uses
+        // would send the loops' own output (named relative to their file) astray.
+        if let Some(i) = args.iter().position(|a| a == "--output-prefix") {
+            args.drain(i..i + 2);
+        }
+        // The run's loops after the user's additional files, in the one `-a` SUMO accepts.
+        let own = detectors_file.to_string_lossy().into_owned();
+        match args.iter().position(|a| a == "-a") {
+            Some(i) => args[i + 1] = format!("{},{own}", args[i + 1]),
+            None => args.extend(["-a".into(), own]),
+        }
+        let config = out.join(format!("{day_type}.sumocfg"));
+        crate::output::write_file(&config, config_text(&args).as_bytes(), "sumo prepare")?;
+        configs.insert(day_type.to_string(), config);
         sumo_args_of.insert(day_type.to_string(), args);
     }
     Ok(PreparedSumo {
         net,
         detectors: detectors_file,
         sumo_args: sumo_args_of,
+        configs,
     })
 }
 
@@ -114,6 +170,18 @@ fn sumo_job(setup: &SumoSetup, net: &Path, day_type: &str, seed: u64) -> SumoJob
         additional: demand.additional.clone(),
         options,
     }
+}
+
+/// SUMO's version line ("Eclipse SUMO sumo Version 1.28.0"), for the record.
+fn sumo_version(sumo: &Path) -> Option<String> {
+    let out = std::process::Command::new(sumo)
+        .arg("--version")
+        .output()
+        .ok()?;
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .next()
+        .map(|l| l.trim().to_string())
 }
 
 /// A path for the record: relative to the scenario's folder where it is inside it.
@@ -231,7 +299,8 @@ pub fn run_sumo(
         setup.join.as_ref().is_none_or(|j| j.day_type != d) && setup.source != Source::Libsumo
     });
     if spawns || setup.bump.is_some() {
-        sumo_bridge::sumo::sumo_binary()?;
+        let sumo = sumo_bridge::sumo::sumo_binary()?;
+        plan.sumo_version = sumo_version(&sumo);
     }
     if setup.source == Source::Libsumo && !sumo_bridge::libsumo::BUILT {
         bail!("key `sumo.source`: \"libsumo\" needs a bumpyield built with it: cargo build --release --features libsumo");

@@ -100,8 +100,31 @@ impl VehicleMap {
     }
 }
 
+/// vClasses that may pass a site but never drive over a speed bump's cover as a road vehicle:
+/// counted, not simulated.
+const NOT_ROAD_VEHICLES: &[&str] = &[
+    "rail",
+    "rail_urban",
+    "rail_electric",
+    "rail_fast",
+    "tram",
+    "ship",
+    "cable_car",
+    "subway",
+    "aircraft",
+    "wheelchair",
+    "scooter",
+    "container",
+];
+
 /// A vClass alone (MODEL.md §3.1).
 pub fn by_vclass(vclass: &str) -> Result<Resolved> {
+    if NOT_ROAD_VEHICLES.contains(&vclass) {
+        return Ok(Resolved {
+            vehicle: None,
+            label: vclass.to_string(),
+        });
+    }
     match vclass_model(vclass) {
         Some(VClassModel::Library(name)) => Ok(Resolved::simulated(name)),
         Some(VClassModel::NotSimulated) => Ok(Resolved {
@@ -166,9 +189,9 @@ mod tests {
         assert_eq!(bike.vehicle, None);
         let err = map
             .resolve(&Described {
-                vtype: Some("tram1"),
+                vtype: Some("odd1"),
                 gui_shape: None,
-                vclass: "tram",
+                vclass: "custom1",
             })
             .expect_err("no model");
         assert!(err.to_string().contains("[sumo.vtypes]"), "{err}");

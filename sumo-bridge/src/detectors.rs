@@ -54,13 +54,25 @@ pub fn additional_file(detectors: &[Detector], output: &str) -> Result<String> {
 /// An additional file with an E1 induction loop per detector, for stepped clients (TraCI,
 /// libsumo); their results go nowhere, the client reads them each step.
 pub fn e1_file(detectors: &[Detector]) -> String {
+    e1_loops(detectors, "NUL")
+}
+
+/// The same loops writing their (daily) results to `output`, for a SUMO run by hand; a name
+/// with a comma is refused.
+pub fn e1_file_writing(detectors: &[Detector], output: &str) -> Result<String> {
+    check_path(Path::new(output))?;
+    Ok(e1_loops(detectors, output))
+}
+
+fn e1_loops(detectors: &[Detector], output: &str) -> String {
     let mut xml = String::from("<additional>\n");
     for d in detectors {
         xml.push_str(&format!(
-            "    <inductionLoop id=\"{}\" lane=\"{}\" pos=\"{}\" period=\"86400\" file=\"NUL\"/>\n",
+            "    <inductionLoop id=\"{}\" lane=\"{}\" pos=\"{}\" period=\"86400\" file=\"{}\"/>\n",
             escape(&d.id),
             escape(&d.lane),
-            d.pos_m
+            d.pos_m,
+            escape(output)
         ));
     }
     xml.push_str("</additional>\n");

@@ -17,6 +17,11 @@ pub struct Bump {
     pub speed_mps: f64,
 }
 
+/// The id netconvert gives the bump edge of `edge` that starts at `start_m`.
+fn bump_edge_id(edge: &str, start_m: f64) -> String {
+    format!("{edge}.bump@{start_m}")
+}
+
 /// `$SUMO_HOME/bin/netconvert`.
 fn netconvert() -> Result<PathBuf> {
     let bin = crate::sumo::sumo_binary()?.with_file_name("netconvert");
@@ -77,10 +82,14 @@ pub fn prepare_network(
         let mut starts = starts.clone();
         starts.sort_by(f64::total_cmp);
         for a in starts {
+            // Named, so that the bump edge is found by its id whatever its position
+            // (netconvert's own names truncate the position to whole metres).
+            // (`idAfter`/`idBefore` name the edge between the two splits.)
+            let bump_id = quick_xml::escape::escape(bump_edge_id(edge, a)).into_owned();
             patch.push_str(&format!(
-                "        <split pos=\"{a}\" speed=\"{}\"/>\n        <split pos=\"{}\"/>\n",
+                "        <split pos=\"{a}\" idAfter=\"{bump_id}\" speed=\"{}\"/>\n        <split pos=\"{}\" idBefore=\"{bump_id}\"/>\n",
                 bump.speed_mps,
-                a + bump.length_m
+                a + bump.length_m,
             ));
         }
         patch.push_str("    </edge>\n");
@@ -123,12 +132,8 @@ pub fn prepare_network(
                 let start = site.pos_m - bump.length_m / 2.0;
                 let bump_edge = prepared
                     .edges
-                    .keys()
-                    .find(|id| {
-                        id.strip_prefix(&format!("{edge}."))
-                            .and_then(|p| p.parse::<f64>().ok())
-                            .is_some_and(|p| (p - start).abs() < 0.01)
-                    })
+                    .get_key_value(&bump_edge_id(edge, start))
+                    .map(|(id, _)| id)
                     .ok_or_else(|| BridgeError::Site {
                         site: site.site.clone(),
                         message: format!("netconvert made no bump edge on `{edge}`"),
