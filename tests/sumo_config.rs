@@ -150,3 +150,45 @@ fn sumo_prepare_writes_the_detectors_of_a_configs_sites() {
         "a real file, not NUL: {loops}"
     );
 }
+
+#[test]
+fn sites_from_makes_a_site_of_every_loop_of_the_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = pasubio(dir.path());
+    let scenario = folder.join("scenario.toml");
+    let text = std::fs::read_to_string(&scenario).expect("scenario");
+    let head = text
+        .split("[[site]]")
+        .next()
+        .expect("before the sites")
+        .to_string();
+    std::fs::write(
+        &scenario,
+        head.replace(
+            "day_types = [\"weekday\"]\n",
+            "day_types = [\"weekday\"]\nsites_from = \"sumo/pasubio_detectors.add.xml\"\n",
+        ),
+    )
+    .expect("write");
+    let r = bumpyield(&folder, &["sumo", "prepare", ".", "--out", "prepared"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let detectors =
+        std::fs::read_to_string(folder.join("sumo/pasubio_detectors.add.xml")).expect("dets");
+    // The file's loops outside its comments (one comment spans several lines).
+    let mut active = 0;
+    for (i, text) in detectors.split("<!--").enumerate() {
+        let live = if i == 0 {
+            text
+        } else {
+            text.split_once("-->").map_or("", |(_, after)| after)
+        };
+        active += live.matches("<e1Detector").count();
+    }
+    let loops = std::fs::read_to_string(folder.join("prepared/bumpyield.e1.xml")).expect("loops");
+    assert!(active > 20, "{active}");
+    assert_eq!(loops.matches("<inductionLoop").count(), active);
+    assert!(
+        loops.contains("id=\"bump_2.19_0.127_8_1__l0_46_0\""),
+        "{loops}"
+    );
+}

@@ -661,3 +661,40 @@ fn a_bump_at_a_fractional_position_is_written_in() {
         "the bump edge is in the network"
     );
 }
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn sumo_options_in_the_scenario_override_the_configuration() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = pasubio_copy(dir.path());
+    let scenario = folder.join("scenario.toml");
+    let text = std::fs::read_to_string(&scenario).expect("scenario");
+    let text = text.replace(
+        "day_types = [\"weekday\"]\n",
+        "day_types = [\"weekday\"]\noptions = { \"step-length\" = \"0.5\", begin = \"1800\" }\n",
+    );
+    std::fs::write(&scenario, text).expect("write");
+    let out = dir.path().join("out");
+    let r = bumpyield(
+        &folder,
+        &["run", ".", "--out", &out.to_string_lossy(), "--quiet"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let summary = std::fs::read_to_string(out.join("summary.json")).expect("summary");
+    assert!(
+        summary.contains("\"--step-length=0.5\"") && summary.contains("\"--begin=1800\""),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("\"sumo/run.sumocfg\""),
+        "the config is hashed: {summary}"
+    );
+    let rows = records(&std::fs::read_to_string(out.join("crossings.csv")).expect("crossings"));
+    assert!(rows.len() > 300, "{}", rows.len());
+    assert!(
+        rows.iter()
+            .all(|c| f(c, "time_s") - f(c, "waited_s") >= 1800.0),
+        "SUMO began at 1800 s"
+    );
+}

@@ -34,6 +34,7 @@ struct RawScenario {
     designs: BTreeMap<String, toml::Table>,
     #[serde(default)]
     vehicles: BTreeMap<String, toml::Table>,
+    #[serde(default)]
     site: Vec<RawSite>,
     #[serde(default)]
     traffic: Vec<RawTraffic>,
@@ -238,7 +239,20 @@ const MAX_MONTHLY_FACTOR: f64 = 10.0;
 /// The name of the all-vehicles row of site_days.csv: no vehicle may take it.
 pub const ALL_VEHICLES: &str = "all";
 
-fn resolve(raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
+fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
+    if let Some(sumo) = &raw.sumo {
+        // `[sumo] sites_from`: one site per induction loop of that file, after the [[site]]s.
+        for (id, placement) in sumo::sites_from(sumo, dir)? {
+            raw.site.push(RawSite {
+                id,
+                name: None,
+                design: None,
+                tyre: None,
+                lanes: None,
+                sumo: Some(placement),
+            });
+        }
+    }
     let mut defaults = Vec::new();
     let mut warnings = Vec::new();
     let mut default = |key: &str, value: String| defaults.push(format!("{key} = {value}"));

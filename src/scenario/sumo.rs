@@ -70,6 +70,8 @@ pub struct RawSumo {
     /// SUMO options that override the configuration's, e.g. `{ "step-length" = "0.5" }`.
     #[serde(default)]
     pub(crate) options: BTreeMap<String, toml::Value>,
+    /// An additional file whose induction loops each become a site (id = the loop's id).
+    pub(crate) sites_from: Option<String>,
     pub(crate) source: Option<Source>,
     #[serde(default)]
     pub(crate) vtypes: BTreeMap<String, String>,
@@ -118,6 +120,29 @@ pub struct RawPlacement {
     lanes: Vec<String>,
     pos: Option<f64>,
     detector: Option<String>,
+}
+
+/// `[sumo] sites_from`: a site id and its place for every induction loop of that file.
+pub(crate) fn sites_from(raw: &RawSumo, dir: &Path) -> Result<Vec<(String, RawPlacement)>> {
+    let Some(file) = &raw.sites_from else {
+        return Ok(Vec::new());
+    };
+    let loops = read_loops(&[dir.join(file)]).context("key `sumo.sites_from`")?;
+    if loops.is_empty() {
+        bail!("key `sumo.sites_from`: {file} has no induction loop (e1Detector, inductionLoop, instantInductionLoop)");
+    }
+    Ok(loops
+        .into_iter()
+        .map(|l| {
+            let placement = RawPlacement {
+                edge: None,
+                lanes: Vec::new(),
+                pos: None,
+                detector: Some(l.id.clone()),
+            };
+            (l.id, placement)
+        })
+        .collect())
 }
 
 /// SUMO's network and demand, resolved: per day type its route files, the additional files
@@ -282,7 +307,14 @@ fn resolve_demand(
     for (i, f) in raw.additional.iter().enumerate() {
         additional.push(exists(dir.join(f), &format!("sumo.additional[{i}]"))?);
     }
-    let loops = read_loops(&additional).context("the additional files")?;
+    let mut loop_files = additional.clone();
+    if let Some(f) = &raw.sites_from {
+        let f = exists(dir.join(f), "sumo.sites_from")?;
+        if !loop_files.contains(&f) {
+            loop_files.push(f);
+        }
+    }
+    let loops = read_loops(&loop_files).context("the additional files")?;
     let scenario_dir = std::fs::canonicalize(dir)?;
     let mut inputs_sha256 = BTreeMap::new();
     let config_path = match &raw.config {
@@ -293,7 +325,7 @@ fn resolve_demand(
         .iter()
         .chain([&net])
         .chain(routes.values().flatten())
-        .chain(&additional)
+        .chain(&loop_files)
     {
         let bytes =
             std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
