@@ -192,3 +192,46 @@ fn sites_from_makes_a_site_of_every_loop_of_the_file() {
         "{loops}"
     );
 }
+
+#[test]
+fn a_site_at_a_point_goes_on_the_nearest_car_lane() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = pasubio(dir.path());
+    // The first point of lane 46_0 (the count station 2.19_0.127_8_1's lane), 0.3 m aside.
+    let net = std::fs::read_to_string(folder.join("sumo/pasubio_buslanes.net.xml")).expect("net");
+    let lane = net
+        .lines()
+        .find(|l| l.contains("<lane id=\"46_0\""))
+        .expect("lane 46_0");
+    let shape = lane
+        .split("shape=\"")
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .expect("shape");
+    let (x, y) = shape
+        .split_whitespace()
+        .next()
+        .and_then(|p| p.split_once(','))
+        .expect("point");
+    let (x, y): (f64, f64) = (x.parse().expect("x"), y.parse().expect("y"));
+    edit(
+        &folder.join("scenario.toml"),
+        "sumo = { detector = \"2.19_0.127_8_1__l0\" }",
+        &format!("sumo = {{ x = {}, y = {} }}", x + 0.3, y),
+    );
+    let r = bumpyield(&folder, &["sumo", "prepare", ".", "--out", "prepared"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let loops = std::fs::read_to_string(folder.join("prepared/bumpyield.e1.xml")).expect("loops");
+    assert!(loops.contains("lane=\"46_0\""), "{loops}");
+    // A point and a lane at once is refused.
+    edit(
+        &folder.join("scenario.toml"),
+        &format!("x = {}, y = {} }}", x + 0.3, y),
+        &format!("x = {}, y = {}, edge = \"46\" }}", x + 0.3, y),
+    );
+    let stderr = refused(&folder);
+    assert!(
+        stderr.contains("a point gives the lane and the position"),
+        "{stderr}"
+    );
+}

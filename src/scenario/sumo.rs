@@ -120,6 +120,12 @@ pub struct RawPlacement {
     lanes: Vec<String>,
     pos: Option<f64>,
     detector: Option<String>,
+    /// A point in network coordinates (m): the nearest lane passenger cars may drive.
+    x: Option<f64>,
+    y: Option<f64>,
+    /// A point in WGS84 degrees, through the network's projection.
+    lon: Option<f64>,
+    lat: Option<f64>,
 }
 
 /// `[sumo] sites_from`: a site id and its place for every induction loop of that file.
@@ -139,6 +145,10 @@ pub(crate) fn sites_from(raw: &RawSumo, dir: &Path) -> Result<Vec<(String, RawPl
                 lanes: Vec::new(),
                 pos: None,
                 detector: Some(l.id.clone()),
+                x: None,
+                y: None,
+                lon: None,
+                lat: None,
             };
             (l.id, placement)
         })
@@ -200,17 +210,68 @@ pub struct SumoSetup {
 fn place_on_network(
     demand: &Demand,
     sites: &[(String, Option<RawPlacement>)],
+    defaults: &mut dyn FnMut(&str, String),
 ) -> Result<Vec<SitePlacement>> {
     let net = read_network(&demand.net).context("the network")?;
     let mut placements = Vec::new();
     for (i, (id, placement)) in sites.iter().enumerate() {
+        let key = format!("site[{i}].sumo");
         let p = placement
             .as_ref()
-            .ok_or_else(|| anyhow!("key `site[{i}].sumo`: a scenario with [sumo] needs each site's place: {{ edge = \"...\", pos = ... }} or {{ detector = \"...\" }}"))?;
-        placements
-            .push(place(&net, demand, id, p).with_context(|| format!("key `site[{i}].sumo`"))?);
+            .ok_or_else(|| anyhow!("key `{key}`: a scenario with [sumo] needs each site's place: {{ edge = \"...\", pos = ... }}, {{ detector = \"...\" }}, {{ x = ..., y = ... }} or {{ lon = ..., lat = ... }}"))?;
+        let placed = match point_of(&net, p).with_context(|| format!("key `{key}`"))? {
+            Some(point) => place_at_point(&net, id, point, &key, defaults),
+            None => place(&net, demand, id, p),
+        };
+        placements.push(placed.with_context(|| format!("key `{key}`"))?);
     }
     Ok(placements)
+}
+
+/// The point a placement gives (`x`, `y` or `lon`, `lat`), in network coordinates.
+fn point_of(net: &Network, p: &RawPlacement) -> Result<Option<(f64, f64)>> {
+    let others = p.edge.is_some() || !p.lanes.is_empty() || p.pos.is_some() || p.detector.is_some();
+    let point = match (p.x, p.y, p.lon, p.lat) {
+        (None, None, None, None) => return Ok(None),
+        (Some(x), Some(y), None, None) => (x, y),
+        (None, None, Some(lon), Some(lat)) => {
+            if !((-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat)) {
+                bail!("lon = {lon}, lat = {lat}: expected degrees (-180 to 180, -90 to 90)");
+            }
+            net.lonlat_to_xy(lon, lat)?
+        }
+        _ => {
+            bail!("a point is `x` and `y` (network coordinates) or `lon` and `lat` (degrees), both")
+        }
+    };
+    if others {
+        bail!("a point gives the lane and the position: no `edge`, `lanes`, `pos` or `detector` beside it");
+    }
+    if !(point.0.is_finite() && point.1.is_finite()) {
+        bail!("the point is not on the map");
+    }
+    Ok(Some(point))
+}
+
+/// A site at the lane passenger cars may drive nearest to `point`, said in the defaults.
+fn place_at_point(
+    net: &Network,
+    id: &str,
+    point: (f64, f64),
+    key: &str,
+    defaults: &mut dyn FnMut(&str, String),
+) -> Result<SitePlacement> {
+    let (lane, pos, distance) = net
+        .nearest_passenger_lane(point.0, point.1)
+        .ok_or_else(|| anyhow!("the network has no lane passenger cars may drive"))?;
+    defaults(
+        key,
+        format!(
+            "lane `{lane}` at {pos:.2} m, the nearest lane passenger cars may drive to ({:.2}, {:.2}), {distance:.2} m away",
+            point.0, point.1
+        ),
+    );
+    Ok(net.place(id, None, std::slice::from_ref(&lane), pos)?)
 }
 
 fn place(net: &Network, demand: &Demand, id: &str, p: &RawPlacement) -> Result<SitePlacement> {
@@ -474,7 +535,7 @@ pub fn check_sumo(
         Source::SumoOutput
     });
     let demand = resolve_demand(raw, inputs.dir, defaults)?;
-    let placements = place_on_network(&demand, inputs.sites)?;
+    let placements = place_on_network(&demand, inputs.sites, defaults)?;
     let bump = checked_bump(raw)?;
     let join = check_join(raw, &demand, inputs.replications)?;
     let scale_mass = raw.scale_mass.unwrap_or_else(|| {

@@ -31,6 +31,9 @@ pub enum BridgeError {
     /// A site that does not fit the network.
     #[error("site `{site}`: {message}")]
     Site { site: String, message: String },
+    /// A longitude and latitude could not be put on the network.
+    #[error("projection: {message}")]
+    Projection { message: String },
     /// SUMO is not installed where the bridge looks for it.
     #[error(
         "SUMO not found ({looked}): install it with `pip install eclipse-sumo==1.28.0` and set SUMO_HOME \
@@ -149,6 +152,9 @@ mod tests {
                 site: "gate".into(),
                 message: "no lane `x`".into(),
             },
+            BridgeError::Projection {
+                message: "the network has no <location projParameter>: give x and y".into(),
+            },
             BridgeError::SumoMissing {
                 looked: "SUMO_HOME is not set".into(),
             },
@@ -211,6 +217,7 @@ mod tests {
             "cannot write out.xml: permission denied",
             "net.xml, line 3: <lane> outside an <edge>",
             "site `gate`: no lane `x`",
+            "projection: the network has no <location projParameter>: give x and y",
             "SUMO not found (SUMO_HOME is not set): install it with `pip install eclipse-sumo==1.28.0` and set SUMO_HOME (python -c 'import sumo; print(sumo.SUMO_HOME)')",
             "cannot start /opt/sumo/bin/sumo: permission denied",
             "sumo failed (exit status: 1): Error: File 'x.net.xml' is not accessible | Quitting (on error).",

@@ -12,6 +12,18 @@ pub struct LaneInfo {
     pub edge: String,
     pub length_m: f64,
     pub speed_mps: f64,
+    /// The lane's centre line in network coordinates (m).
+    pub shape: Vec<(f64, f64)>,
+    /// Whether passenger cars may drive it (its `allow` / `disallow`).
+    pub passenger: bool,
+}
+
+/// The network's `<location>`: network coordinates are the projection's plus `net_offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Location {
+    pub net_offset: (f64, f64),
+    /// A PROJ string (`+proj=utm +zone=32 ...`), or `!` for none.
+    pub proj: String,
 }
 
 /// The network's normal (non-internal) lanes by id, and each edge's lanes in index order.
@@ -19,13 +31,70 @@ pub struct LaneInfo {
 pub struct Network {
     pub lanes: BTreeMap<String, LaneInfo>,
     pub edges: BTreeMap<String, Vec<String>>,
+    pub location: Option<Location>,
+}
+
+/// A point projected onto a polyline: (distance along it, distance from it, its drawn length).
+fn project(shape: &[(f64, f64)], p: (f64, f64)) -> (f64, f64, f64) {
+    let (mut best_along, mut best_dist, mut walked) = (0.0, f64::INFINITY, 0.0);
+    for w in shape.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let len = dx.hypot(dy);
+        let t = if len > 0.0 {
+            (((p.0 - x0) * dx + (p.1 - y0) * dy) / (len * len)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = (x0 + t * dx - p.0).hypot(y0 + t * dy - p.1);
+        if d < best_dist {
+            (best_dist, best_along) = (d, walked + t * len);
+        }
+        walked += len;
+    }
+    (best_along, best_dist, walked)
+}
+
+/// "x1,y1 x2,y2 ..." as points.
+fn points(text: &str) -> Option<Vec<(f64, f64)>> {
+    text.split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// Whether `allow` / `disallow` (space-separated vClasses) let passenger cars on.
+fn allows_passenger(allow: Option<&str>, disallow: Option<&str>) -> bool {
+    let has = |list: &str| {
+        list.split_whitespace()
+            .any(|c| c == "passenger" || c == "all")
+    };
+    match (allow, disallow) {
+        (Some(a), _) => has(a),
+        (None, Some(d)) => !has(d),
+        (None, None) => true,
+    }
 }
 
 /// Reads the lanes of `path`.
 pub fn read_network(path: &Path) -> Result<Network> {
     let mut net = Network::default();
     let mut edge: Option<(String, bool)> = None;
-    for_each_element(open(path)?, path, &["edge", "lane"], &mut |e| {
+    for_each_element(open(path)?, path, &["location", "edge", "lane"], &mut |e| {
+        if e.name == "location" {
+            let offset = e
+                .get("netOffset")
+                .and_then(points)
+                .and_then(|p| p.first().copied())
+                .unwrap_or((0.0, 0.0));
+            net.location = Some(Location {
+                net_offset: offset,
+                proj: e.get("projParameter").unwrap_or("!").to_string(),
+            });
+            return Ok(());
+        }
         if e.name == "edge" {
             let internal = e.get("function") == Some("internal");
             edge = Some((e.require("id", path)?.to_string(), internal));
@@ -42,6 +111,8 @@ pub fn read_network(path: &Path) -> Result<Network> {
             .number("length", path)?
             .ok_or_else(|| xml_error(path, e.line, format!("lane `{id}` without a length")))?;
         let speed_mps = e.number("speed", path)?.unwrap_or(13.89);
+        let shape = e.get("shape").and_then(points).unwrap_or_default();
+        let passenger = allows_passenger(e.get("allow"), e.get("disallow"));
         net.edges
             .entry(edge_id.clone())
             .or_default()
@@ -53,6 +124,8 @@ pub fn read_network(path: &Path) -> Result<Network> {
                 edge: edge_id.clone(),
                 length_m,
                 speed_mps,
+                shape,
+                passenger,
             },
         );
         Ok(())
@@ -76,6 +149,53 @@ pub struct SitePlacement {
 }
 
 impl Network {
+    /// The lane passenger cars may drive nearest to a point (network coordinates): its id, the
+    /// position along it (m, scaled to the lane's length) and the distance to it (m).
+    pub fn nearest_passenger_lane(&self, x: f64, y: f64) -> Option<(String, f64, f64)> {
+        let mut best: Option<(String, f64, f64)> = None;
+        for lane in self
+            .lanes
+            .values()
+            .filter(|l| l.passenger && l.shape.len() >= 2)
+        {
+            let (along, distance, drawn) = project(&lane.shape, (x, y));
+            if best.as_ref().is_none_or(|b| distance < b.2) {
+                let pos = if drawn > 0.0 {
+                    along * lane.length_m / drawn
+                } else {
+                    0.0
+                };
+                best = Some((lane.id.clone(), pos.clamp(0.0, lane.length_m), distance));
+            }
+        }
+        best
+    }
+
+    /// Network coordinates of a WGS84 longitude and latitude (degrees), through the network's
+    /// `<location projParameter>` and `netOffset`.
+    pub fn lonlat_to_xy(&self, lon: f64, lat: f64) -> Result<(f64, f64)> {
+        let location = self
+            .location
+            .as_ref()
+            .filter(|l| l.proj != "!")
+            .ok_or_else(|| BridgeError::Projection {
+                message: "the network has no <location projParameter>: give x and y".into(),
+            })?;
+        let fail = |e: proj4rs::errors::Error| BridgeError::Projection {
+            message: format!("`{}`: {e}", location.proj),
+        };
+        let wgs84 =
+            proj4rs::Proj::from_proj_string("+proj=longlat +ellps=WGS84 +datum=WGS84 +no_defs")
+                .map_err(fail)?;
+        let net = proj4rs::Proj::from_proj_string(&location.proj).map_err(fail)?;
+        let mut point = (lon.to_radians(), lat.to_radians(), 0.0);
+        proj4rs::transform::transform(&wgs84, &net, &mut point).map_err(fail)?;
+        Ok((
+            point.0 + location.net_offset.0,
+            point.1 + location.net_offset.1,
+        ))
+    }
+
     /// Places a site on the lanes of `edge` (all of them) or on the given `lanes`, at `pos_m`
     /// from the lane start; errors name the site and what does not fit.
     pub fn place(
@@ -137,6 +257,44 @@ mod tests {
         let path = dir.path().join("a.net.xml");
         std::fs::write(&path, NET).unwrap();
         read_network(&path).unwrap()
+    }
+
+    /// Bologna's Pasubio network's location, and three lanes: a bus lane, two car lanes.
+    const PLACED: &str = r#"<?xml version="1.0"?>
+<net version="1.20">
+  <location netOffset="-683200.41,-4929458.50" convBoundary="0.00,0.00,1827.72,1339.53" projParameter="+proj=utm +zone=32 +ellps=WGS84 +datum=WGS84 +units=m +no_defs"/>
+  <edge id="bus" from="a" to="b">
+    <lane id="bus_0" index="0" allow="bus" speed="13.9" length="100" shape="0,0 100,0"/>
+  </edge>
+  <edge id="main" from="a" to="b">
+    <lane id="main_0" index="0" disallow="pedestrian" speed="13.9" length="200" shape="0,10 100,10 100,110"/>
+    <lane id="side_0" index="0" disallow="passenger bus" speed="13.9" length="100" shape="0,5 100,5"/>
+  </edge>
+</net>"#;
+
+    #[test]
+    fn a_point_goes_to_the_nearest_lane_passenger_cars_may_drive() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("placed.net.xml");
+        std::fs::write(&path, PLACED).unwrap();
+        let net = read_network(&path).unwrap();
+        // Nearest to the bus lane and the one closed to cars, but those are not for cars.
+        let (lane, pos, distance) = net.nearest_passenger_lane(40.0, 2.0).unwrap();
+        assert_eq!(lane, "main_0");
+        assert!((pos - 40.0).abs() < 1e-9 && (distance - 8.0).abs() < 1e-9);
+        // Along the second segment: 100 m of the first plus 30 m.
+        let (_, pos, _) = net.nearest_passenger_lane(103.0, 40.0).unwrap();
+        assert!((pos - 130.0).abs() < 1e-9, "{pos}");
+        // Via Pasubio, Bologna (44.4975 N, 11.3170 E) is inside the network's boundary.
+        let (x, y) = net.lonlat_to_xy(11.3170, 44.4975).unwrap();
+        assert!(
+            (0.0..=1827.72).contains(&x) && (0.0..=1339.53).contains(&y),
+            "{x}, {y}"
+        );
+        let err = super::Network::default()
+            .lonlat_to_xy(11.3, 44.5)
+            .unwrap_err();
+        assert!(err.to_string().contains("give x and y"), "{err}");
     }
 
     #[test]
