@@ -36,7 +36,7 @@ pub fn on_interrupt(cancel: &Cancel) {
             }
             std::process::exit(130);
         }
-        eprintln!("bumpyield: interrupted, stopping (interrupt again to quit at once)");
+        crate::note!("bumpyield: interrupted, stopping (interrupt again to quit at once)");
         cancel.cancel();
     });
 }

@@ -11,6 +11,16 @@
 //!
 //! `cli` drives the stages; `output` writes safely; `units` parses what users type.
 
+/// A line on standard error that never panics: a closed or full standard error loses the line,
+/// it does not end the run.
+#[macro_export]
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod batch;
 pub mod cancel;
 pub mod cli;

@@ -287,7 +287,7 @@ fn bad_recorded_crossings_name_the_file_and_line() {
     let header = "time_s,site,lane,vehicle_id,vehicle,vclass,speed_mps\n";
     let cases = [
         ("unknown lane", "10,gate,side,a,class-d,,2.0\n"),
-        ("unknown vclass", "10,gate,in,a,,tram,2.0\n"),
+        ("unknown vclass", "10,gate,in,a,,custom1,2.0\n"),
         (
             "speed beyond the model's range",
             "10,gate,in,a,class-d,,50\n",

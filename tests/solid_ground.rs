@@ -72,12 +72,17 @@ fn small_with_design(design: &str) -> String {
     )
 }
 
+/// SMALL with a solver tolerance so loose that the energy balance cannot close.
+fn loose() -> String {
+    SMALL.replace("name = \"small\"", "name = \"small\"\nrtol = 0.9")
+}
+
 #[test]
-fn a_design_that_breaks_the_energy_balance_fails_the_run() {
+fn a_crossing_that_breaks_the_energy_balance_fails_the_run() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
-    // An absurd flywheel: the audit saw 6.3e286 kWh a year with exit 0.
-    write(d, "scenario.toml", &small_with_design("i_f = 1e300"));
+    // rtol = 0.9 gave +7 % kWh silently.
+    write(d, "scenario.toml", &loose());
     let run = bumpyield(d, &["run", ".", "--out", "out"]);
     assert_eq!(run.code, 1, "{}", run.stderr);
     for named in [
@@ -95,18 +100,25 @@ fn a_design_that_breaks_the_energy_balance_fails_the_run() {
 }
 
 #[test]
-fn a_loose_solver_tolerance_fails_the_balance_check_instead_of_adding_energy() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let d = dir.path();
-    // rtol = 0.9 gave +7 % kWh silently.
-    write(
-        d,
-        "scenario.toml",
-        &SMALL.replace("name = \"small\"", "name = \"small\"\nrtol = 0.9"),
+fn an_absurd_design_is_refused_before_it_reaches_an_output() {
+    // i_f = 1e300: the audit saw 6.3e286 kWh a year with exit 0.
+    for (design, key) in [
+        ("i_f = 1e300", "`i_f` = 1e300"),
+        ("n = 1e300", "`n`"),
+        ("k_b = 1e300", "`k_b`"),
+    ] {
+        refused(&small_with_design(design), key);
+    }
+}
+
+#[test]
+fn a_vehicle_that_is_no_vehicle_is_refused_instead_of_stalling_the_solver() {
+    // m_s = 1e-6 kg: a crossing that never ended, memory growing 125 MB/s.
+    let text = format!(
+        "{}[vehicles.dust]\nbase = \"class-c\"\nm_s = 1e-6\n",
+        SMALL.replace("mix = { class-c = 1.0 }", "mix = { dust = 1.0 }")
     );
-    let run = bumpyield(d, &["run", ".", "--out", "out"]);
-    assert_eq!(run.code, 1, "{}", run.stderr);
-    assert!(run.stderr.contains("energy balance"), "{}", run.stderr);
+    refused(&text, "m_s");
 }
 
 #[test]
@@ -158,7 +170,7 @@ fn a_failed_run_leaves_the_previous_outputs_whole() {
     write(d, "scenario.toml", SMALL);
     run_ok(d, &["run", ".", "--out", "out"]);
     let before = snapshot(&d.join("out"));
-    write(d, "scenario.toml", &small_with_design("i_f = 1e300"));
+    write(d, "scenario.toml", &loose());
     let run = bumpyield(d, &["run", ".", "--out", "out"]);
     assert_eq!(run.code, 1, "{}", run.stderr);
     assert_eq!(
@@ -767,4 +779,150 @@ fn a_vtype_mapping_that_matches_no_vtype_is_refused_before_sumo_runs() {
         "{stderr}"
     );
     assert!(!d.join("out").exists());
+}
+
+#[test]
+fn a_users_file_beside_an_earlier_set_is_never_deleted() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "prev"]);
+    write(&d.join("prev"), "user.txt", "mine\n");
+    let run = bumpyield(d, &["run", ".", "--out", "prev"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("user.txt"), "{}", run.stderr);
+    assert_eq!(
+        std::fs::read_to_string(d.join("prev/user.txt")).expect("kept"),
+        "mine\n"
+    );
+    // A forged marker proves nothing.
+    std::fs::create_dir(d.join("forged")).expect("dir");
+    write(&d.join("forged"), ".bumpyield-output", "x");
+    write(&d.join("forged"), "thesis.docx", "mine");
+    let run = bumpyield(d, &["run", ".", "--out", "forged"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(d.join("forged/thesis.docx").is_file());
+}
+
+#[test]
+fn a_strict_run_with_warnings_leaves_the_previous_outputs_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    let before = snapshot(&d.join("out"));
+    write(
+        d,
+        "scenario.toml",
+        &SMALL.replace("vehicles_per_day = 20", "vehicles_per_day = 0"),
+    );
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--strict"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert_eq!(
+        snapshot(&d.join("out")),
+        before,
+        "the previous set is untouched"
+    );
+    let errors = std::fs::read_to_string(d.join("out.partial/errors.txt")).expect("errors.txt");
+    assert!(errors.contains("no vehicles"), "{errors}");
+}
+
+#[test]
+fn a_pipe_or_a_device_as_input_is_refused_at_once() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let fifo = d.join("fifo.toml");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo")
+        .success());
+    for input in [fifo.to_string_lossy().into_owned(), "/dev/zero".to_string()] {
+        let started = Instant::now();
+        let run = bumpyield(d, &["run", &input, "--out", "out"]);
+        assert_eq!(run.code, 2, "{input}: {}", run.stderr);
+        assert!(run.stderr.contains("not a regular file"), "{}", run.stderr);
+        assert!(started.elapsed() < Duration::from_secs(20));
+    }
+    let run = bumpyield(
+        d,
+        &["crossing", "--vehicle", "/dev/zero", "--speed", "5mph"],
+    );
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}
+
+#[test]
+fn a_closed_or_full_standard_output_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full")
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args([
+            "crossing",
+            "--vehicle",
+            "class-c",
+            "--speed",
+            "5mph",
+            "--json",
+        ])
+        .current_dir(d)
+        .stdout(full())
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("cannot write to standard output"),
+        "{stderr}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out"])
+        .current_dir(d)
+        .stderr(full())
+        .output()
+        .expect("runs");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "a full standard error loses its lines only"
+    );
+}
+
+#[test]
+fn a_seed_sumo_cannot_take_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = here().join("scenarios/campus-lot-sumo");
+    for seed in ["18446744073709551615", "3000000000"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+            .args(["run", &folder.to_string_lossy(), "--seed", seed, "--out"])
+            .arg(dir.path().join("out"))
+            .env_remove("SUMO_HOME")
+            .output()
+            .expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("32-bit seeds"), "{stderr}");
+    }
+}
+
+#[test]
+fn compare_fails_a_check_with_1_and_never_writes_through_a_symlink() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", &loose());
+    let run = bumpyield(d, &["compare", ".", "--by", "site", "--out", "c"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    write(d, "scenario.toml", SMALL);
+    std::fs::create_dir(d.join("elsewhere")).expect("dir");
+    std::os::unix::fs::symlink(d.join("elsewhere"), d.join("cl")).expect("symlink");
+    let run = bumpyield(d, &["compare", ".", "--by", "site", "--out", "cl"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("symbolic link"), "{}", run.stderr);
+    assert_eq!(names(&d.join("elsewhere")).len(), 0);
 }

@@ -231,6 +231,31 @@ impl HarvesterDesign {
                 return Err(invalid(key, value, expected));
             }
         }
+        // Upper bounds: a street harvester, with room to spare (the thesis prototype is far
+        // inside them); beyond them the model is not one of a speed bump any more.
+        let limits: [(&str, f64, f64, &'static str); 16] = [
+            ("m_b", self.m_b, 1e3, "a cover mass of at most 1000 kg"),
+            ("k_b", self.k_b, 1e8, "a stiffness of at most 1e8 N/m"),
+            ("f_p", self.f_p, 1e8, "a preload of at most 1e8 N"),
+            ("s_max", self.s_max, 0.3, "a stroke of at most 0.3 m"),
+            ("r", self.r, 1.0, "a pinion radius of at most 1 m"),
+            ("n", self.n, 1e3, "a gear ratio of at most 1000"),
+            ("i_p", self.i_p, 100.0, "an inertia of at most 100 kg·m²"),
+            ("i_s", self.i_s, 100.0, "an inertia of at most 100 kg·m²"),
+            ("i_g", self.i_g, 100.0, "an inertia of at most 100 kg·m²"),
+            ("i_f", self.i_f, 100.0, "an inertia of at most 100 kg·m²"),
+            ("k_e", self.k_e, 100.0, "a constant of at most 100 V·s/rad"),
+            ("k_t", self.k_t, 100.0, "a constant of at most 100 N·m/A"),
+            ("r_i", self.r_i, 1e7, "a resistance of at most 1e7 Ω"),
+            ("r_o", self.r_o, 1e7, "a resistance of at most 1e7 Ω"),
+            ("c_g", self.c_g, 1e6, "a damping of at most 1e6 N·s/m"),
+            ("c_c", self.c_c, 1e6, "a damping of at most 1e6 N·s/m"),
+        ];
+        for (key, value, max, expected) in limits {
+            if value > max {
+                return Err(invalid(key, value, expected));
+            }
+        }
         if self.r_i + self.r_o <= 0.0 {
             return Err(invalid("r_o", self.r_o, "r_i + r_o above 0 Ω"));
         }

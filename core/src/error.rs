@@ -8,7 +8,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum CoreError {
     /// A parameter is out of its physical range. `key` is the MODEL.md name (lower case).
-    #[error("invalid {what} parameter `{key}` = {value}: expected {expected}")]
+    #[error("invalid {what} parameter `{key}` = {}: expected {expected}", shown(*value))]
     InvalidParameter {
         what: &'static str,
         key: String,
@@ -38,6 +38,10 @@ pub enum CoreError {
     /// The hybrid solver switched modes more often than its cap allows (a chattering model).
     #[error("more than {cap} mode switches in one crossing (at t = {t:.6} s): the model chatters")]
     TooManySwitches { cap: usize, t: f64 },
+    /// The solver took more steps than any crossing needs (a stiff or degenerate model):
+    /// stopped rather than run for ever.
+    #[error("more than {cap} solver steps in one crossing (at t = {t:.6} s): the model is too stiff to simulate")]
+    TooManySteps { cap: usize, t: f64 },
     /// The step size collapsed below the smallest step the solver accepts.
     #[error("step size underflow at t = {t:.9} s (h = {h:e} s)")]
     StepSizeUnderflow { t: f64, h: f64 },
@@ -52,3 +56,12 @@ pub enum CoreError {
 }
 
 pub type Result<T> = std::result::Result<T, CoreError>;
+
+/// A value as a person reads it: 1e300, not three hundred digits.
+fn shown(value: f64) -> String {
+    if value != 0.0 && !(1e-4..1e7).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        format!("{value}")
+    }
+}

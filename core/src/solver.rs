@@ -16,6 +16,11 @@ use std::fmt::Debug;
 /// Most guard functions a system may have at once.
 pub const MAX_GUARDS: usize = 32;
 
+/// Most steps of one integration (accepted and rejected): a crossing takes about 140 at the
+/// run's tolerance (README, callgrind figures), so a million is a model gone wrong, stopped in
+/// seconds rather than run for ever.
+pub const MAX_STEPS: usize = 1_000_000;
+
 /// Events are located to this width in time (s): every mode switch of MODEL.md §5 is an event.
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-10;
 
@@ -373,6 +378,9 @@ pub fn integrate<const D: usize, S: HybridSystem<D>>(
         let hits_landing = t + h * (1.0 + 1e-9) >= landing;
         if hits_landing {
             h = landing - t;
+        }
+        if stats.accepted_steps + stats.rejected_steps >= MAX_STEPS {
+            return Err(CoreError::TooManySteps { cap: MAX_STEPS, t });
         }
         step.take(sys, settings, t, &y, &k1, h);
         stats.rhs_evaluations += 6;

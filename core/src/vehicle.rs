@@ -217,20 +217,70 @@ impl Vehicle {
                 max: MAX_AXLES,
             });
         }
-        positive("m_s", self.m_s, "a mass above 0 kg")?;
-        positive("r_w", self.r_w, "a tyre radius above 0 m")?;
+        // Road vehicles, from a scooter's body to a loaded articulated truck, with room to spare:
+        // a 1e-6 kg body or a 1e300 N/m spring is no vehicle, and would stall the solver.
+        within(
+            "m_s",
+            self.m_s,
+            5.0,
+            6e4,
+            "a sprung mass from 5 to 60 000 kg",
+        )?;
+        within("r_w", self.r_w, 0.1, 1.5, "a tyre radius from 0.1 to 1.5 m")?;
         if self.axles.len() > 1 {
-            positive("i_y", self.i_y, "a pitch inertia above 0 kg·m²")?;
+            within(
+                "i_y",
+                self.i_y,
+                1.0,
+                1e7,
+                "a pitch inertia from 1 to 1e7 kg·m²",
+            )?;
         }
         for (i, ax) in self.axles.iter().enumerate() {
             let key = |k: &str| format!("axles[{i}].{k}");
-            positive(&key("m_u"), ax.m_u, "a mass above 0 kg")?;
-            positive(&key("k_s"), ax.k_s, "a stiffness above 0 N/m")?;
-            positive(&key("k_t"), ax.k_t, "a stiffness above 0 N/m")?;
+            within(
+                &key("m_u"),
+                ax.m_u,
+                1.0,
+                5e3,
+                "an unsprung mass from 1 to 5000 kg",
+            )?;
+            within(
+                &key("k_s"),
+                ax.k_s,
+                1e2,
+                1e8,
+                "a stiffness from 100 to 1e8 N/m",
+            )?;
+            within(
+                &key("k_t"),
+                ax.k_t,
+                1e3,
+                1e8,
+                "a stiffness from 1000 to 1e8 N/m",
+            )?;
             non_negative(&key("c_s"), ax.c_s)?;
             non_negative(&key("c_t"), ax.c_t)?;
-            if !ax.a.is_finite() {
-                return Err(bad(&key("a"), ax.a, "a finite offset in m"));
+            within(
+                &key("c_s"),
+                ax.c_s,
+                0.0,
+                1e6,
+                "a damping from 0 to 1e6 N·s/m",
+            )?;
+            within(
+                &key("c_t"),
+                ax.c_t,
+                0.0,
+                1e6,
+                "a damping from 0 to 1e6 N·s/m",
+            )?;
+            if !(ax.a.is_finite() && ax.a.abs() <= 20.0) {
+                return Err(bad(
+                    &key("a"),
+                    ax.a,
+                    "an offset within 20 m of the centre of gravity",
+                ));
             }
             if i > 0 && ax.a >= self.axles[i - 1].a {
                 return Err(bad(
@@ -254,20 +304,20 @@ impl Vehicle {
     }
 }
 
+fn within(key: &str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<()> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(bad(key, value, expected))
+    }
+}
+
 fn bad(key: &str, value: f64, expected: &'static str) -> CoreError {
     CoreError::InvalidParameter {
         what: "vehicle",
         key: key.to_string(),
         value,
         expected,
-    }
-}
-
-fn positive(key: &str, value: f64, expected: &'static str) -> Result<()> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(bad(key, value, expected))
     }
 }
 

@@ -53,6 +53,13 @@ pub fn crossing(args: &CrossingArgs) -> Result<Outcome> {
         &options,
         result,
     );
+    if let Some(what) = not_finite(&report, &recorder.samples) {
+        // Nothing that is not a number reaches an output.
+        return Ok(Outcome::CheckFailed(format!(
+            "{} at {speed:.3} m/s: {what} is not a finite number; nothing was written",
+            vehicle.name
+        )));
+    }
     if let Some(path) = &args.series {
         write_series(path, &recorder.samples)?;
     }
@@ -73,11 +80,42 @@ pub fn crossing(args: &CrossingArgs) -> Result<Outcome> {
         crate::report::plots::save(&figure, path, "--plot")?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        super::run::say(&(serde_json::to_string_pretty(&report)? + "\n"))?;
     } else {
-        print!("{}", report.table());
+        super::run::say(&report.table())?;
     }
     Ok(balance_check(&[&report], args.solver.balance_tol))
+}
+
+/// The first figure of a crossing (or of its time history) that is not finite, if any.
+fn not_finite(report: &CrossingReport, samples: &[CrossingSample]) -> Option<&'static str> {
+    let r = &report.result;
+    let figures = [
+        ("energy_gen_j", r.energy_gen_j),
+        ("energy_load_j", r.energy_load_j),
+        ("peak_power_load_w", r.peak_power_load_w),
+        ("max_stroke_m", r.max_stroke_m),
+        ("tyre_work_j", r.tyre_work_j),
+        ("peak_body_accel_g", r.peak_body_accel_g),
+        ("balance_residual_j", r.balance_residual_j),
+    ];
+    if let Some((name, _)) = figures.iter().find(|(_, x)| !x.is_finite()) {
+        return Some(name);
+    }
+    samples
+        .iter()
+        .any(|s| {
+            ![
+                s.stroke_m,
+                s.cover_speed_mps,
+                s.generator_speed_mps,
+                s.power_load_w,
+                s.body_accel_g,
+            ]
+            .iter()
+            .all(|x| x.is_finite())
+        })
+        .then_some("the time history")
 }
 
 fn write_series(path: &std::path::Path, samples: &[CrossingSample]) -> Result<()> {

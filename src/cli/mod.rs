@@ -269,16 +269,16 @@ pub fn main() -> ExitCode {
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
         Ok(Outcome::CheckFailed(msg)) => {
-            eprintln!("bumpyield: check failed: {msg}");
+            crate::note!("bumpyield: check failed: {msg}");
             ExitCode::from(1)
         }
         Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(_) if cancel.is_cancelled() => {
-            eprintln!("bumpyield: interrupted");
+            crate::note!("bumpyield: interrupted");
             ExitCode::from(130)
         }
         Err(e) => {
-            eprintln!("bumpyield: error: {e:#}");
+            crate::note!("bumpyield: error: {e:#}");
             ExitCode::from(2)
         }
     }

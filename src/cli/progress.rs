@@ -45,7 +45,7 @@ impl Progress {
         }
         let tenth = done * 10 / self.total.max(1);
         if self.plain && self.said.fetch_max(tenth + 1, Ordering::Relaxed) < tenth + 1 {
-            eprintln!("{}: {done}/{} {}", self.stage, self.total, self.unit);
+            crate::note!("{}: {done}/{} {}", self.stage, self.total, self.unit);
         }
     }
 

@@ -11,7 +11,7 @@ use crate::report::{self, RunWriter};
 use crate::scenario::Scenario;
 use crate::traffic::{self, TrafficPlan};
 use crate::year::{ranked, Candidate, Year, YearAccumulator};
-use anyhow::{bail, Result};
+use anyhow::Result;
 use bumpyield_core::HarvesterDesign;
 use std::path::{Path, PathBuf};
 
@@ -156,7 +156,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let mut warnings = scenario.warnings.clone();
     warnings.extend(year.warnings.iter().cloned());
     for w in &warnings {
-        eprintln!("bumpyield: warning: {w}");
+        crate::note!("bumpyield: warning: {w}");
     }
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
@@ -177,26 +177,33 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         let page = crate::report::html::render(&scenario, &year, &ranking)?;
         set.write("report.html", page.as_bytes())?;
     }
-    set.commit()?;
-    remove_set(&partial_of(&out));
-    print!(
-        "{}",
-        crate::report::table::table(&scenario, &year.site_years)
-    );
-    println!("outputs in {}", out.display());
-    strict(args.strict, &warnings)
-}
-
-/// With `--strict`, warnings fail the run.
-fn strict(strict: bool, warnings: &[String]) -> Result<Outcome> {
-    if strict && !warnings.is_empty() {
+    if args.strict && !warnings.is_empty() {
+        // A failed run: its outputs go beside the previous set, which stays as it was.
+        let set = set.into_partial()?;
+        let partial = set.target().to_path_buf();
+        set.write("errors.txt", (warnings.join("\n") + "\n").as_bytes())?;
+        set.commit()?;
         return Ok(Outcome::CheckFailed(format!(
-            "--strict: {} warning(s), the first: {}",
+            "--strict: {} warning(s), the first: {}; the outputs are in {}",
             warnings.len(),
-            warnings[0]
+            warnings[0],
+            partial.display()
         )));
     }
+    set.commit()?;
+    remove_set(&partial_of(&out));
+    say(&crate::report::table::table(&scenario, &year.site_years))?;
+    say(&format!("outputs in {}\n", out.display()))?;
     Ok(Outcome::Ok)
+}
+
+/// Standard output, an error (not a panic) when it is closed or full.
+pub fn say(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
 }
 
 /// A run that did not finish: what it computed goes to `DIR.partial` with errors.txt; the
@@ -215,7 +222,7 @@ fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome
     set.write("errors.txt", (errors + "\n").as_bytes())?;
     set.commit()?;
     if undone.interrupted {
-        eprintln!(
+        crate::note!(
             "bumpyield: interrupted; what was computed is in {}",
             partial.display()
         );
@@ -294,8 +301,7 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&run.scenario, "-compare"));
-    std::fs::create_dir_all(&out)
-        .map_err(|e| anyhow::anyhow!("--out {}: cannot create the folder: {e}", out.display()))?;
+    crate::output::prepare_folder(&out, "--out")?;
     crate::output::check_file_target(&out.join(file), "--out")?;
     let plan = traffic::materialize(&scenario, cancel)?;
     let ranking = match args.by {
@@ -309,26 +315,25 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let ranking = match ranking {
         Ok(ranking) => ranking,
         Err(undone) if undone.interrupted => {
-            eprintln!("bumpyield: interrupted");
+            crate::note!("bumpyield: interrupted");
             return Ok(Outcome::Interrupted);
         }
-        Err(undone) => bail!(
-            "compare: {} site-days failed (first: {})",
-            undone.failures.len(),
-            undone.failures[0]
-        ),
+        Err(undone) => {
+            return Ok(Outcome::CheckFailed(format!(
+                "compare: {} site-days failed (first: {})",
+                undone.failures.len(),
+                undone.failures[0]
+            )))
+        }
     };
-    print!(
-        "{}",
-        crate::report::table::ranking(&scenario, what, &ranking)
-    );
+    say(&crate::report::table::ranking(&scenario, what, &ranking))?;
     let path = out.join(file);
     write_file(
         &path,
         &crate::report::csv::ranking(what, &ranking)?,
         "--out",
     )?;
-    eprintln!(
+    crate::note!(
         "{} ({:.1} s)",
         path.display(),
         started.elapsed().as_secs_f64()
@@ -354,23 +359,28 @@ pub fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
     let setup = scenario.sumo.as_ref().ok_or_else(|| {
         anyhow::anyhow!("{}: no [sumo] table to prepare", scenario.file.display())
     })?;
+    crate::output::prepare_folder(&out, "--out")?;
     let prepared = crate::traffic::sumo::prepare_files(setup, &out)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&prepared)?);
+        say(&(serde_json::to_string_pretty(&prepared)? + "\n"))?;
         return Ok(Outcome::Ok);
     }
-    println!("network:   {}", prepared.net.display());
-    println!("detectors: {}", prepared.detectors.display());
-    println!(
+    use std::fmt::Write;
+    let mut text = String::new();
+    let _ = writeln!(text, "network:   {}", prepared.net.display());
+    let _ = writeln!(text, "detectors: {}", prepared.detectors.display());
+    let _ = writeln!(
+        text,
         "SUMO as `run` starts it, per day type, to run in {} (add --remote-port PORT --num-clients N for [sumo] join):",
         out.display()
     );
     for (day_type, sumo_args) in &prepared.sumo_args {
-        println!("  {day_type}: sumo {}", sumo_args.join(" "));
+        let _ = writeln!(text, "  {day_type}: sumo {}", sumo_args.join(" "));
     }
-    println!("or with its configuration, to look at it: ");
+    let _ = writeln!(text, "or with its configuration, to look at it:");
     for (day_type, config) in &prepared.configs {
-        println!("  {day_type}: sumo-gui -c {}", config.display());
+        let _ = writeln!(text, "  {day_type}: sumo-gui -c {}", config.display());
     }
+    say(&text)?;
     Ok(Outcome::Ok)
 }

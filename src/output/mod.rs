@@ -33,6 +33,26 @@ const KNOWN_OUTPUTS: &[&str] = &[
     "compare-sites.csv",
 ];
 
+/// Refuses an output folder (for single files) that is a symlink or not a folder; creates it
+/// when it is missing.
+pub fn prepare_folder(path: &Path, flag: &str) -> Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::create_dir_all(path)
+            .with_context(|| format!("{flag} {}: cannot create the folder", path.display())),
+        Err(e) => Err(anyhow!("{flag} {}: {e}", path.display())),
+        Ok(meta) if meta.file_type().is_dir() => Ok(()),
+        Ok(meta) => bail!(
+            "{flag} {}: is {}, not a folder: refusing to write through it",
+            path.display(),
+            if meta.file_type().is_file() {
+                "a file"
+            } else {
+                kind(&meta)
+            }
+        ),
+    }
+}
+
 /// Refuses a target that is a symlink, a device, a folder or anything but a regular file.
 pub fn check_file_target(path: &Path, flag: &str) -> Result<()> {
     match std::fs::symlink_metadata(path) {
@@ -91,6 +111,17 @@ pub fn write_file(path: &Path, bytes: &[u8], flag: &str) -> Result<()> {
     tmp.write_all(bytes)
         .and_then(|()| tmp.as_file().sync_all())
         .with_context(|| format!("{flag} {}: cannot write", path.display()))?;
+    // The mode of the file it replaces, else an ordinary file's (temporary files are 0600).
+    let mode = std::fs::metadata(path).map_or(0o644, |m| {
+        use std::os::unix::fs::PermissionsExt;
+        m.permissions().mode() & 0o777
+    });
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(mode))
+            .with_context(|| format!("{flag} {}: cannot write", path.display()))?;
+    }
     tmp.persist(path)
         .map_err(|e| anyhow!("{flag} {}: cannot write: {}", path.display(), e.error))?;
     Ok(())
@@ -183,6 +214,12 @@ impl OutputSet {
             b"bumpyield output set: replaced as a whole by the next run\n",
         )?;
         sync_folder(self.staging.path())?;
+        {
+            // An ordinary folder's mode (a temporary folder is made 0700).
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(self.staging.path(), std::fs::Permissions::from_mode(0o755))
+                .with_context(|| format!("cannot write {}", self.target.display()))?;
+        }
         let staging = self.staging.keep();
         crate::cancel::unregister_temporary(&staging);
         let failed = |e: std::io::Error| {
@@ -256,15 +293,19 @@ fn check_set_target(target: &Path, flag: &str) -> Result<()> {
     }
     let entries = std::fs::read_dir(target)
         .with_context(|| format!("{flag} {}: cannot read the folder", target.display()))?;
-    let mut names = Vec::new();
+    // Every entry must be a file of an output set (the marker alone proves nothing: a user's
+    // file put beside an earlier set would go with it).
+    let mut others = Vec::new();
     for entry in entries {
-        names.push(entry?.file_name().to_string_lossy().into_owned());
+        let entry = entry?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let regular = entry.file_type().is_ok_and(|t| t.is_file());
+        if !(regular && KNOWN_OUTPUTS.contains(&name.as_str())) {
+            others.push(name);
+        }
     }
-    if names.iter().any(|n| n == MARKER) {
-        return Ok(());
-    }
-    names.sort();
-    if let Some(other) = names.iter().find(|n| !KNOWN_OUTPUTS.contains(&n.as_str())) {
+    others.sort();
+    if let Some(other) = others.first() {
         bail!(
             "{flag} {}: the folder holds files bumpyield did not write (`{other}`), and a run replaces its output folder as a whole: choose a new or empty folder",
             target.display()
@@ -312,14 +353,14 @@ mod tests {
         let dir = tempfile::tempdir().expect("temp dir");
         let out = dir.path().join("out");
         let set = OutputSet::begin(&out, "--out").expect("begin");
-        set.write("a.csv", b"1").expect("write");
+        set.write("crossings.csv", b"1").expect("write");
         set.commit().expect("commit");
         let set = OutputSet::begin(&out, "--out").expect("begin again");
-        set.write("b.csv", b"2").expect("write");
+        set.write("summary.json", b"2").expect("write");
         // Not committed yet: the first set is there, whole.
-        assert!(out.join("a.csv").is_file() && !out.join("b.csv").exists());
+        assert!(out.join("crossings.csv").is_file() && !out.join("summary.json").exists());
         set.commit().expect("commit");
-        assert!(!out.join("a.csv").exists() && out.join("b.csv").is_file());
+        assert!(!out.join("crossings.csv").exists() && out.join("summary.json").is_file());
         let left: Vec<_> = std::fs::read_dir(dir.path()).expect("list").collect();
         assert_eq!(left.len(), 1, "no staging folder left behind");
     }

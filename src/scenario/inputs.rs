@@ -8,6 +8,31 @@ use serde::Serialize;
 use std::path::Path;
 use toml::{Table, Value};
 
+/// Largest TOML input read (a scenario, a design or a vehicle file): far above any real one.
+const MAX_TOML_BYTES: u64 = 16 << 20;
+
+/// Refuses an input that is not a regular file (a pipe would block, a device never end), or a
+/// TOML input over [`MAX_TOML_BYTES`] when `toml` is set.
+pub fn check_input_file(path: &Path, what: &str, toml: bool) -> Result<()> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| anyhow!("cannot read {what} {}: {e}", path.display()))?;
+    if !meta.is_file() {
+        bail!(
+            "{what} {}: not a regular file (a folder, a pipe or a device)",
+            path.display()
+        );
+    }
+    if toml && meta.len() > MAX_TOML_BYTES {
+        bail!(
+            "{what} {}: {} bytes, more than the {} a TOML input may have",
+            path.display(),
+            meta.len(),
+            MAX_TOML_BYTES
+        );
+    }
+    Ok(())
+}
+
 /// A design with the name it was asked for by (library name or file path).
 #[derive(Debug, Clone)]
 pub struct NamedDesign {
@@ -95,6 +120,7 @@ fn base_name<'t>(table: &'t Table, origin: &str) -> Result<Option<&'t str>> {
 
 /// Reads `path` and returns its `[section]` table; any other top-level key is an error.
 fn read_section(path: &Path, section: &str) -> Result<Table> {
+    check_input_file(path, section, true)?;
     let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::InvalidData => {
             anyhow!(

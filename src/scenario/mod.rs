@@ -200,6 +200,7 @@ fn read_raw(path: &Path, seed: Option<u64>) -> Result<(PathBuf, Vec<u8>, RawScen
     } else {
         path.to_path_buf()
     };
+    inputs::check_input_file(&file, "scenario", true)?;
     let bytes =
         std::fs::read(&file).with_context(|| format!("cannot read scenario {}", file.display()))?;
     let text = String::from_utf8(bytes.clone())

@@ -530,6 +530,15 @@ pub fn check_sumo(
     warnings: &mut Vec<String>,
 ) -> Result<SumoSetup> {
     let raw = inputs.raw;
+    // SUMO's seeds are 32-bit: replication r runs with the scenario's seed + r.
+    let last_seed = inputs.seed.checked_add(u64::from(inputs.replications) - 1);
+    if last_seed.is_none_or(|s| s > i32::MAX as u64) {
+        bail!(
+            "key `scenario.seed` (or --seed) {}: SUMO takes 32-bit seeds, and replication r runs with seed + r: expected a seed of at most {}",
+            inputs.seed,
+            i32::MAX as u64 - u64::from(inputs.replications) + 1
+        );
+    }
     let source = raw.source.unwrap_or_else(|| {
         defaults("sumo.source", "\"sumo-output\"".into());
         Source::SumoOutput

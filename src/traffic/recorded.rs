@@ -46,6 +46,7 @@ pub fn read_recorded(
     vehicles: &BTreeMap<String, Vehicle>,
 ) -> Result<BTreeMap<(String, String), Vec<RecordedCrossing>>> {
     let file = path.display();
+    crate::scenario::inputs::check_input_file(path, "recorded crossings", false)?;
     let mut reader = csv::Reader::from_path(path)
         .map_err(|e| anyhow!("cannot read recorded crossings {file}: {e}"))?;
     let columns: Vec<String> = reader

@@ -132,8 +132,21 @@ fn bytecount(event: &Event<'_>) -> usize {
     raw.iter().filter(|&&b| b == b'\n').count()
 }
 
-/// Opens `path` for streaming.
+/// Opens `path` for streaming: a regular file only (a pipe would block, a device never end).
 pub fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>> {
+    let meta = std::fs::metadata(path).map_err(|source| BridgeError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    if !meta.is_file() {
+        return Err(BridgeError::Read {
+            file: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a regular file (a folder, a pipe or a device)",
+            ),
+        });
+    }
     std::fs::File::open(path)
         .map(std::io::BufReader::new)
         .map_err(|source| BridgeError::Read {
