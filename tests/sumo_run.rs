@@ -698,3 +698,62 @@ fn sumo_options_in_the_scenario_override_the_configuration() {
         "SUMO began at 1800 s"
     );
 }
+
+/// Each crossing as (site, vehicle) → (arrival at the loop, speed), for comparing sources.
+fn arrivals(out: &Path) -> BTreeMap<(String, String), (f64, f64)> {
+    records(&std::fs::read_to_string(out.join("crossings.csv")).expect("crossings"))
+        .iter()
+        .map(|c| {
+            (
+                (c["site"].clone(), c["vehicle_id"].clone()),
+                (f(c, "time_s") - f(c, "waited_s"), f(c, "speed_mps")),
+            )
+        })
+        .collect()
+}
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn every_source_gives_the_same_crossings_on_pasubio() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut sources = vec!["sumo-output", "sumo-output-socket", "traci"];
+    if cfg!(feature = "libsumo") {
+        sources.push("libsumo");
+    }
+    let mut runs = Vec::new();
+    for source in sources {
+        let folder = pasubio_copy(&dir.path().join(source));
+        let scenario = folder.join("scenario.toml");
+        let text = std::fs::read_to_string(&scenario).expect("scenario");
+        let text = text.replace(
+            "day_types = [\"weekday\"]\n",
+            &format!("day_types = [\"weekday\"]\nsource = \"{source}\"\n"),
+        );
+        std::fs::write(&scenario, text).expect("write");
+        let out = dir.path().join(source).join("out");
+        let r = bumpyield(
+            &folder,
+            &["run", ".", "--out", &out.to_string_lossy(), "--quiet"],
+        );
+        assert_eq!(r.code, 0, "{source}: {}", r.stderr);
+        runs.push((source, arrivals(&out)));
+    }
+    let (_, reference) = &runs[0];
+    assert!(reference.len() > 1000, "{}", reference.len());
+    for (source, got) in &runs[1..] {
+        let keys: Vec<_> = got.keys().collect();
+        let expected: Vec<_> = reference.keys().collect();
+        assert_eq!(
+            keys, expected,
+            "{source}: the same vehicles at the same sites"
+        );
+        for (key, (t, v)) in got {
+            let (t0, v0) = reference[key];
+            assert!(
+                (t - t0).abs() <= 1.0 + 1e-9 && (v - v0).abs() <= 0.01 + 1e-9,
+                "{source}: {key:?} at {t} s, {v} m/s against {t0} s, {v0} m/s"
+            );
+        }
+    }
+}
