@@ -757,3 +757,66 @@ fn every_source_gives_the_same_crossings_on_pasubio() {
         }
     }
 }
+
+/// The lane-drop fixture (tests/fixtures/lane-drop) in `dir`, with `source`.
+fn lane_drop(dir: &Path, source: &str) -> std::path::PathBuf {
+    let folder = dir.join(source);
+    std::fs::create_dir_all(&folder).expect("folder");
+    for (from, _) in tree(&here().join("tests/fixtures/lane-drop")) {
+        std::fs::copy(&from, folder.join(from.file_name().expect("name"))).expect("copy");
+    }
+    let scenario = folder.join("scenario.toml");
+    let text = std::fs::read_to_string(&scenario).expect("scenario");
+    let text = text.replace(
+        "source = \"sumo-output\"",
+        &format!("source = \"{source}\""),
+    );
+    std::fs::write(&scenario, text).expect("write");
+    folder
+}
+
+#[test]
+#[ignore = "needs SUMO: run cargo xtask test"]
+fn a_lane_change_on_a_site_is_one_crossing_on_the_lane_the_front_reached_it() {
+    // Lane A_0 ends after the sites: its vehicles change lane along A, some in the very step
+    // in which their front passes a site (the file source counted those twice, the stepped
+    // ones put some on the lane they changed to).
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut runs = Vec::new();
+    for source in ["sumo-output", "traci"] {
+        let folder = lane_drop(dir.path(), source);
+        run(&folder);
+        let rows = crossings(&folder);
+        let mut by_pass: BTreeMap<(String, String), (String, f64)> = BTreeMap::new();
+        for c in &rows {
+            let arrival = f(c, "time_s") - f(c, "waited_s");
+            let earlier = by_pass.insert(
+                (c["site"].clone(), c["vehicle_id"].clone()),
+                (c["lane"].clone(), arrival),
+            );
+            assert!(
+                earlier.is_none(),
+                "{source}: {} counted twice at {}",
+                c["vehicle_id"],
+                c["site"]
+            );
+        }
+        runs.push((source, by_pass));
+    }
+    let (file, stepped) = (&runs[0].1, &runs[1].1);
+    assert!(file.len() > 3000, "{} crossings", file.len());
+    assert_eq!(
+        file.keys().collect::<Vec<_>>(),
+        stepped.keys().collect::<Vec<_>>(),
+        "the same vehicles at the same sites"
+    );
+    for (pass, (lane, t)) in file {
+        let (lane2, t2) = &stepped[pass];
+        assert_eq!(
+            lane, lane2,
+            "{pass:?}: the lane its front reached the site on"
+        );
+        assert!((t - t2).abs() < 0.01, "{pass:?}: {t} s against {t2} s");
+    }
+}

@@ -1,5 +1,6 @@
 //! Crossings from `instantInductionLoop` output (SUMO-NOTES: one element per event, in event
-//! order; a lane change on the loop gives a leave without occupancy and an enter without gap).
+//! order; a lane change on the loop gives a leave without occupancy on the old lane and an enter
+//! at the same time on the new one, with or without a gap).
 
 use crate::detectors::Detector;
 use crate::error::Result;
@@ -40,10 +41,12 @@ pub fn read_instant_output<R: BufRead>(
                 }
             }
             "enter" => {
+                // A lane change on the loop: the leave without occupancy on the old lane and
+                // this enter at the same time are one pass (the enter may carry a gap: to the
+                // last vehicle this lane's loop saw).
                 let continued = changing
                     .remove(&key)
-                    .is_some_and(|t| (t - time).abs() < 1e-6)
-                    && e.get("gap").is_none();
+                    .is_some_and(|t| (t - time).abs() < 1e-6);
                 if continued {
                     return Ok(());
                 }
@@ -96,7 +99,7 @@ mod tests {
 <instantOut id="bump_gate_in_0" time="2.67" state="enter" vehID="car.0" speed="2.21" length="4.50" type="car" gap="3.0"/>
 <instantOut id="bump_gate_in_0" time="3.00" state="stay" vehID="car.0" speed="2.21" length="4.50" type="car"/>
 <instantOut id="bump_gate_in_0" time="4.00" state="leave" vehID="car.0" speed="2.25" length="4.50" type="car"/>
-<instantOut id="bump_gate_in_1" time="4.00" state="enter" vehID="car.0" speed="2.25" length="4.50" type="car"/>
+<instantOut id="bump_gate_in_1" time="4.00" state="enter" vehID="car.0" speed="2.25" length="4.50" type="car" gap="1.3"/>
 <instantOut id="bump_gate_in_1" time="6.10" state="leave" vehID="car.0" speed="2.3" length="4.50" type="car" occupancy="2.1"/>
 <instantOut id="other" time="7.00" state="enter" vehID="x" speed="9" length="4.50" type="car"/>
 <instantOut id="bump_gate_in_1" time="9.50" state="enter" vehID="bus.1" speed="2.0" length="12" type="bus" gap="1.0"/>

@@ -42,6 +42,12 @@ pub fn vtype_with_defaults(id: &str, vclass: String, mass: f64, length_m: f64) -
 /// (site, vehicle, pass), deduplicated by (loop, vehicle, entry time), on the output-file clock
 /// (entry times of stepped clients are one step later, SUMO-NOTES). Stops with
 /// [`crate::BridgeError::Cancelled`] at the first step after `cancel` is cancelled.
+///
+/// Lane changes on a site: SUMO moves a vehicle first and changes its lane after, so its front
+/// reached the site on the lane it left. That step's data has the vehicle leaving the old
+/// lane's loop at the step's time and entering the new lane's loop at the step's start; the
+/// second record is the same pass, not a crossing (whenever the change happens while the
+/// vehicle is on the loop, a queue standing on it included).
 pub fn collect_crossings(
     sim: &mut dyn Stepper,
     detectors: &[Detector],
@@ -51,48 +57,62 @@ pub fn collect_crossings(
     let step = sim.delta_t()?;
     let by_id: HashMap<&str, &Detector> = detectors.iter().map(|d| (d.id.as_str(), d)).collect();
     let mut seen: HashSet<(String, String, u64)> = HashSet::new();
-    let mut last_pass: HashMap<(String, String), f64> = HashMap::new();
     let mut vtypes: BTreeMap<String, VType> = BTreeMap::new();
     let mut out = Vec::new();
     loop {
         cancel.check()?;
         let data = sim.step()?;
-        for (loop_id, vehicles) in data.loops {
+        // (site, vehicle, loop) of the vehicles that left a loop at this step's time.
+        let left_now: HashSet<(&str, &str, &str)> = data
+            .loops
+            .iter()
+            .filter_map(|(loop_id, vehicles)| by_id.get(loop_id.as_str()).map(|d| (d, vehicles)))
+            .flat_map(|(d, vehicles)| {
+                vehicles
+                    .iter()
+                    .filter(|v| (v.leave_s - data.time).abs() < 1e-9)
+                    .map(move |v| (d.site.as_str(), v.id.as_str(), d.id.as_str()))
+            })
+            .collect();
+        let lane_change = |detector: &Detector, v: &LoopVehicle| {
+            (v.entry_s - (data.time - step)).abs() < 1e-9
+                && left_now.iter().any(|&(site, id, other)| {
+                    site == detector.site && id == v.id && other != detector.id
+                })
+        };
+        let mut found = Vec::new();
+        for (loop_id, vehicles) in &data.loops {
             let Some(detector) = by_id.get(loop_id.as_str()) else {
                 continue;
             };
             for v in vehicles {
-                if !seen.insert((detector.id.clone(), v.id.clone(), v.entry_s.to_bits())) {
-                    continue;
-                }
-                let time_s = v.entry_s - step;
-                let pass = (detector.site.clone(), v.id.clone());
-                if last_pass
-                    .get(&pass)
-                    .is_some_and(|&t| time_s - t <= step + 1e-9)
+                if seen.insert((detector.id.clone(), v.id.clone(), v.entry_s.to_bits()))
+                    && !lane_change(detector, v)
                 {
-                    continue; // the same pass seen on a neighbouring lane (a lane change)
+                    found.push((*detector, v.clone()));
                 }
-                last_pass.insert(pass, time_s);
-                let speed_mps = sim.vehicle_speed(&v.id)?;
-                if !vtypes.contains_key(&v.vtype) {
-                    let vt = sim.vtype(&v.vtype)?;
-                    vtypes.insert(v.vtype.clone(), vt);
-                }
-                let vt = &vtypes[&v.vtype];
-                out.push(Crossing {
-                    site: detector.site.clone(),
-                    lane: detector.lane.clone(),
-                    vehicle_id: v.id,
-                    vtype: v.vtype.clone(),
-                    vclass: vt.vclass.clone(),
-                    gui_shape: None,
-                    mass_kg: vt.mass_kg,
-                    length_m: v.length_m,
-                    speed_mps,
-                    time_s,
-                });
             }
+        }
+        for (detector, v) in found {
+            let time_s = v.entry_s - step;
+            let speed_mps = sim.vehicle_speed(&v.id)?;
+            if !vtypes.contains_key(&v.vtype) {
+                let vt = sim.vtype(&v.vtype)?;
+                vtypes.insert(v.vtype.clone(), vt);
+            }
+            let vt = &vtypes[&v.vtype];
+            out.push(Crossing {
+                site: detector.site.clone(),
+                lane: detector.lane.clone(),
+                vehicle_id: v.id.clone(),
+                vtype: v.vtype.clone(),
+                vclass: vt.vclass.clone(),
+                gui_shape: None,
+                mass_kg: vt.mass_kg,
+                length_m: v.length_m,
+                speed_mps,
+                time_s,
+            });
         }
         if data.min_expected <= 0 || data.time >= end_s {
             break;
