@@ -37,11 +37,15 @@ pub fn speed_unit(unit: &str) -> Option<f64> {
 /// Seconds in a day: a day's arrivals are seconds since midnight, from 0 to under this.
 pub const DAY_S: f64 = 86_400.0;
 
-/// The crossing speeds the model is run for (m/s): from a crawl to 144 km/h. A vehicle slower
-/// than the lower end is counted as stopped on the bump, not simulated (its wheels roll over
-/// the cover quasi-statically and it makes no energy worth the name); no vehicle is faster
-/// than the upper end at a speed bump, and a source reporting one is in error.
-pub const MIN_CROSSING_SPEED_MPS: f64 = 0.1;
+/// The crossing speeds the model is run for (m/s): from walking pace (1.8 km/h) to 144 km/h. A
+/// vehicle slower than the lower end is counted as stopped on the bump, not simulated: a
+/// constant-speed crossing is no model of a queue creeping over a bump, and below it the
+/// solver's energy balance degrades at the run's tolerance (class-c 1.1e-5 of the cover work
+/// at 0.15 m/s, class-f 1.3e-5 at 0.3 m/s) and heavy vehicles' clutches chatter (a bus at
+/// 0.2 m/s passes 5 000 mode switches), while from 0.5 m/s up every library vehicle closes to
+/// 3.4e-6 (`bumpyield crossing --vehicle bus --speed 0.5 --rtol 1e-6 --json`). No vehicle is
+/// faster than the upper end at a speed bump, and a source reporting one is in error.
+pub const MIN_CROSSING_SPEED_MPS: f64 = 0.5;
 pub const MAX_CROSSING_SPEED_MPS: f64 = 40.0;
 
 /// Most points along one axis of a sweep grid.

@@ -926,3 +926,41 @@ fn compare_fails_a_check_with_1_and_never_writes_through_a_symlink() {
     assert!(run.stderr.contains("symbolic link"), "{}", run.stderr);
     assert_eq!(names(&d.join("elsewhere")).len(), 0);
 }
+
+#[test]
+fn a_vehicle_creeping_over_the_bump_is_counted_as_stopped_not_simulated() {
+    // A queue: 0.3 m/s at the bump. Below 0.5 m/s the constant-speed crossing is no model of
+    // it (and heavy vehicles' clutches chatter there): counted, said, not simulated.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(
+        d,
+        "scenario.toml",
+        "[scenario]\nname = \"r\"\n[calendar]\nyear = 2027\n[[site]]\nid = \"gate\"\n\
+         [[recorded]]\nfile = \"c.csv\"\nday_type = \"weekday\"\n",
+    );
+    write(
+        d,
+        "c.csv",
+        "time_s,site,lane,vehicle_id,vehicle,speed_mps\n10,gate,1,queued,bus,0.3\n100,gate,1,moving,class-c,2.5\n",
+    );
+    let run = run_ok(d, &["run", ".", "--out", "out"]);
+    assert!(
+        run.stderr
+            .contains("1 crossing(s) slower than 0.5 m/s were counted as stopped"),
+        "{}",
+        run.stderr
+    );
+    let crossings =
+        common::records(&std::fs::read_to_string(d.join("out/crossings.csv")).expect("csv"));
+    let queued = crossings
+        .iter()
+        .find(|c| c["vehicle_id"] == "queued")
+        .expect("counted");
+    assert_eq!(queued["energy_load_j"], "0");
+    let moving = crossings
+        .iter()
+        .find(|c| c["vehicle_id"] == "moving")
+        .expect("simulated");
+    assert!(moving["energy_load_j"].parse::<f64>().expect("number") > 100.0);
+}
