@@ -42,9 +42,10 @@ pub const DAY_S: f64 = 86_400.0;
 /// constant-speed crossing is no model of a queue creeping over a bump, and below it the
 /// solver's energy balance degrades at the run's tolerance (class-c 1.1e-5 of the cover work
 /// at 0.15 m/s, class-f 1.3e-5 at 0.3 m/s) and heavy vehicles' clutches chatter (a bus at
-/// 0.2 m/s passes 5 000 mode switches), while from 0.5 m/s up every library vehicle closes to
-/// 3.4e-6 (`bumpyield crossing --vehicle bus --speed 0.5 --rtol 1e-6 --json`). No vehicle is
-/// faster than the upper end at a speed bump, and a source reporting one is in error.
+/// 0.2 m/s passes 5 000 mode switches), while at 0.5 m/s every library vehicle, either tyre,
+/// closes to 4.3e-6 (`bumpyield crossing --vehicle class-f --tyre point --speed 0.5 --rtol 1e-6
+/// --json`). No vehicle is faster than the upper end at a speed bump, and a source reporting
+/// one is in error.
 pub const MIN_CROSSING_SPEED_MPS: f64 = 0.5;
 pub const MAX_CROSSING_SPEED_MPS: f64 = 40.0;
 
