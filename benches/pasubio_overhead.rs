@@ -44,7 +44,7 @@ fn harvest(scenario: &Scenario) -> usize {
     let cancel = Cancel::default();
     let plan = materialize(scenario, &cancel).expect("traffic");
     assert!(plan.failures.is_empty(), "{:?}", plan.failures);
-    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let design_of = |site: usize| scenario.site_design(site);
     let settings = BatchSettings {
         balance_tol: 1e-5,
         cancel: &cancel,

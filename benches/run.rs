@@ -17,7 +17,7 @@ fn run_batch(
     threads: Option<usize>,
     each: &mut (dyn FnMut(usize, &CrossingRow) + Send),
 ) {
-    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let design_of = |site: usize| scenario.site_design(site);
     let cancel = Cancel::default();
     let settings = BatchSettings {
         balance_tol: 1e-6,
@@ -48,7 +48,7 @@ fn campus_lot(c: &mut Criterion) {
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/campus-lot");
     let scenario = Scenario::load(&folder, None).expect("shipped scenario loads");
     let plan = materialize(&scenario, &Cancel::default()).expect("traffic");
-    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let design_of = |site: usize| scenario.site_design(site);
     let mut crossings: Vec<(usize, String, f64)> = Vec::new();
     run_batch(&scenario, &plan, Some(1), &mut |site, r| {
         crossings.push((site, r.vehicle.clone(), r.speed_mps))

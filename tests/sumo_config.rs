@@ -3,25 +3,8 @@
 
 mod common;
 
-use common::{bumpyield, here};
-use std::path::{Path, PathBuf};
-
-/// The shipped bologna-pasubio scenario copied into `dir` (its SUMO files as published).
-fn pasubio(dir: &Path) -> PathBuf {
-    let shipped = here().join("scenarios/bologna-pasubio");
-    let folder = dir.join("pasubio");
-    std::fs::create_dir_all(folder.join("sumo")).expect("folder");
-    std::fs::copy(shipped.join("scenario.toml"), folder.join("scenario.toml")).expect("copy");
-    for entry in std::fs::read_dir(shipped.join("sumo")).expect("sumo files") {
-        let path = entry.expect("entry").path();
-        std::fs::copy(
-            &path,
-            folder.join("sumo").join(path.file_name().expect("name")),
-        )
-        .expect("copy");
-    }
-    folder
-}
+use common::{bumpyield, pasubio_copy};
+use std::path::Path;
 
 /// `bumpyield run` without SUMO: the scenario must be refused at load, exit 2.
 fn refused(folder: &Path) -> String {
@@ -46,7 +29,7 @@ fn edit(file: &Path, from: &str, to: &str) {
 #[test]
 fn a_config_whose_route_file_is_missing_names_the_config_and_the_file() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     std::fs::remove_file(folder.join("sumo/pasubio.rou.xml")).expect("remove");
     let stderr = refused(&folder);
     assert!(
@@ -59,7 +42,7 @@ fn a_config_whose_route_file_is_missing_names_the_config_and_the_file() {
 #[test]
 fn a_vtype_that_nothing_resolves_is_refused_naming_it_and_the_key_to_add() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     // A vType of a vClass with no model and no guiShape of the library's table.
     edit(
         &folder.join("sumo/pasubio_vtypes.add.xml"),
@@ -76,7 +59,7 @@ fn a_vtype_that_nothing_resolves_is_refused_naming_it_and_the_key_to_add() {
 #[test]
 fn a_config_needs_the_day_types_its_demand_stands_for() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     edit(
         &folder.join("scenario.toml"),
         "day_types = [\"weekday\"]\n",
@@ -89,7 +72,7 @@ fn a_config_needs_the_day_types_its_demand_stands_for() {
 #[test]
 fn a_site_at_an_unknown_detector_is_refused() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     edit(
         &folder.join("scenario.toml"),
         "detector = \"2.19_0.127_8_1__l0\"",
@@ -105,7 +88,7 @@ fn a_site_at_an_unknown_detector_is_refused() {
 #[test]
 fn sumo_options_that_name_files_are_refused() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     edit(
         &folder.join("scenario.toml"),
         "day_types = [\"weekday\"]\n",
@@ -121,7 +104,7 @@ fn sumo_options_that_name_files_are_refused() {
 #[test]
 fn sumo_prepare_writes_the_detectors_of_a_configs_sites() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     // No SUMO needed without bumps: the network is the scenario's.
     let r = bumpyield(
         &folder,
@@ -154,7 +137,7 @@ fn sumo_prepare_writes_the_detectors_of_a_configs_sites() {
 #[test]
 fn sites_from_makes_a_site_of_every_loop_of_the_file() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     let scenario = folder.join("scenario.toml");
     let text = std::fs::read_to_string(&scenario).expect("scenario");
     let head = text
@@ -196,7 +179,7 @@ fn sites_from_makes_a_site_of_every_loop_of_the_file() {
 #[test]
 fn a_site_at_a_point_goes_on_the_nearest_car_lane() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let folder = pasubio(dir.path());
+    let folder = pasubio_copy(dir.path());
     // The first point of lane 46_0 (the count station 2.19_0.127_8_1's lane), 0.3 m aside.
     let net = std::fs::read_to_string(folder.join("sumo/pasubio_buslanes.net.xml")).expect("net");
     let lane = net

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{bumpyield, here, records};
+use common::{bumpyield, here, pasubio_copy, records};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -510,19 +510,6 @@ fn tree(dir: &Path) -> BTreeMap<std::path::PathBuf, Vec<u8>> {
         }
     }
     out
-}
-
-/// The shipped bologna-pasubio scenario (its SUMO files exactly as published) in `dir`.
-fn pasubio_copy(dir: &Path) -> std::path::PathBuf {
-    let folder = dir.join("bologna-pasubio");
-    std::fs::create_dir_all(folder.join("sumo")).expect("folder");
-    for (from, _) in tree(&here().join("scenarios/bologna-pasubio")) {
-        let rel = from
-            .strip_prefix(here().join("scenarios/bologna-pasubio"))
-            .expect("inside");
-        std::fs::copy(&from, folder.join(rel)).expect("copy");
-    }
-    folder
 }
 
 #[test]

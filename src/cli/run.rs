@@ -139,7 +139,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         .unwrap_or_else(|| default_out(&args.scenario, ""));
     let set = OutputSet::begin(&out, "--out")?;
     let plan = traffic::materialize(&scenario, cancel)?;
-    let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+    let design_of = |site: usize| scenario.site_design(site);
     let mut writer = RunWriter::new(&scenario, set, true)?;
     let undone = simulate(
         &scenario,
@@ -179,10 +179,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     }
     if args.strict && !warnings.is_empty() {
         // A failed run: its outputs go beside the previous set, which stays as it was.
-        let set = set.into_partial()?;
-        let partial = set.target().to_path_buf();
-        set.write("errors.txt", (warnings.join("\n") + "\n").as_bytes())?;
-        set.commit()?;
+        let partial = commit_partial(set, &warnings.join("\n"))?;
         return Ok(Outcome::CheckFailed(format!(
             "--strict: {} warning(s), the first: {}; the outputs are in {}",
             warnings.len(),
@@ -209,8 +206,6 @@ pub fn say(text: &str) -> Result<()> {
 /// A run that did not finish: what it computed goes to `DIR.partial` with errors.txt; the
 /// previous complete set in `DIR` stays as it was.
 fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome> {
-    let set = set.into_partial()?;
-    let partial = set.target().to_path_buf();
     let mut errors = undone.failures.join("\n");
     if undone.interrupted {
         errors.push_str(if errors.is_empty() {
@@ -219,8 +214,7 @@ fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome
             "\ninterrupted"
         });
     }
-    set.write("errors.txt", (errors + "\n").as_bytes())?;
-    set.commit()?;
+    let partial = commit_partial(set, &errors)?;
     if undone.interrupted {
         crate::note!(
             "bumpyield: interrupted; what was computed is in {}",
@@ -240,6 +234,15 @@ fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome
         partial.join("crossings.csv").display(),
         partial.join("errors.txt").display()
     )))
+}
+
+/// Swaps `set` in as `DIR.partial` with `errors` in errors.txt; returns that folder.
+fn commit_partial(set: OutputSet, errors: &str) -> Result<PathBuf> {
+    let set = set.into_partial()?;
+    let partial = set.target().to_path_buf();
+    set.write("errors.txt", format!("{errors}\n").as_bytes())?;
+    set.commit()?;
+    Ok(partial)
 }
 
 /// The year of every site with the design `design_for` gives it, or what was left undone.
@@ -306,7 +309,7 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let plan = traffic::materialize(&scenario, cancel)?;
     let ranking = match args.by {
         CompareBy::Site => {
-            let design_of = |site: usize| scenario.designs[&scenario.sites[site].design].clone();
+            let design_of = |site: usize| scenario.site_design(site);
             year_of(&scenario, &plan, &design_of, &ctx, "sites")?
                 .map(|year| ranked(year.site_years.iter().map(site_candidate).collect()))
         }

@@ -193,6 +193,13 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// The design of site `site` (its key into [`Scenario::designs`]).
+    pub fn site_design(&self, site: usize) -> HarvesterDesign {
+        self.designs[&self.sites[site].design].clone()
+    }
+}
+
 /// Reads a scenario file (or a folder's scenario.toml) as written; `seed` replaces its seed.
 fn read_raw(path: &Path, seed: Option<u64>) -> Result<(PathBuf, Vec<u8>, RawScenario)> {
     let file = if path.is_dir() {

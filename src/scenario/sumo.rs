@@ -376,7 +376,6 @@ fn resolve_demand(
         }
     }
     let loops = read_loops(&loop_files).context("the additional files")?;
-    let scenario_dir = std::fs::canonicalize(dir)?;
     let mut inputs_sha256 = BTreeMap::new();
     let config_path = match &raw.config {
         Some(c) => Some(std::fs::canonicalize(dir.join(c))?),
@@ -390,9 +389,8 @@ fn resolve_demand(
     {
         let bytes =
             std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
-        let shown = file.strip_prefix(&scenario_dir).unwrap_or(file);
         inputs_sha256.insert(
-            shown.to_string_lossy().into_owned(),
+            shown_path(dir, file),
             super::hex(&sha2::Sha256::digest(&bytes)),
         );
     }
@@ -400,11 +398,8 @@ fn resolve_demand(
     for file in additional {
         if holds_only_detectors(&file)? {
             // Detectors do not change the traffic; theirs would write beside the scenario.
-            let shown = file
-                .strip_prefix(&std::fs::canonicalize(dir)?)
-                .unwrap_or(&file);
             defaults(
-                &format!("sumo: additional file {}", shown.display()),
+                &format!("sumo: additional file {}", shown_path(dir, &file)),
                 "detectors only: read for sites, not loaded into SUMO".into(),
             );
         } else {
@@ -543,7 +538,10 @@ pub fn check_sumo(
         defaults("sumo.source", "\"sumo-output\"".into());
         Source::SumoOutput
     });
-    let demand = resolve_demand(raw, inputs.dir, defaults)?;
+    // Absolute, so that SUMO's paths and the records relative to it are the same from anywhere.
+    let dir = std::fs::canonicalize(inputs.dir)
+        .with_context(|| format!("cannot find {}", inputs.dir.display()))?;
+    let demand = resolve_demand(raw, &dir, defaults)?;
     let placements = place_on_network(&demand, inputs.sites, defaults)?;
     let bump = checked_bump(raw)?;
     let join = check_join(raw, &demand, inputs.replications)?;
@@ -598,8 +596,7 @@ pub fn check_sumo(
     }
     Ok(SumoSetup {
         raw: raw.clone(),
-        dir: std::fs::canonicalize(inputs.dir)
-            .with_context(|| format!("cannot find {}", inputs.dir.display()))?,
+        dir,
         demand,
         placements,
         bump,
@@ -611,6 +608,15 @@ pub fn check_sumo(
         replications: inputs.replications,
         seed: inputs.seed,
     })
+}
+
+/// A path for the records: relative to the scenario's folder `dir` (absolute) where it is
+/// inside it, so that the records are the same wherever the scenario lies.
+pub(crate) fn shown_path(dir: &Path, path: &Path) -> String {
+    path.strip_prefix(dir)
+        .unwrap_or(path)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// SUMO splits list options at commas: a file name with one would be read as two files.

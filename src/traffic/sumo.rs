@@ -3,7 +3,7 @@
 //! scenario seed + replication) and gives each site lane its crossings as recorded traffic.
 
 use crate::cancel::Cancel;
-use crate::scenario::sumo::{Source, SumoSetup};
+use crate::scenario::sumo::{shown_path, Source, SumoSetup};
 use crate::scenario::Scenario;
 use crate::traffic::vehicle_map::Described;
 use crate::traffic::{LaneTraffic, RecordedCrossing, TrafficPlan};
@@ -184,14 +184,6 @@ fn sumo_version(sumo: &Path) -> Option<String> {
         .map(|l| l.trim().to_string())
 }
 
-/// A path for the record: relative to the scenario's folder where it is inside it.
-fn recorded_path(setup: &SumoSetup, path: &Path) -> String {
-    path.strip_prefix(&setup.dir)
-        .unwrap_or(path)
-        .to_string_lossy()
-        .into_owned()
-}
-
 /// One SUMO run's crossings, from the source the scenario chose (or the joined SUMO).
 fn run_one(
     setup: &SumoSetup,
@@ -210,13 +202,17 @@ fn run_one(
         day_type: day_type.to_string(),
         replication: rep,
         source: format!("{:?}", setup.source),
-        net: recorded_path(setup, &setup.demand.net),
+        net: shown_path(&setup.dir, &setup.demand.net),
         bumps: setup.bump.is_some(),
-        routes: job.routes.iter().map(|r| recorded_path(setup, r)).collect(),
+        routes: job
+            .routes
+            .iter()
+            .map(|r| shown_path(&setup.dir, r))
+            .collect(),
         additional: job
             .additional
             .iter()
-            .map(|a| recorded_path(setup, a))
+            .map(|a| shown_path(&setup.dir, a))
             .collect(),
         options: job
             .options

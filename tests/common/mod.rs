@@ -48,3 +48,22 @@ pub fn records(text: &str) -> Vec<BTreeMap<String, String>> {
         })
         .collect()
 }
+
+/// The shipped bologna-pasubio scenario (its SUMO files as published) copied into
+/// `dir/bologna-pasubio`.
+#[allow(dead_code)] // not every test crate runs it
+pub fn pasubio_copy(dir: &Path) -> std::path::PathBuf {
+    let shipped = here().join("scenarios/bologna-pasubio");
+    let folder = dir.join("bologna-pasubio");
+    std::fs::create_dir_all(folder.join("sumo")).expect("folder");
+    std::fs::copy(shipped.join("scenario.toml"), folder.join("scenario.toml")).expect("copy");
+    for entry in std::fs::read_dir(shipped.join("sumo")).expect("sumo files") {
+        let path = entry.expect("entry").path();
+        std::fs::copy(
+            &path,
+            folder.join("sumo").join(path.file_name().expect("name")),
+        )
+        .expect("copy");
+    }
+    folder
+}
