@@ -195,6 +195,8 @@ struct Batch<'a> {
     scenario: &'a Scenario,
     plan: &'a TrafficPlan,
     settings: &'a BatchSettings<'a>,
+    /// The calendar's day types in order: a day type's index seeds its streams.
+    day_types: Vec<String>,
 }
 
 /// Runs `units` on the current rayon pool, a window of units at a time (every stretch of the
@@ -213,6 +215,7 @@ pub fn run(
         scenario,
         plan,
         settings,
+        day_types: scenario.calendar.weights().into_keys().collect(),
     };
     let window = (UNITS_IN_FLIGHT_PER_THREAD * rayon::current_num_threads()).max(1);
     let done = AtomicUsize::new(0);
@@ -318,7 +321,7 @@ impl Batch<'_> {
                     &[
                         unit.site as u64,
                         unit.lane as u64,
-                        day_index(scenario, &unit.day_type),
+                        self.day_index(&unit.day_type),
                         u64::from(unit.replication),
                     ],
                 );
@@ -437,21 +440,21 @@ impl Batch<'_> {
     }
 }
 
+impl Batch<'_> {
+    fn day_index(&self, day_type: &str) -> u64 {
+        self.day_types
+            .iter()
+            .position(|d| d == day_type)
+            .unwrap_or(0) as u64
+    }
+}
+
 /// "site `S` lane `L`, DAY replication R".
 fn where_(plan: &UnitPlan<'_>, unit: &Unit) -> String {
     format!(
         "site `{}` lane `{}`, {} replication {}",
         plan.site.id, plan.lane.id, unit.day_type, unit.replication
     )
-}
-
-fn day_index(scenario: &Scenario, day_type: &str) -> u64 {
-    scenario
-        .calendar
-        .weights()
-        .keys()
-        .position(|d| d == day_type)
-        .unwrap_or(0) as u64
 }
 
 /// Arrivals past midnight (a day's traffic that does not fit its day): their number.

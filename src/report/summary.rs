@@ -34,7 +34,6 @@ pub fn summary(
         })
         .collect();
     let mut defaults = scenario.defaults.clone();
-    defaults.extend(plan.defaults.iter().cloned());
     if settings.balance_tol_defaulted {
         defaults.push(format!(
             "--balance-tol = {:e} (10 × rtol, at most 1e-5)",

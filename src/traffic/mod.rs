@@ -80,8 +80,6 @@ pub struct TrafficPlan {
     /// Traffic that could not be had (a SUMO run that failed): those days have no vehicles,
     /// and a run reports them as failures.
     pub failures: Vec<String>,
-    /// Defaults applied while getting the traffic (SUMO's source, end, ...).
-    pub defaults: Vec<String>,
     /// What SUMO ran, for the record (`summary.json`: `sumo_runs`).
     pub sumo_runs: Vec<sumo::SumoRunRecord>,
     /// `sumo --version`'s first line, when SUMO ran.
