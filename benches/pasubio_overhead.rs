@@ -10,6 +10,7 @@
 //! the crossings read and every crossing simulated (no output files written). The ratios to
 //! "sumo alone" are bumpyield's overheads (the goals: 1.05 and 1.15).
 
+use bumpyield::batch::tables::{TableSettings, Tables};
 use bumpyield::batch::{self, BatchSettings};
 use bumpyield::cancel::Cancel;
 use bumpyield::scenario::Scenario;
@@ -45,12 +46,21 @@ fn harvest(scenario: &Scenario) -> usize {
     let plan = materialize(scenario, &cancel).expect("traffic");
     assert!(plan.failures.is_empty(), "{:?}", plan.failures);
     let design_of = |site: usize| scenario.site_design(site);
+    let units = batch::units(scenario);
+    // The crossing tables a run would build for this traffic.
+    let table_settings = TableSettings {
+        table_tol: scenario.table_tol,
+        cache: None,
+        balance_tol: 1e-5,
+    };
+    let tables =
+        Tables::build(scenario, &plan, &units, &design_of, &table_settings).expect("tables");
     let settings = BatchSettings {
         balance_tol: 1e-5,
         cancel: &cancel,
         progress: &|_| {},
+        tables: &tables,
     };
-    let units = batch::units(scenario);
     let mut crossings = 0;
     batch::run(
         scenario,

@@ -2,6 +2,7 @@
 //! `cargo bench --bench run`. Compare "run, 1 thread" with "bare crossings, 1 thread" (same
 //! crossings, same solver tolerance, measured side by side).
 
+use bumpyield::batch::tables::Tables;
 use bumpyield::batch::{self, on_threads, BatchSettings, CrossingRow};
 use bumpyield::cancel::Cancel;
 use bumpyield::scenario::Scenario;
@@ -19,10 +20,13 @@ fn run_batch(
 ) {
     let design_of = |site: usize| scenario.site_design(site);
     let cancel = Cancel::default();
+    // Every crossing from the ODE: this bench measures the batch around it.
+    let tables = Tables::none("exact", 1e-4);
     let settings = BatchSettings {
         balance_tol: 1e-6,
         cancel: &cancel,
         progress: &|_| {},
+        tables: &tables,
     };
     let units = batch::units(scenario);
     on_threads(threads, || {

@@ -15,6 +15,7 @@ pub mod harvester;
 pub mod profile;
 pub mod site;
 pub mod solver;
+pub mod table;
 pub mod tyre;
 pub mod vehicle;
 
@@ -27,5 +28,6 @@ pub use error::{CoreError, Result};
 pub use harvester::{HarvesterMode, HarvesterState};
 pub use profile::Profile;
 pub use site::SiteState;
+pub use table::{Lookup, Panel, PanelStats, TableInputs, TabulatedCrossing};
 pub use tyre::Tyre;
 pub use vehicle::{vclass_model, Axle, VClassModel, Vehicle, MAX_AXLES, VEHICLE_NAMES};

@@ -5,6 +5,7 @@ use crate::crossing::{simulate_crossing, CrossingOptions, CrossingResult};
 use crate::design::HarvesterDesign;
 use crate::error::{CoreError, Result};
 use crate::harvester::HarvesterState;
+use crate::table::TabulatedCrossing;
 use crate::tyre::Tyre;
 use crate::vehicle::Vehicle;
 
@@ -73,6 +74,19 @@ impl SiteState {
         self.end_s = arrival_s + result.duration_s;
         self.clear_s = arrival_s + result.clear_s;
         Ok(result)
+    }
+
+    /// Carries the harvester over a crossing served by a table (module `table`) that started at
+    /// `arrival_s` from the state [`SiteState::state_at`] gave: clear of the vehicle at
+    /// `arrival_s + t.clear_s`, the cover at rest and the generator at `t.u_clear_mps`.
+    pub fn carry_tabulated(&mut self, arrival_s: f64, t: &TabulatedCrossing) {
+        let mut state = HarvesterState::at_rest(&self.design);
+        if self.design.mmr {
+            state.u = t.u_clear_mps.max(0.0);
+        }
+        self.state = state;
+        self.end_s = arrival_s + t.clear_s;
+        self.clear_s = self.end_s;
     }
 
     /// Generator kinetic energy left at time `t_s` (J); below 1e-9 J with the cover at rest, the

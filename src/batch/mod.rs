@@ -7,15 +7,22 @@
 //! `balance_tol` of the work on the cover, and every figure finite. A crossing that fails the
 //! check fails its unit, naming site, lane, day type, vehicle and time.
 
+pub mod tables;
+
 use crate::cancel::Cancel;
 use crate::scenario::{Direction, Lane, Scenario, Site};
 use crate::traffic::synthetic::stream_seed;
 use crate::traffic::{RecordedCrossing, TrafficPlan};
 use crate::units::{DAY_S, MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
 use anyhow::{anyhow, Result};
-use bumpyield_core::{CrossingResult, HarvesterDesign, SiteState};
+use bumpyield_core::{
+    CrossingResult, HarvesterDesign, Lookup, Panel, SiteState, TabulatedCrossing,
+};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use tables::{simulated_panel, Combination, Tables};
 
 /// One sequence of the batch.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -57,6 +64,8 @@ pub struct CrossingRow {
     pub tyre_work_j: f64,
     /// Set for a vehicle that was counted, not simulated.
     pub not_simulated: Option<NotSimulated>,
+    /// The figures came from a crossing table, not the ODE.
+    pub from_table: bool,
 }
 
 impl CrossingRow {
@@ -76,6 +85,7 @@ impl CrossingRow {
             peak_body_accel_g: 0.0,
             tyre_work_j: 0.0,
             not_simulated: Some(why),
+            from_table: false,
         }
     }
 
@@ -94,6 +104,32 @@ impl CrossingRow {
             peak_body_accel_g: r.peak_body_accel_g,
             tyre_work_j: r.tyre_work_j,
             not_simulated: None,
+            from_table: false,
+        }
+    }
+
+    fn tabulated(
+        arrival: &RecordedCrossing,
+        time_s: f64,
+        t: &TabulatedCrossing,
+        design: &HarvesterDesign,
+    ) -> Self {
+        let share = design.load_share();
+        Self {
+            time_s,
+            waited_s: time_s - arrival.time_s,
+            vehicle_id: arrival.vehicle_id.clone(),
+            vehicle: arrival.label.clone(),
+            speed_mps: arrival.speed_mps,
+            energy_load_j: t.energy_gen_j * share,
+            energy_gen_j: t.energy_gen_j,
+            peak_power_load_w: t.peak_power_gen_w * share,
+            max_stroke_m: t.max_stroke_m,
+            bottomed_out: t.bottomed_out,
+            peak_body_accel_g: t.peak_body_accel_g,
+            tyre_work_j: t.tyre_work_j,
+            not_simulated: None,
+            from_table: true,
         }
     }
 }
@@ -128,6 +164,8 @@ pub struct BatchSettings<'a> {
     pub cancel: &'a Cancel,
     /// Called with the number of units done so far.
     pub progress: &'a (dyn Fn(usize) + Sync),
+    /// The run's crossing tables (none with `--exact`).
+    pub tables: &'a Tables,
 }
 
 /// Runs `work` on a pool of `threads` workers (the global pool, all cores, when None); results
@@ -179,12 +217,17 @@ const INDEPENDENT_ENERGY_J: f64 = 1e-9;
 /// few enough that memory holds a handful of lane-days, not a year.
 const UNITS_IN_FLIGHT_PER_THREAD: usize = 4;
 
+/// A vehicle of a unit as the tables know it: its class and the mass it was scaled to.
+type VehicleKey = (String, Option<u64>);
+
 /// One unit's arrivals and the harvester it runs on, split into stretches at long gaps.
 struct UnitPlan<'s> {
     site: &'s Site,
     lane: &'s Lane,
     design: HarvesterDesign,
     stretches: Vec<Vec<RecordedCrossing>>,
+    /// Per vehicle of the unit, its tables by panel of speed.
+    tables: BTreeMap<VehicleKey, Vec<Option<Arc<Panel>>>>,
 }
 
 /// What one stretch gave: its rows and the harvester it left.
@@ -221,6 +264,13 @@ pub fn run(
     let done = AtomicUsize::new(0);
     for chunk in units.chunks(window) {
         for (unit, outcome) in chunk.iter().zip(batch.run_window(chunk, design_for, &done)) {
+            if let Ok(rows) = &outcome {
+                let simulated = rows.iter().filter(|r| r.not_simulated.is_none());
+                let from_table = simulated.clone().filter(|r| r.from_table).count();
+                settings
+                    .tables
+                    .tally(from_table, simulated.count() - from_table);
+            }
             sink(unit, outcome)?;
         }
     }
@@ -338,12 +388,48 @@ impl Batch<'_> {
                 _ => stretches.push(vec![arrival]),
             }
         }
+        let tables = self.unit_tables(&design, site, &stretches);
         UnitPlan {
             site,
             lane,
             design,
             stretches,
+            tables,
         }
+    }
+
+    /// The tables of every vehicle the unit simulates.
+    fn unit_tables(
+        &self,
+        design: &HarvesterDesign,
+        site: &Site,
+        stretches: &[Vec<RecordedCrossing>],
+    ) -> BTreeMap<VehicleKey, Vec<Option<Arc<Panel>>>> {
+        let mut out = BTreeMap::new();
+        if self.settings.tables.is_empty() {
+            return out;
+        }
+        for a in stretches.iter().flatten() {
+            let Some(class) = &a.vehicle else { continue };
+            let key = (class.clone(), a.mass_kg.map(f64::to_bits));
+            if out.contains_key(&key) {
+                continue;
+            }
+            let vehicle = &self.scenario.vehicles[class];
+            let scaled = a.mass_kg.and_then(|m| vehicle.with_total_mass(m).ok());
+            let combo = Combination::of(design, scaled.as_ref().unwrap_or(vehicle), site.tyre);
+            out.insert(key, self.settings.tables.of(&combo));
+        }
+        out
+    }
+
+    /// The table that serves `arrival`, if one was built for its vehicle and speed.
+    fn table_for<'p>(plan: &'p UnitPlan<'_>, arrival: &RecordedCrossing) -> Option<&'p Panel> {
+        let class = arrival.vehicle.as_ref()?;
+        let panels = plan
+            .tables
+            .get(&(class.clone(), arrival.mass_kg.map(f64::to_bits)))?;
+        panels.get(simulated_panel(arrival.speed_mps)?)?.as_deref()
     }
 
     /// Crosses the arrivals in time order from `harvester`, carrying it from one to the next.
@@ -389,6 +475,19 @@ impl Batch<'_> {
             // A vehicle cannot drive through the one ahead: it reaches the bump once that one
             // is clear.
             let time_s = arrival.time_s.max(harvester.clear_s());
+            if let Some(panel) = Self::table_for(plan, arrival) {
+                let u0 = harvester
+                    .state_at(time_s)
+                    .map_err(|e| failed(e.to_string()))?
+                    .u;
+                if let Lookup::Served(t) = panel.lookup(arrival.speed_mps, u0, &plan.design) {
+                    harvester.carry_tabulated(time_s, &t);
+                    let row = CrossingRow::tabulated(arrival, time_s, &t, &plan.design);
+                    self.check_tabulated(&row, unit, plan)?;
+                    rows.push(row);
+                    continue;
+                }
+            }
             let r = harvester
                 .cross(
                     time_s,
@@ -441,6 +540,36 @@ impl Batch<'_> {
 }
 
 impl Batch<'_> {
+    /// A tabulated crossing's figures finite (its table's exact crossings passed the balance
+    /// check when it was built).
+    fn check_tabulated(
+        &self,
+        row: &CrossingRow,
+        unit: &Unit,
+        plan: &UnitPlan<'_>,
+    ) -> std::result::Result<(), UnitFailure> {
+        let figures = [
+            row.energy_load_j,
+            row.energy_gen_j,
+            row.peak_power_load_w,
+            row.max_stroke_m,
+            row.peak_body_accel_g,
+            row.tyre_work_j,
+            row.time_s,
+        ];
+        if figures.iter().all(|x| x.is_finite()) {
+            return Ok(());
+        }
+        Err(UnitFailure::CheckFailed(format!(
+            "{}, vehicle {} ({} at {:.3} m/s) at {} s: the crossing table gave a figure that is not finite",
+            where_(plan, unit),
+            row.vehicle_id,
+            row.vehicle,
+            row.speed_mps,
+            row.time_s
+        )))
+    }
+
     fn day_index(&self, day_type: &str) -> u64 {
         self.day_types
             .iter()
@@ -496,10 +625,12 @@ mod tests {
             .filter(|u| u.day_type == "weekday")
             .collect();
         let plan = crate::traffic::materialize(scenario, &Cancel::default()).expect("traffic");
+        let tables = Tables::none("exact", 1e-4);
         let settings = BatchSettings {
             balance_tol: 1e-6,
             cancel: &Cancel::default(),
             progress: &|_| {},
+            tables: &tables,
         };
         let mut outcomes = Vec::new();
         run(

@@ -93,6 +93,13 @@ struct ScenarioArgs {
     /// No progress on standard error.
     #[arg(long)]
     quiet: bool,
+    /// Every crossing from the ODE, no crossing table (as `[scenario] crossing_model = "exact"`).
+    #[arg(long)]
+    exact: bool,
+    /// Keep crossing tables in this folder and reuse them in later runs (keyed by everything
+    /// a table depends on, the program's version included).
+    #[arg(long, value_name = "DIR")]
+    table_cache: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -3,12 +3,13 @@
 
 use super::progress::Progress;
 use super::{CompareArgs, CompareBy, Outcome, PrepareArgs, RunArgs, ScenarioArgs};
+use crate::batch::tables::{TableReport, TableSettings, Tables};
 use crate::batch::{self, BatchSettings, CrossingRow, Unit, UnitFailure};
 use crate::cancel::Cancel;
 use crate::output::{partial_of, remove_set, write_file, OutputSet};
 use crate::report::summary::{summary, RunSettings};
 use crate::report::{self, RunWriter};
-use crate::scenario::Scenario;
+use crate::scenario::{CrossingModel, Scenario};
 use crate::traffic::{self, TrafficPlan};
 use crate::year::{ranked, Candidate, Year, YearAccumulator};
 use anyhow::Result;
@@ -33,6 +34,10 @@ struct Context<'a> {
     balance_tol: f64,
     quiet: bool,
     cancel: &'a Cancel,
+    /// Every crossing from the ODE (`--exact` or `crossing_model = "exact"`).
+    exact: bool,
+    table_tol: f64,
+    table_cache: Option<PathBuf>,
 }
 
 impl<'a> Context<'a> {
@@ -45,11 +50,17 @@ impl<'a> Context<'a> {
                 .unwrap_or(MAX_DEFAULT_BALANCE_TOL)
                 .min(MAX_DEFAULT_BALANCE_TOL),
         };
+        if let Some(dir) = &args.table_cache {
+            crate::output::prepare_folder(dir, "--table-cache")?;
+        }
         Ok(Self {
             threads: super::checked_threads(args.threads)?,
             balance_tol: super::checked_balance_tol(balance_tol)?,
             quiet: args.quiet,
             cancel,
+            exact: args.exact || scenario.crossing_model == CrossingModel::Exact,
+            table_tol: scenario.table_tol,
+            table_cache: args.table_cache.clone(),
         })
     }
 }
@@ -68,8 +79,29 @@ impl Undone {
     }
 }
 
+/// The crossing tables of a batch (none when every crossing runs the ODE).
+fn tables(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    units: &[Unit],
+    design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+    ctx: &Context<'_>,
+) -> Result<Tables> {
+    if ctx.exact {
+        return Ok(Tables::none("exact", ctx.table_tol));
+    }
+    let settings = TableSettings {
+        table_tol: ctx.table_tol,
+        cache: ctx.table_cache.as_deref(),
+        balance_tol: ctx.balance_tol,
+    };
+    super::on_threads(ctx.threads, || {
+        Tables::build(scenario, plan, units, design_for, &settings)
+    })?
+}
+
 /// Runs the batch of `scenario` on `plan` with each site's design from `design_for`, handing
-/// every unit that ran to `sink` in order.
+/// every unit that ran to `sink` in order; what was left undone, and how the tables served.
 fn simulate(
     scenario: &Scenario,
     plan: &TrafficPlan,
@@ -77,13 +109,15 @@ fn simulate(
     ctx: &Context<'_>,
     stage: &str,
     sink: &mut (dyn FnMut(&Unit, &[CrossingRow]) -> Result<()> + Send),
-) -> Result<Undone> {
+) -> Result<(Undone, TableReport)> {
     let units = batch::units(scenario);
+    let tables = tables(scenario, plan, &units, design_for, ctx)?;
     let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet);
     let settings = BatchSettings {
         balance_tol: ctx.balance_tol,
         cancel: ctx.cancel,
         progress: &|done| progress.set(done),
+        tables: &tables,
     };
     let mut undone = Undone {
         failures: plan.failures.clone(),
@@ -92,7 +126,7 @@ fn simulate(
     if ctx.cancel.is_cancelled() {
         // Interrupted while getting the traffic: no batch.
         undone.interrupted = true;
-        return Ok(undone);
+        return Ok((undone, tables.report()));
     }
     let work = || {
         batch::run(
@@ -118,7 +152,7 @@ fn simulate(
     super::on_threads(ctx.threads, work)??;
     progress.finish();
     undone.interrupted |= ctx.cancel.is_cancelled();
-    Ok(undone)
+    Ok((undone, tables.report()))
 }
 
 fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
@@ -141,7 +175,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let plan = traffic::materialize(&scenario, cancel)?;
     let design_of = |site: usize| scenario.site_design(site);
     let mut writer = RunWriter::new(&scenario, set, true)?;
-    let undone = simulate(
+    let (undone, table_report) = simulate(
         &scenario,
         &plan,
         &design_of,
@@ -161,6 +195,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: args.balance_tol.is_none(),
+        tables: table_report,
     };
     let timing = timing(started, ctx.threads);
     let record = summary(&scenario, &plan, &year, &settings, &warnings, timing);
@@ -254,7 +289,7 @@ fn year_of(
     stage: &str,
 ) -> Result<std::result::Result<Year, Undone>> {
     let mut year = YearAccumulator::new(scenario);
-    let undone = simulate(scenario, plan, design_for, ctx, stage, &mut |unit, rows| {
+    let (undone, _) = simulate(scenario, plan, design_for, ctx, stage, &mut |unit, rows| {
         year.add_unit(unit, rows);
         Ok(())
     })?;

@@ -10,6 +10,8 @@ pub struct RunSettings {
     pub balance_tol: f64,
     /// Whether `--balance-tol` was left to its default.
     pub balance_tol_defaulted: bool,
+    /// How the crossing tables served the run.
+    pub tables: crate::batch::tables::TableReport,
 }
 
 /// The summary of a finished run. `timing` is the only part that varies between identical runs.
@@ -51,6 +53,7 @@ pub fn summary(
         "comfort_threshold_g": scenario.comfort_threshold_g,
         "rtol": scenario.options.rtol,
         "balance_tol": settings.balance_tol,
+        "crossing_tables": settings.tables,
         "day_types": day_types,
         "totals": {
             "yearly_kwh_mean": years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>(),
@@ -64,7 +67,7 @@ pub fn summary(
         "notes": [
             "Monthly factors scale a day's energy and vehicles with its month's volume factor.",
             "P90 is the yearly energy exceeded in 90 % of the replications.",
-            "Every crossing's energy balance was checked within balance_tol of the work on the cover.",
+            "Every crossing's energy balance was checked within balance_tol of the work on the cover (for a crossing from a table: every exact crossing the table was built from).",
             "Everything but `timing` is identical for the same scenario and seed, whatever the thread count."
         ],
         "timing": timing,

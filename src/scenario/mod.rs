@@ -19,7 +19,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
 use calendar::{Calendar, BUILT_IN_DAY_TYPES};
 use inputs::{design_from_table, load_design, load_vehicle, vehicle_from_table};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -57,6 +57,18 @@ struct RawMeta {
     seed: Option<u64>,
     comfort_threshold_g: Option<f64>,
     rtol: Option<f64>,
+    crossing_model: Option<CrossingModel>,
+    table_tol: Option<f64>,
+}
+
+/// How a run gets each crossing's figures (`[scenario] crossing_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CrossingModel {
+    /// From crossing tables where they pay off and validate, the ODE elsewhere.
+    Table,
+    /// Every crossing from the ODE.
+    Exact,
 }
 
 #[derive(Deserialize)]
@@ -165,6 +177,9 @@ pub struct Scenario {
     pub seed: u64,
     pub comfort_threshold_g: f64,
     pub options: CrossingOptions,
+    pub crossing_model: CrossingModel,
+    /// Relative error a crossing table may make in energies and tyre work (10 × for peaks).
+    pub table_tol: f64,
     pub calendar: Calendar,
     pub replications: u32,
     pub designs: BTreeMap<String, HarvesterDesign>,
@@ -178,6 +193,11 @@ pub struct Scenario {
     /// The `[sumo]` table, checked; SUMO runs in the traffic stage.
     pub sumo: Option<SumoSetup>,
 }
+
+/// Default `table_tol`: a crossing table within 1e-4 of the exact energies (issue #14).
+pub const DEFAULT_TABLE_TOL: f64 = 1e-4;
+/// Accepted `table_tol`: no tighter than the ODE's own convergence, no looser than 1 %.
+const TABLE_TOLS: std::ops::RangeInclusive<f64> = 1e-6..=1e-2;
 
 /// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
 pub const RUN_RTOL: f64 = 1e-6;
@@ -281,6 +301,21 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
     });
     if !(rtol > 0.0 && rtol < 1.0) {
         bail!("key `scenario.rtol`: expected a tolerance between 0 and 1, got {rtol}");
+    }
+    let crossing_model = raw.scenario.crossing_model.unwrap_or_else(|| {
+        default("scenario.crossing_model", "table".into());
+        CrossingModel::Table
+    });
+    let table_tol = raw.scenario.table_tol.unwrap_or_else(|| {
+        default("scenario.table_tol", format!("{DEFAULT_TABLE_TOL:e}"));
+        DEFAULT_TABLE_TOL
+    });
+    if !TABLE_TOLS.contains(&table_tol) {
+        bail!(
+            "key `scenario.table_tol`: expected a relative error from {:e} to {:e}, got {table_tol}",
+            TABLE_TOLS.start(),
+            TABLE_TOLS.end()
+        );
     }
     if !YEARS.contains(&raw.calendar.year) {
         bail!(
@@ -433,6 +468,8 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
             rtol,
             ..CrossingOptions::default()
         },
+        crossing_model,
+        table_tol,
         calendar,
         replications,
         designs,

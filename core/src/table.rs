@@ -1,0 +1,721 @@
+//! The crossing table: a crossing that starts with the cover at rest is a function of the speed
+//! and of the generator speed u₀ it inherits alone (MODEL.md §5: once the cover is at rest, the
+//! generator's speed is the only state carried to the next vehicle), for one vehicle, design,
+//! tyre and solver tolerance. A [`Panel`] interpolates that function from exact crossings over
+//! an eighth of an octave of speed and is checked against more exact crossings between its
+//! nodes.
+//!
+//! - A *row* is the function of speed at one u₀. Where the crossing's event sequence changes
+//!   (its number of events, the onset of bottoming out or of lift-off) the figures have a kink
+//!   or a jump: the row locates each change by bisection and is cut there, so that no piece
+//!   straddles one and the bottoming-out flag is never interpolated. Each piece is covered by
+//!   leaves, one cubic each (4 equally spaced nodes), halved until the cubic meets a quarter of
+//!   the tolerance at the midpoints between its nodes.
+//! - Between rows, the polynomial in u₀ through up to 4 rows around u₀ that share the event
+//!   sequence of the two rows bracketing it (where those two differ, the ODE serves). It is
+//!   checked at the middle and the quarters of every cell between two rows, at the ends and the
+//!   middle of every leaf of both, to half the tolerance; a row is added where a check fails or
+//!   the bracketing rows differ, down to [`MIN_ROW_SHARE`].
+//! - What cannot be validated (a leaf at the narrowest width, the sliver around an event
+//!   change, a spot that still fails at the closest row spacing, a panel out of its budget of
+//!   exact crossings, spins above [`MAX_TABLE_U0`]) is [`Lookup::Exact`]: those crossings run
+//!   the ODE.
+//!
+//! Every figure is a pure function of the inputs and the build is sequential in its decisions
+//! (only the exact crossings of one step run in parallel), so a panel is the same whichever
+//! thread built it.
+
+use crate::crossing::{simulate_crossing, CrossingOptions, CrossingResult};
+use crate::design::HarvesterDesign;
+use crate::error::Result;
+use crate::harvester::HarvesterState;
+use crate::tyre::Tyre;
+use crate::vehicle::Vehicle;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Panels over the crossing speeds: PANELS_PER_OCTAVE per octave from walking pace
+/// ([`SLOWEST`]) to [`FASTEST`], the last one cut at FASTEST. Narrow panels keep the rows over
+/// the inherited spin local: a row added where a check fails costs a few dozen crossings.
+pub const PANELS_PER_OCTAVE: f64 = 8.0;
+/// The table's speed range (m/s): the batch's crossing range.
+pub const SLOWEST: f64 = 0.5;
+pub const FASTEST: f64 = 40.0;
+/// Number of panels.
+pub fn panels() -> usize {
+    (PANELS_PER_OCTAVE * (FASTEST / SLOWEST).log2()).ceil() as usize
+}
+
+/// The speeds (m/s) panel `k` spans.
+pub fn panel_bounds(k: usize) -> (f64, f64) {
+    let at = |k: usize| (SLOWEST * (k as f64 / PANELS_PER_OCTAVE).exp2()).min(FASTEST);
+    (at(k), at(k + 1))
+}
+/// Largest inherited generator speed a table covers (m/s at the rack): above every library
+/// vehicle's carried spin on the thesis design (3.65 m/s after class-f at 16 m/s). Faster spins
+/// run the ODE.
+pub const MAX_TABLE_U0: f64 = 4.0;
+/// The first rows (u₀, m/s): octaves up from 1/512 m/s, so that rows are densest near rest,
+/// where most arrivals are (a spin decays by e^(−λt), λ = 0.64 /s on the thesis design).
+const START_U0: [f64; 13] = [
+    0.0,
+    1.0 / 512.0,
+    1.0 / 256.0,
+    1.0 / 128.0,
+    1.0 / 64.0,
+    1.0 / 32.0,
+    1.0 / 16.0,
+    0.125,
+    0.25,
+    0.5,
+    1.0,
+    2.0,
+    MAX_TABLE_U0,
+];
+/// Generator energy under which a crossing counts as starting from rest (J, MODEL.md §5).
+pub const REST_ENERGY_J: f64 = 1e-9;
+/// Leaves a piece starts with.
+const START_LEAVES: usize = 1;
+/// Narrowest leaf, relative to its speed.
+const MIN_LEAF_SHARE: f64 = 1e-3;
+/// Speeds a row first samples for event changes (intervals).
+const ROW_SAMPLES: usize = 4;
+/// Width, relative to the speed, to which an event change is located.
+const EVENT_CHANGE_SHARE: f64 = 1e-7;
+/// Closest rows, relative to the upper one's u₀: at most four halvings of an octave.
+const MIN_ROW_SHARE: f64 = 1.0 / 16.0;
+/// Checks must meet this share of the tolerance, so that the interpolant keeps within it
+/// between the check points too: between rows, and (tighter, since the rows' errors carry
+/// into every interpolation between them) along a row.
+const CHECK_SHARE: f64 = 0.5;
+const LEAF_CHECK_SHARE: f64 = 0.25;
+/// Most exact crossings one panel may spend; past it, what still fails runs the ODE.
+const MAX_PANEL_CROSSINGS: usize = 8_000;
+
+/// What a tabulated crossing gives: what a run reports and carries.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TabulatedCrossing {
+    /// Energy generated, tail included, inherited tail excluded, as [`CrossingResult`] (J).
+    pub energy_gen_j: f64,
+    pub tyre_work_j: f64,
+    pub peak_power_gen_w: f64,
+    pub max_stroke_m: f64,
+    pub peak_body_accel_g: f64,
+    /// Generator speed at the moment the harvester is clear (m/s).
+    pub u_clear_mps: f64,
+    /// As [`CrossingResult::clear_s`] (s).
+    pub clear_s: f64,
+    pub bottomed_out: bool,
+}
+
+/// The interpolated figures, in [`Node::fig`]'s order: name, share of `table_tol` the figure
+/// is held to, and the magnitude under which its error counts as absolute.
+const FIGURES: [(&str, f64, f64); 7] = [
+    ("energy_gen_j", 1.0, 1e-3),
+    ("tyre_work_j", 1.0, 1e-3),
+    ("peak_power_gen_w", 10.0, 1e-2),
+    ("max_stroke_m", 10.0, 1e-6),
+    ("peak_body_accel_g", 10.0, 1e-4),
+    ("u_clear_mps", 1.0, 1e-4),
+    ("clear_s", 1.0, 1e-4),
+];
+const N_FIG: usize = FIGURES.len();
+
+/// What must not change inside a piece: the number of events and the flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+struct Signature {
+    events: usize,
+    bottomed: bool,
+    liftoff: bool,
+}
+
+/// One exact crossing as the table keeps it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Node {
+    fig: [f64; N_FIG],
+    sig: Signature,
+}
+
+impl Node {
+    fn of(r: &CrossingResult, design: &HarvesterDesign) -> Self {
+        // The generator decays analytically from the clear time to the end (MODEL.md §2.3).
+        let u_clear = if design.mmr {
+            r.end_state.u * (design.spin_down_rate() * (r.duration_s - r.clear_s)).exp()
+        } else {
+            0.0
+        };
+        Self {
+            fig: [
+                r.energy_gen_j,
+                r.tyre_work_j,
+                r.peak_power_gen_w,
+                r.max_stroke_m,
+                r.peak_body_accel_g,
+                u_clear,
+                r.clear_s,
+            ],
+            sig: Signature {
+                events: r.solver.events,
+                bottomed: r.bottomed_out,
+                liftoff: r.liftoff,
+            },
+        }
+    }
+
+    fn crossing(&self) -> TabulatedCrossing {
+        let f = &self.fig;
+        TabulatedCrossing {
+            energy_gen_j: f[0],
+            tyre_work_j: f[1],
+            peak_power_gen_w: f[2],
+            max_stroke_m: f[3],
+            peak_body_accel_g: f[4],
+            u_clear_mps: f[5],
+            clear_s: f[6],
+            bottomed_out: self.sig.bottomed,
+        }
+    }
+}
+
+/// One cubic in speed over [lo, hi], nodes at lo + k·(hi − lo)/3; `exact` when it failed at
+/// the narrowest width.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Leaf {
+    lo: f64,
+    hi: f64,
+    nodes: [Node; 4],
+    exact: bool,
+}
+
+impl Leaf {
+    fn speeds(lo: f64, hi: f64) -> [f64; 4] {
+        let h = (hi - lo) / 3.0;
+        [lo, lo + h, lo + 2.0 * h, hi]
+    }
+
+    fn value(&self, speed: f64) -> Node {
+        let xs = Leaf::speeds(self.lo, self.hi);
+        let mut node = self.nodes[0];
+        for (q, v) in node.fig.iter_mut().enumerate() {
+            *v = lagrange(&xs, &self.nodes.map(|n| n.fig[q]), speed);
+        }
+        node
+    }
+}
+
+/// The figures at one u₀ over the panel: leaves in speed order, gaps between them (around an
+/// event change) left to the ODE.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Row {
+    u0: f64,
+    leaves: Vec<Leaf>,
+}
+
+impl Row {
+    /// The row's figures at `speed`; None in a gap or an exact leaf.
+    fn at(&self, speed: f64) -> Option<Node> {
+        let i = self.leaves.partition_point(|l| l.hi < speed);
+        let leaf = self.leaves.get(i)?;
+        (leaf.lo <= speed && !leaf.exact).then(|| leaf.value(speed))
+    }
+}
+
+/// One panel of speeds, built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Panel {
+    rows: Vec<Row>,
+    /// Per cell between rows j and j + 1: speed ranges left to the ODE.
+    exact_ranges: Vec<Vec<(f64, f64)>>,
+    pub stats: PanelStats,
+}
+
+/// What building a panel spent and found.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PanelStats {
+    /// Exact crossings run (nodes and checks).
+    pub exact_crossings: usize,
+    /// Largest relative error of an accepted check in the energies, the tyre work and what is
+    /// carried (the generator speed and the clear time; held to table_tol), and in the peaks
+    /// (power, stroke, body acceleration; held to 10 × table_tol).
+    pub worst_energy_error: f64,
+    pub worst_peak_error: f64,
+    /// Largest energy-balance residual of the exact crossings, relative to the cover work.
+    pub worst_balance: f64,
+}
+
+/// Where a crossing's figures come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Lookup {
+    Served(TabulatedCrossing),
+    /// Out of the table's range, or in a spot left to the ODE.
+    Exact,
+}
+
+/// The exact crossings a table is built from: one vehicle, design, tyre and tolerance.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TableInputs {
+    pub design: HarvesterDesign,
+    pub vehicle: Vehicle,
+    pub tyre: Tyre,
+    pub options: CrossingOptions,
+    /// Relative error allowed for energies and tyre work; 10 × for peaks.
+    pub table_tol: f64,
+}
+
+/// The panel a speed falls in (None outside the range).
+pub fn panel_of(speed: f64) -> Option<usize> {
+    if !(SLOWEST..=FASTEST).contains(&speed) {
+        return None;
+    }
+    let k = ((PANELS_PER_OCTAVE * (speed / SLOWEST).log2()).floor() as usize).min(panels() - 1);
+    // The rounding of log2 can put a speed at a boundary one panel off: correct it.
+    Some(match panel_bounds(k) {
+        (lo, _) if speed < lo => k - 1,
+        (_, hi) if speed >= hi && k + 1 < panels() => k + 1,
+        _ => k,
+    })
+}
+
+impl TableInputs {
+    /// The exact crossing at `speed` from the cover at rest with the generator at `u0`
+    /// (direct drive has no free generator: u₀ is 0).
+    pub fn exact(&self, speed: f64, u0: f64) -> Result<CrossingResult> {
+        let mut start = HarvesterState::at_rest(&self.design);
+        if self.design.mmr {
+            start.u = u0;
+        }
+        simulate_crossing(
+            &self.design,
+            &self.vehicle,
+            speed,
+            self.tyre,
+            &start,
+            &self.options,
+        )
+    }
+
+    /// Builds panel `k` (see [`panel_bounds`]): with `with_spin`, for every inherited generator
+    /// speed up to [`MAX_TABLE_U0`]; else for crossings from rest only (one row, a few hundred
+    /// exact crossings instead of several thousand).
+    pub fn build_panel(&self, k: usize, with_spin: bool) -> Result<Panel> {
+        let mut b = Builder {
+            inputs: self,
+            lo: panel_bounds(k).0,
+            hi: panel_bounds(k).1,
+            memo: BTreeMap::new(),
+            stats: PanelStats::default(),
+        };
+        let start: &[f64] = if self.design.mmr && with_spin {
+            &START_U0
+        } else {
+            &[0.0]
+        };
+        let mut rows = Vec::new();
+        for &u0 in start {
+            rows.push(b.row(u0)?);
+        }
+        let mut panel = Panel {
+            exact_ranges: vec![Vec::new(); rows.len().saturating_sub(1)],
+            rows,
+            stats: PanelStats::default(),
+        };
+        b.check_between_rows(&mut panel)?;
+        panel.stats = b.stats;
+        Ok(panel)
+    }
+}
+
+impl Panel {
+    /// Rows, leaves, leaves left to the ODE, and ranges between rows left to the ODE.
+    pub fn shape(&self) -> [usize; 4] {
+        let leaves = self.rows.iter().map(|r| r.leaves.len()).sum();
+        let exact = self
+            .rows
+            .iter()
+            .flat_map(|r| &r.leaves)
+            .filter(|l| l.exact)
+            .count();
+        let ranges = self.exact_ranges.iter().map(Vec::len).sum();
+        [self.rows.len(), leaves, exact, ranges]
+    }
+
+    /// The tabulated crossing at `speed` (inside this panel) from rest with `u0` at the rack.
+    pub fn lookup(&self, speed: f64, u0: f64, design: &HarvesterDesign) -> Lookup {
+        let at_rest = 0.5 * design.generator_mass() * u0 * u0 < REST_ENERGY_J;
+        if at_rest || self.rows.len() == 1 {
+            if !at_rest {
+                return Lookup::Exact;
+            }
+            return match self.rows[0].at(speed) {
+                Some(n) => Lookup::Served(n.crossing()),
+                None => Lookup::Exact,
+            };
+        }
+        match self.between_rows(speed, u0) {
+            Some(n) => Lookup::Served(n.crossing()),
+            None => Lookup::Exact,
+        }
+    }
+
+    /// The cell of `u0` between two rows, if inside the table.
+    fn cell(&self, u0: f64) -> Option<usize> {
+        let last = self.rows.last()?.u0;
+        if !(0.0..=last).contains(&u0) {
+            return None;
+        }
+        Some(
+            self.rows
+                .partition_point(|r| r.u0 <= u0)
+                .clamp(1, self.rows.len() - 1)
+                - 1,
+        )
+    }
+
+    /// The polynomial in u₀ through up to 4 rows around cell j at `speed` that share the
+    /// event sequence of the two rows bracketing u₀ (None when those two differ, or the spot is
+    /// left to the ODE).
+    fn between_rows(&self, speed: f64, u0: f64) -> Option<Node> {
+        let j = self.cell(u0)?;
+        if self.exact_ranges[j]
+            .iter()
+            .any(|&(a, b)| (a..=b).contains(&speed))
+        {
+            return None;
+        }
+        let (lo, hi) = (self.rows[j].at(speed)?, self.rows[j + 1].at(speed)?);
+        if lo.sig != hi.sig {
+            return None;
+        }
+        let same = |i: usize| self.rows[i].at(speed).filter(|n| n.sig == lo.sig);
+        let mut picked = vec![(self.rows[j].u0, lo), (self.rows[j + 1].u0, hi)];
+        let (mut left, mut right) = (j, j + 1);
+        while picked.len() < 4 {
+            if let Some(n) = left.checked_sub(1).and_then(same) {
+                left -= 1;
+                picked.push((self.rows[left].u0, n));
+            } else if let Some(n) = (right + 1 < self.rows.len())
+                .then(|| same(right + 1))
+                .flatten()
+            {
+                right += 1;
+                picked.push((self.rows[right].u0, n));
+            } else {
+                break;
+            }
+        }
+        let ws: Vec<f64> = picked.iter().map(|p| p.0).collect();
+        let mut out = lo;
+        for (q, v) in out.fig.iter_mut().enumerate() {
+            let ys: Vec<f64> = picked.iter().map(|p| p.1.fig[q]).collect();
+            *v = lagrange(&ws, &ys, u0);
+        }
+        Some(out)
+    }
+
+    /// Whether the rows bracketing u₀ differ in their event sequence at `speed`.
+    fn rows_differ(&self, speed: f64, u0: f64) -> bool {
+        let Some(j) = self.cell(u0) else {
+            return false;
+        };
+        match (self.rows[j].at(speed), self.rows[j + 1].at(speed)) {
+            (Some(a), Some(b)) => a.sig != b.sig,
+            _ => false,
+        }
+    }
+}
+
+/// The polynomial through (xs, ys) at x.
+fn lagrange(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let mut sum = 0.0;
+    for (i, (&xi, &yi)) in xs.iter().zip(ys).enumerate() {
+        let mut w = 1.0;
+        for (m, &xm) in xs.iter().enumerate() {
+            if m != i {
+                w *= (x - xm) / (xi - xm);
+            }
+        }
+        sum += w * yi;
+    }
+    sum
+}
+
+/// The errors of `got` against `exact` per figure, relative to the exact figure (or to the
+/// figure's floor under it); None when the event sequence differs or an error is not finite.
+fn error(got: &Node, exact: &Node) -> Option<Errors> {
+    if got.sig != exact.sig {
+        return None;
+    }
+    let mut errors = [0.0; N_FIG];
+    for (q, (err, &(_, _, floor))) in errors.iter_mut().zip(&FIGURES).enumerate() {
+        let e = exact.fig[q];
+        *err = (got.fig[q] - e).abs() / e.abs().max(floor);
+        if !err.is_finite() {
+            return None;
+        }
+    }
+    Some(errors)
+}
+
+/// Relative errors per figure.
+type Errors = [f64; N_FIG];
+
+/// Whether every error is within `tol` (times the figure's share of it).
+fn within(errors: &Errors, tol: f64) -> bool {
+    errors.iter().zip(&FIGURES).all(|(e, f)| *e <= f.1 * tol)
+}
+
+/// The larger of two sets of errors, figure by figure.
+fn worse(a: Errors, b: &Errors) -> Errors {
+    let mut out = a;
+    for (o, e) in out.iter_mut().zip(b) {
+        *o = o.max(*e);
+    }
+    out
+}
+
+/// Builds one panel: the exact crossings met so far, and the tally.
+struct Builder<'a> {
+    inputs: &'a TableInputs,
+    lo: f64,
+    hi: f64,
+    /// Exact crossings by (speed, u₀) bits: a point met twice runs once.
+    memo: BTreeMap<(u64, u64), Node>,
+    stats: PanelStats,
+}
+
+impl Builder<'_> {
+    /// Exact crossings at `points`, in parallel, into the memo.
+    fn run(&mut self, points: &[(f64, f64)]) -> Result<()> {
+        let mut missing: Vec<(f64, f64)> = points
+            .iter()
+            .copied()
+            .filter(|&(v, u)| !self.memo.contains_key(&(v.to_bits(), u.to_bits())))
+            .collect();
+        missing.dedup();
+        let results: Vec<Result<CrossingResult>> = missing
+            .par_iter()
+            .map(|&(v, u)| self.inputs.exact(v, u))
+            .collect();
+        for (&(v, u), r) in missing.iter().zip(results) {
+            let r = r?;
+            let cover_work = (r.tyre_work_j + r.gravity_work_j).abs().max(1.0);
+            let balance = (r.balance_residual_j / cover_work).abs();
+            self.stats.worst_balance = self.stats.worst_balance.max(balance);
+            self.stats.exact_crossings += 1;
+            let node = Node::of(&r, &self.inputs.design);
+            self.memo.insert((v.to_bits(), u.to_bits()), node);
+        }
+        Ok(())
+    }
+
+    fn node(&mut self, v: f64, u: f64) -> Result<Node> {
+        self.run(&[(v, u)])?;
+        Ok(self.memo[&(v.to_bits(), u.to_bits())])
+    }
+
+    fn budget_left(&self) -> bool {
+        self.stats.exact_crossings < MAX_PANEL_CROSSINGS
+    }
+
+    /// The row at `u0`: cut at every event change found, each piece covered by leaves.
+    fn row(&mut self, u0: f64) -> Result<Row> {
+        let n = ROW_SAMPLES;
+        let speeds: Vec<f64> = (0..=n)
+            .map(|i| self.lo + (self.hi - self.lo) * i as f64 / n as f64)
+            .collect();
+        let points: Vec<(f64, f64)> = speeds.iter().map(|&v| (v, u0)).collect();
+        self.run(&points)?;
+        let mut leaves = Vec::new();
+        let mut piece_lo = self.lo;
+        for pair in speeds.windows(2) {
+            let (mut a, b) = (pair[0], pair[1]);
+            while self.node(a, u0)?.sig != self.node(b, u0)?.sig {
+                let (left, right) = self.event_change(a, b, u0)?;
+                self.cover(piece_lo, left, u0, &mut leaves)?;
+                piece_lo = right;
+                a = right;
+            }
+        }
+        self.cover(piece_lo, self.hi, u0, &mut leaves)?;
+        Ok(Row { u0, leaves })
+    }
+
+    /// Bisects [a, b] (signatures differ at its ends) to the first change: the last speed
+    /// with a's signature and the first without it, EVENT_CHANGE_SHARE apart.
+    fn event_change(&mut self, mut a: f64, mut b: f64, u0: f64) -> Result<(f64, f64)> {
+        let sig = self.node(a, u0)?.sig;
+        while b - a > EVENT_CHANGE_SHARE * a {
+            let mid = 0.5 * (a + b);
+            if self.node(mid, u0)?.sig == sig {
+                a = mid;
+            } else {
+                b = mid;
+            }
+        }
+        Ok((a, b))
+    }
+
+    /// Leaves over one piece [a, b] of a row.
+    fn cover(&mut self, a: f64, b: f64, u0: f64, out: &mut Vec<Leaf>) -> Result<()> {
+        if b <= a {
+            return Ok(());
+        }
+        let w = (b - a) / START_LEAVES as f64;
+        for i in 0..START_LEAVES {
+            let lo = a + w * i as f64;
+            let hi = if i + 1 == START_LEAVES { b } else { lo + w };
+            self.leaf(lo, hi, u0, out)?;
+        }
+        Ok(())
+    }
+
+    /// One leaf over [lo, hi], halved until its cubic meets the tolerance at the midpoints
+    /// between its nodes with the same event sequence throughout.
+    fn leaf(&mut self, lo: f64, hi: f64, u0: f64, out: &mut Vec<Leaf>) -> Result<()> {
+        let xs = Leaf::speeds(lo, hi);
+        let mids = [
+            0.5 * (xs[0] + xs[1]),
+            0.5 * (xs[1] + xs[2]),
+            0.5 * (xs[2] + xs[3]),
+        ];
+        let points: Vec<(f64, f64)> = xs.iter().chain(&mids).map(|&v| (v, u0)).collect();
+        self.run(&points)?;
+        let mut nodes = [self.node(xs[0], u0)?; 4];
+        for (n, &v) in nodes.iter_mut().zip(&xs) {
+            *n = self.node(v, u0)?;
+        }
+        let mut leaf = Leaf {
+            lo,
+            hi,
+            nodes,
+            exact: false,
+        };
+        let same_sig = nodes.iter().all(|n| n.sig == nodes[0].sig);
+        let mut worst = [0.0; N_FIG];
+        let mut passed = same_sig;
+        for &v in &mids {
+            let exact = self.node(v, u0)?;
+            match error(&leaf.value(v), &exact) {
+                Some(e) if within(&e, LEAF_CHECK_SHARE * self.inputs.table_tol) => {
+                    worst = worse(worst, &e)
+                }
+                _ => passed = false,
+            }
+        }
+        if passed {
+            self.note_worst(&worst);
+            out.push(leaf);
+            return Ok(());
+        }
+        if hi - lo > MIN_LEAF_SHARE * lo && self.budget_left() {
+            let mid = 0.5 * (lo + hi);
+            self.leaf(lo, mid, u0, out)?;
+            return self.leaf(mid, hi, u0, out);
+        }
+        leaf.exact = true;
+        out.push(leaf);
+        Ok(())
+    }
+
+    /// Checks the cubic in u₀ halfway between neighbouring rows, at the middle of every leaf of
+    /// either row; where it fails, a row is added between them (until MIN_ROW_SHARE, after
+    /// which the spot is left to the ODE).
+    fn check_between_rows(&mut self, panel: &mut Panel) -> Result<()> {
+        let mut j = 0;
+        while j + 1 < panel.rows.len() {
+            let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
+            let u = 0.5 * (u_lo + u_hi);
+            let mut speeds: Vec<f64> = panel.rows[j]
+                .leaves
+                .iter()
+                .chain(&panel.rows[j + 1].leaves)
+                .flat_map(|l| [l.lo, 0.5 * (l.lo + l.hi), l.hi])
+                .collect();
+            speeds.sort_by(f64::total_cmp);
+            speeds.dedup();
+            // The middle of the cell and its quarters: a kink in u₀ can hide from one point.
+            let checks = [u, 0.5 * (u_lo + u), 0.5 * (u + u_hi)];
+            let points: Vec<(f64, f64)> = checks
+                .iter()
+                .flat_map(|&u| speeds.iter().map(move |&v| (v, u)))
+                .collect();
+            self.run(&points)?;
+            let mut failed = Vec::new();
+            let mut differ = false;
+            for &u in &checks {
+                let (f, d) = self.failing_speeds(panel, &speeds, u)?;
+                failed.extend(f);
+                differ |= d;
+            }
+            failed.sort_unstable();
+            failed.dedup();
+            if failed.is_empty() && !differ {
+                j += 1;
+                continue;
+            }
+            if u_hi - u_lo > MIN_ROW_SHARE * u_hi && self.budget_left() {
+                let row = self.row(u)?;
+                panel.rows.insert(j + 1, row);
+                panel.exact_ranges.insert(j + 1, Vec::new());
+                // The new row changes the stencils of the cells around it: look again from
+                // the cell before.
+                j = j.saturating_sub(1);
+                continue;
+            }
+            if !self.budget_left() {
+                // Out of budget: the cell is not refined further, so none of it is trusted.
+                panel.exact_ranges[j] = vec![(self.lo, self.hi)];
+            }
+            for i in failed {
+                let a = if i == 0 { self.lo } else { speeds[i - 1] };
+                let b = speeds.get(i + 1).copied().unwrap_or(self.hi);
+                panel.exact_ranges[j].push((a, b));
+            }
+            j += 1;
+        }
+        Ok(())
+    }
+
+    /// Indices of `speeds` where the panel, at u, serves a crossing outside the tolerance;
+    /// and whether the bracketing rows differ in their event sequence somewhere (a row
+    /// between them narrows the change down).
+    fn failing_speeds(
+        &mut self,
+        panel: &Panel,
+        speeds: &[f64],
+        u: f64,
+    ) -> Result<(Vec<usize>, bool)> {
+        let mut failed = Vec::new();
+        let mut worst = [0.0; N_FIG];
+        let differ = speeds.iter().any(|&v| panel.rows_differ(v, u));
+        for (i, &v) in speeds.iter().enumerate() {
+            let Some(got) = panel.between_rows(v, u) else {
+                continue;
+            };
+            let exact = self.node(v, u)?;
+            match error(&got, &exact) {
+                Some(e) if within(&e, CHECK_SHARE * self.inputs.table_tol) => {
+                    worst = worse(worst, &e)
+                }
+                _ => failed.push(i),
+            }
+        }
+        if failed.is_empty() {
+            self.note_worst(&worst);
+        }
+        Ok((failed, differ))
+    }
+
+    /// Keeps the largest errors of accepted checks, for energies and for peaks.
+    fn note_worst(&mut self, errors: &Errors) {
+        for (e, &(_, share, _)) in errors.iter().zip(&FIGURES) {
+            let worst = if share > 1.0 {
+                &mut self.stats.worst_peak_error
+            } else {
+                &mut self.stats.worst_energy_error
+            };
+            *worst = worst.max(*e);
+        }
+    }
+}

@@ -1,0 +1,391 @@
+//! The batch's crossing tables (`bumpyield_core::table`): which a run builds, built before its
+//! first crossing and shared by every day type and replication, optionally kept on disk.
+//!
+//! A table is built for a (vehicle, design, tyre, panel of speeds) only where the run crosses it
+//! often enough to pay for it, judged from the traffic alone (the recipes' expected volumes,
+//! the recorded and SUMO crossings as they are), so the choice never depends on timing or the
+//! thread count: from [`REST_TABLE_MIN`] crossings its row from rest (a few hundred exact
+//! crossings), from [`SPIN_TABLE_MIN`] crossings that start with the generator still spinning
+//! its rows over the inherited spin too (several thousand). Everything else runs the ODE.
+
+use crate::output::write_file;
+use crate::scenario::{Direction, Scenario};
+use crate::traffic::{LaneTraffic, TrafficPlan};
+use crate::units::{MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
+use anyhow::{Context, Result};
+use bumpyield_core::table::{panel_bounds, panel_of, panels, REST_ENERGY_J};
+use bumpyield_core::{HarvesterDesign, Panel, TableInputs, Tyre, Vehicle};
+use rayon::prelude::*;
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use super::Unit;
+
+/// Expected crossings of a panel (an eighth of an octave of speed) from which its row from rest
+/// pays off: it costs 30–100 exact crossings.
+pub const REST_TABLE_MIN: f64 = 500.0;
+/// Expected crossings with the generator still spinning from which a panel's rows over the
+/// spin pay off: they cost up to 8 000 exact crossings.
+pub const SPIN_TABLE_MIN: f64 = 40_000.0;
+/// A crossing counts as starting with a spinning generator when the one before it came less
+/// than this long before: the time a generator at 1 m/s needs to fall under REST_ENERGY_J.
+fn spin_window_s(design: &HarvesterDesign) -> f64 {
+    let u_rest = (2.0 * REST_ENERGY_J / design.generator_mass()).sqrt();
+    (1.0 / u_rest).ln() / design.spin_down_rate()
+}
+
+/// What a table is a function of besides speed and spin: serialised, so it orders and hashes.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Combination {
+    design: String,
+    vehicle: String,
+    tyre: String,
+}
+
+impl Combination {
+    pub fn of(design: &HarvesterDesign, vehicle: &Vehicle, tyre: Tyre) -> Self {
+        Self {
+            design: json(design),
+            vehicle: json(vehicle),
+            tyre: json(&tyre),
+        }
+    }
+}
+
+/// serde_json of a value (every input here serialises; an empty key would only miss a table).
+fn json<T: Serialize>(value: &T) -> String {
+    serde_json::to_string(value).unwrap_or_default()
+}
+
+/// How a run's tables came out: in summary.json.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct TableReport {
+    pub crossing_model: &'static str,
+    pub table_tol: f64,
+    /// Vehicle × design × tyre combinations with at least one table.
+    pub combinations: usize,
+    /// Panels of speed tabulated, and of them those with rows over the inherited spin.
+    pub panels: usize,
+    pub panels_with_spin: usize,
+    /// Exact crossings spent building them (0 for those read from `--table-cache`).
+    pub exact_crossings_for_tables: usize,
+    pub panels_from_cache: usize,
+    pub crossings_from_table: u64,
+    pub crossings_from_ode: u64,
+    /// Largest relative error of an accepted check between the nodes: in the energies, tyre
+    /// work and carried state (held to table_tol), and in the peaks (held to 10 × table_tol).
+    pub worst_check_error_energy: f64,
+    pub worst_check_error_peak: f64,
+}
+
+/// A run's tables, ready to serve.
+pub struct Tables {
+    panels: BTreeMap<(Combination, usize), Arc<Panel>>,
+    report: TableReport,
+    from_table: AtomicU64,
+    from_ode: AtomicU64,
+}
+
+/// What building tables needs from the run.
+pub struct TableSettings<'a> {
+    pub table_tol: f64,
+    /// `--table-cache DIR`.
+    pub cache: Option<&'a Path>,
+    pub balance_tol: f64,
+}
+
+/// Per (combination, panel): expected crossings and those among them with a spinning
+/// generator; and what each combination is.
+#[derive(Default)]
+struct Counts {
+    crossings: BTreeMap<(Combination, usize), (f64, f64)>,
+    inputs: BTreeMap<Combination, (HarvesterDesign, Vehicle, Tyre)>,
+}
+
+impl Counts {
+    /// The combination of a vehicle on a design and tyre, registered.
+    fn combination(
+        &mut self,
+        design: &HarvesterDesign,
+        vehicle: &Vehicle,
+        tyre: Tyre,
+    ) -> Combination {
+        let combo = Combination::of(design, vehicle, tyre);
+        self.inputs
+            .entry(combo.clone())
+            .or_insert_with(|| (design.clone(), vehicle.clone(), tyre));
+        combo
+    }
+
+    fn add(&mut self, combo: &Combination, k: usize, n: f64, spinning: f64) {
+        let e = self.crossings.entry((combo.clone(), k)).or_default();
+        e.0 += n;
+        e.1 += spinning;
+    }
+}
+
+impl Tables {
+    /// No table: every crossing from the ODE (`--exact`).
+    pub fn none(model: &'static str, table_tol: f64) -> Self {
+        Self {
+            panels: BTreeMap::new(),
+            report: TableReport {
+                crossing_model: model,
+                table_tol,
+                ..TableReport::default()
+            },
+            from_table: AtomicU64::new(0),
+            from_ode: AtomicU64::new(0),
+        }
+    }
+
+    /// The tables that pay off for `units` with each site's design from `design_for`, built
+    /// (in parallel) or read from the cache.
+    pub fn build(
+        scenario: &Scenario,
+        plan: &TrafficPlan,
+        units: &[Unit],
+        design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+        settings: &TableSettings<'_>,
+    ) -> Result<Self> {
+        let counts = count(scenario, plan, units, design_for);
+        let wanted: Vec<(Combination, usize, bool)> = counts
+            .crossings
+            .iter()
+            .filter(|(_, &(all, _))| all >= REST_TABLE_MIN)
+            .map(|((combo, k), &(_, spinning))| (combo.clone(), *k, spinning >= SPIN_TABLE_MIN))
+            .collect();
+        let inputs: BTreeMap<&Combination, TableInputs> = counts
+            .inputs
+            .iter()
+            .map(|(combo, (design, vehicle, tyre))| {
+                let inputs = TableInputs {
+                    design: design.clone(),
+                    vehicle: vehicle.clone(),
+                    tyre: *tyre,
+                    options: scenario.options,
+                    table_tol: settings.table_tol,
+                };
+                (combo, inputs)
+            })
+            .collect();
+        let built: Vec<Result<(Panel, bool)>> = wanted
+            .par_iter()
+            .map(|(combo, k, spin)| panel(&inputs[&combo], *k, *spin, settings.cache))
+            .collect();
+        let mut tables = Self::none("table", settings.table_tol);
+        for ((combo, k, spin), b) in wanted.into_iter().zip(built) {
+            let (panel, cached) = b?;
+            // A table whose exact crossings do not all pass the run's balance check is not
+            // used: its crossings run the ODE and are checked one by one.
+            if panel.stats.worst_balance > settings.balance_tol {
+                continue;
+            }
+            tables.note(&panel, spin, cached);
+            tables.panels.insert((combo, k), Arc::new(panel));
+        }
+        tables.report.combinations = {
+            let mut combos: Vec<&Combination> = tables.panels.keys().map(|(c, _)| c).collect();
+            combos.dedup();
+            combos.len()
+        };
+        Ok(tables)
+    }
+
+    fn note(&mut self, panel: &Panel, spin: bool, cached: bool) {
+        let r = &mut self.report;
+        r.panels += 1;
+        r.panels_with_spin += usize::from(spin);
+        if cached {
+            r.panels_from_cache += 1;
+        } else {
+            r.exact_crossings_for_tables += panel.stats.exact_crossings;
+        }
+        r.worst_check_error_energy = r
+            .worst_check_error_energy
+            .max(panel.stats.worst_energy_error);
+        r.worst_check_error_peak = r.worst_check_error_peak.max(panel.stats.worst_peak_error);
+    }
+
+    /// The panels of one combination, in speed order (None where none was built).
+    pub fn of(&self, combo: &Combination) -> Vec<Option<Arc<Panel>>> {
+        (0..panels())
+            .map(|k| self.panels.get(&(combo.clone(), k)).cloned())
+            .collect()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.panels.is_empty()
+    }
+
+    /// Counts a unit's rows by where their figures came from.
+    pub fn tally(&self, from_table: usize, from_ode: usize) {
+        self.from_table
+            .fetch_add(from_table as u64, Ordering::Relaxed);
+        self.from_ode.fetch_add(from_ode as u64, Ordering::Relaxed);
+    }
+
+    /// The report, with the crossings served so far.
+    pub fn report(&self) -> TableReport {
+        TableReport {
+            crossings_from_table: self.from_table.load(Ordering::Relaxed),
+            crossings_from_ode: self.from_ode.load(Ordering::Relaxed),
+            ..self.report.clone()
+        }
+    }
+}
+
+/// Panel `k` of `inputs`, from the cache when it holds it (and true then), else built (and
+/// put in the cache).
+fn panel(
+    inputs: &TableInputs,
+    k: usize,
+    spin: bool,
+    cache: Option<&Path>,
+) -> Result<(Panel, bool)> {
+    let file = cache.map(|dir| cache_file(dir, inputs, k, spin));
+    if let Some(file) = &file {
+        if let Some(panel) = read_cached(file) {
+            return Ok((panel, true));
+        }
+    }
+    let panel = inputs.build_panel(k, spin).with_context(|| {
+        let (lo, hi) = panel_bounds(k);
+        format!("building the crossing table of {lo:.2}–{hi:.2} m/s")
+    })?;
+    if let Some(file) = &file {
+        let bytes = serde_json::to_vec(&panel)?;
+        write_file(file, &bytes, "--table-cache")?;
+    }
+    Ok((panel, false))
+}
+
+/// DIR/<hash>.json, the hash over everything the panel depends on (the program's version too).
+fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: bool) -> PathBuf {
+    let key = serde_json::json!({
+        "program": concat!("bumpyield ", env!("CARGO_PKG_VERSION")),
+        "format": 1,
+        "inputs": inputs,
+        "panel": k,
+        "spin": spin,
+    });
+    let hash = Sha256::digest(key.to_string().as_bytes());
+    let name: String = hash.iter().map(|b| format!("{b:02x}")).collect();
+    dir.join(format!("table-{name}.json"))
+}
+
+/// A cached panel, if the file is a regular file that parses (anything else is rebuilt).
+fn read_cached(file: &Path) -> Option<Panel> {
+    let meta = std::fs::symlink_metadata(file).ok()?;
+    if !meta.is_file() || meta.len() > 64 << 20 {
+        return None;
+    }
+    serde_json::from_slice(&std::fs::read(file).ok()?).ok()
+}
+
+/// Expected crossings per (combination, panel) over `units`, and those with a spinning
+/// generator.
+fn count(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    units: &[Unit],
+    design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+) -> Counts {
+    let mut counts = Counts::default();
+    for unit in units {
+        let site = &scenario.sites[unit.site];
+        let lane = &site.lanes[unit.lane];
+        let design = match lane.direction {
+            Direction::Forward => design_for(unit.site),
+            Direction::Reverse => design_for(unit.site).mirrored(),
+        };
+        let window = spin_window_s(&design);
+        match plan.lane_day(unit.site, unit.lane, &unit.day_type) {
+            Some(LaneTraffic::Synthetic(t)) => {
+                // Poisson arrivals: a share 1 − e^(−rate·window) of each hour's follow
+                // another within the window.
+                let spinning: f64 = t
+                    .hourly_shares
+                    .iter()
+                    .map(|s| {
+                        let n = t.vehicles_per_day * s;
+                        n * (1.0 - (-n / 3600.0 * window).exp())
+                    })
+                    .sum::<f64>()
+                    / t.vehicles_per_day.max(1e-300);
+                for ((class, share), speeds) in t.mix.iter().zip(&t.speeds) {
+                    let combo = counts.combination(&design, &scenario.vehicles[class], site.tyre);
+                    let n = t.vehicles_per_day * share;
+                    for (k, p) in panel_shares(speeds) {
+                        counts.add(&combo, k, n * p, n * p * spinning);
+                    }
+                }
+            }
+            Some(LaneTraffic::Recorded(days)) => {
+                let day = days.get(unit.replication as usize).or(days.first());
+                let mut last = f64::NEG_INFINITY;
+                let mut combos: BTreeMap<(&str, Option<u64>), Combination> = BTreeMap::new();
+                for a in day.into_iter().flatten() {
+                    let spinning = a.time_s - last < window;
+                    last = a.time_s;
+                    let (Some(class), Some(k)) = (&a.vehicle, simulated_panel(a.speed_mps)) else {
+                        continue;
+                    };
+                    let key = (class.as_str(), a.mass_kg.map(f64::to_bits));
+                    let combo = match combos.get(&key) {
+                        Some(combo) => combo.clone(),
+                        None => {
+                            let vehicle = &scenario.vehicles[class];
+                            let scaled = a.mass_kg.and_then(|m| vehicle.with_total_mass(m).ok());
+                            let combo = counts.combination(
+                                &design,
+                                scaled.as_ref().unwrap_or(vehicle),
+                                site.tyre,
+                            );
+                            combos.insert(key, combo.clone());
+                            combo
+                        }
+                    };
+                    counts.add(&combo, k, 1.0, f64::from(u8::from(spinning)));
+                }
+            }
+            None => {}
+        }
+    }
+    counts
+}
+
+/// The panel of a speed the batch simulates (None for the counted, not simulated).
+pub fn simulated_panel(speed: f64) -> Option<usize> {
+    if (MIN_CROSSING_SPEED_MPS..=MAX_CROSSING_SPEED_MPS).contains(&speed) {
+        panel_of(speed)
+    } else {
+        None
+    }
+}
+
+/// The share of a clipped normal speed distribution in each panel.
+fn panel_shares(d: &crate::traffic::synthetic::SpeedDistribution) -> Vec<(usize, f64)> {
+    let cdf = |x: f64| {
+        if x < d.min {
+            0.0
+        } else if x >= d.max {
+            1.0
+        } else if d.sd <= 0.0 {
+            f64::from(u8::from(x >= d.mean))
+        } else {
+            0.5 * (1.0 + libm::erf((x - d.mean) / (d.sd * std::f64::consts::SQRT_2)))
+        }
+    };
+    (0..panels())
+        .map(|k| {
+            let (lo, hi) = panel_bounds(k);
+            (k, cdf(hi) - cdf(lo))
+        })
+        .filter(|&(_, p)| p > 0.0)
+        .collect()
+}
