@@ -56,10 +56,14 @@ pub fn panel_bounds(k: usize) -> (f64, f64) {
 /// vehicle's carried spin on the thesis design (3.65 m/s after class-f at 16 m/s). Faster spins
 /// run the ODE.
 pub const MAX_TABLE_U0: f64 = 4.0;
-/// The first rows (u₀, m/s): octaves up from 1/512 m/s, so that rows are densest near rest,
-/// where most arrivals are (a spin decays by e^(−λt), λ = 0.64 /s on the thesis design).
-const START_U0: [f64; 13] = [
-    0.0,
+/// The first rows over the spin (u₀, m/s) above the slowest spin that is not rest: denser
+/// near rest, where most arrivals are (a spin decays by e^(−λt), λ = 0.64 /s on the thesis
+/// design). The row from rest (u₀ = 0) stands apart: a generator that spins at all changes the
+/// crossing's event sequence (the clutch engages at once), so no row interpolates across 0⁺.
+const START_U0: [f64; 14] = [
+    1.0 / 65536.0,
+    1.0 / 8192.0,
+    1.0 / 2048.0,
     1.0 / 512.0,
     1.0 / 256.0,
     1.0 / 128.0,
@@ -71,7 +75,6 @@ const START_U0: [f64; 13] = [
     0.5,
     1.0,
     2.0,
-    MAX_TABLE_U0,
 ];
 /// Generator energy under which a crossing counts as starting from rest (J, MODEL.md §5).
 pub const REST_ENERGY_J: f64 = 1e-9;
@@ -82,9 +85,9 @@ const MIN_LEAF_SHARE: f64 = 1e-3;
 /// Speeds a row first samples for event changes (intervals).
 const ROW_SAMPLES: usize = 4;
 /// Width, relative to the speed, to which an event change is located.
-const EVENT_CHANGE_SHARE: f64 = 1e-7;
-/// Closest rows, relative to the upper one's u₀: at most four halvings of an octave.
-const MIN_ROW_SHARE: f64 = 1.0 / 16.0;
+const EVENT_CHANGE_SHARE: f64 = 1e-6;
+/// Closest rows, relative to the upper one's u₀: at most three halvings of an octave.
+const MIN_ROW_SHARE: f64 = 1.0 / 8.0;
 /// Checks must meet this share of the tolerance, so that the interpolant keeps within it
 /// between the check points too: between rows, and (tighter, since the rows' errors carry
 /// into every interpolation between them) along a row.
@@ -306,13 +309,15 @@ impl TableInputs {
             memo: BTreeMap::new(),
             stats: PanelStats::default(),
         };
-        let start: &[f64] = if self.design.mmr && with_spin {
-            &START_U0
-        } else {
-            &[0.0]
-        };
+        let mut start = vec![0.0];
+        if self.design.mmr && with_spin {
+            let slowest = (2.0 * REST_ENERGY_J / self.design.generator_mass()).sqrt();
+            start.push(slowest);
+            start.extend(START_U0.iter().filter(|&&u| u > slowest));
+            start.push(MAX_TABLE_U0);
+        }
         let mut rows = Vec::new();
-        for &u0 in start {
+        for &u0 in &start {
             rows.push(b.row(u0)?);
         }
         let mut panel = Panel {
@@ -376,7 +381,8 @@ impl Panel {
     /// event sequence of the two rows bracketing u₀ (None when those two differ, or the spot is
     /// left to the ODE).
     fn between_rows(&self, speed: f64, u0: f64) -> Option<Node> {
-        let j = self.cell(u0)?;
+        // Never between rest and the slowest spin (see START_U0).
+        let j = self.cell(u0).filter(|&j| j > 0)?;
         if self.exact_ranges[j]
             .iter()
             .any(|&(a, b)| (a..=b).contains(&speed))
@@ -391,7 +397,8 @@ impl Panel {
         let mut picked = vec![(self.rows[j].u0, lo), (self.rows[j + 1].u0, hi)];
         let (mut left, mut right) = (j, j + 1);
         while picked.len() < 4 {
-            if let Some(n) = left.checked_sub(1).and_then(same) {
+            // Never down to the row from rest (see START_U0).
+            if let Some(n) = left.checked_sub(1).filter(|&i| i > 0).and_then(same) {
                 left -= 1;
                 picked.push((self.rows[left].u0, n));
             } else if let Some(n) = (right + 1 < self.rows.len())
@@ -622,7 +629,8 @@ impl Builder<'_> {
     /// either row; where it fails, a row is added between them (until MIN_ROW_SHARE, after
     /// which the spot is left to the ODE).
     fn check_between_rows(&mut self, panel: &mut Panel) -> Result<()> {
-        let mut j = 0;
+        // Cell 0, between rest and the slowest spin, is never interpolated (see START_U0).
+        let mut j = 1;
         while j + 1 < panel.rows.len() {
             let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
             let u = 0.5 * (u_lo + u_hi);
@@ -660,7 +668,7 @@ impl Builder<'_> {
                 panel.exact_ranges.insert(j + 1, Vec::new());
                 // The new row changes the stencils of the cells around it: look again from
                 // the cell before.
-                j = j.saturating_sub(1);
+                j = (j - 1).max(1);
                 continue;
             }
             if !self.budget_left() {

@@ -11,7 +11,9 @@
 //! - `cargo xtask sumo-home`: the same SUMO; prints its SUMO_HOME on stdout.
 //! - `cargo xtask bench [CARGO_BENCH_ARGS]`: `cargo bench` with that SUMO.
 //! - `cargo xtask memory`: peak resident memory of a run of 50 sites × 3 200 vehicles a day.
+//! - `cargo xtask city-year [--sites N]`: the city-year benchmark of issue #14 (module `city`).
 
+mod city;
 mod memory;
 
 use anyhow::{bail, Context, Result};
@@ -29,7 +31,8 @@ const USAGE: &str =
     "usage: cargo xtask test [-- TEST_ARGS]   every test, SUMO and the browser included
        cargo xtask sumo-home              install SUMO if needed and print its SUMO_HOME
        cargo xtask bench [ARGS]           cargo bench ARGS with SUMO_HOME set
-       cargo xtask memory                 peak memory of a 50-site run (goal: under 150 MB)";
+       cargo xtask memory                 peak memory of a 50-site run (goal: under 150 MB)
+       cargo xtask city-year [--sites N]  the city-year benchmark: 200 sites x 10 000 vehicles/day";
 
 fn main() -> ExitCode {
     match run() {
@@ -67,6 +70,7 @@ fn run() -> Result<ExitCode> {
             status(&mut cmd)
         }
         Some("memory") if rest.is_empty() => memory::memory(ws.cargo(), &ws.target),
+        Some("city-year") => city::city_year(ws.cargo(), &ws.target, &rest),
         Some("help" | "--help" | "-h") => {
             println!("{USAGE}");
             Ok(ExitCode::SUCCESS)
@@ -417,4 +421,15 @@ fn stdout_of(cmd: &mut Command) -> Option<String> {
     out.status
         .success()
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// GNU time (/usr/bin/time), installed from Debian when missing and possible.
+fn need_gnu_time() -> Result<()> {
+    if Path::new("/usr/bin/time").is_file() {
+        return Ok(());
+    }
+    if !can_apt() {
+        bail!("GNU time (/usr/bin/time) is needed to measure peak memory: apt-get install time");
+    }
+    apt_install(&["time"])
 }

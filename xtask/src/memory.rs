@@ -2,7 +2,7 @@
 //! 50 sites × 3 200 vehicles a day (weekdays and Saturdays), against the solid-ground goal of
 //! 150 MB: memory must be bounded by the work in flight, not by the number of crossings.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::Path;
 use std::process::{Command, ExitCode};
@@ -35,14 +35,7 @@ pub fn memory(cargo: Command, target: &Path) -> Result<ExitCode> {
     let mut build = cargo;
     build.args(["build", "--release", "--locked", "-p", "bumpyield"]);
     crate::run_checked(&mut build)?;
-    if !Path::new("/usr/bin/time").is_file() {
-        if !crate::can_apt() {
-            bail!(
-                "GNU time (/usr/bin/time) is needed to measure peak memory: apt-get install time"
-            );
-        }
-        crate::apt_install(&["time"])?;
-    }
+    crate::need_gnu_time()?;
     let dir = target.join("xtask/memory");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;

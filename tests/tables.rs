@@ -1,0 +1,145 @@
+//! Crossing tables in runs (issue #14): the yearly energy with tables against `--exact`, the
+//! tables' tally in summary.json, `--table-cache`, and byte-identical outputs across threads.
+
+mod common;
+
+use common::{bumpyield, here};
+use serde_json::Value;
+use std::path::Path;
+
+fn summary(out: &Path) -> Value {
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary.json parses")
+}
+
+fn yearly_kwh(out: &Path) -> f64 {
+    summary(out)["totals"]["yearly_kwh_mean"]
+        .as_f64()
+        .expect("yearly kWh")
+}
+
+/// A street lane of class-d cars at 5 mph, 20 000 a day on weekdays, 3 replications: most
+/// arrive while the generator still spins from the one before (over the 40 000 crossings of a
+/// panel from which rows over the spin pay off), so the run builds them.
+fn dense_street(dir: &Path) -> std::path::PathBuf {
+    let folder = dir.join("dense");
+    std::fs::create_dir_all(&folder).expect("folder");
+    std::fs::write(
+        folder.join("scenario.toml"),
+        "[scenario]\nname = \"dense\"\nseed = 7\n[calendar]\nyear = 2027\nreplications = 3\n\
+         [[site]]\nid = \"street\"\n[[traffic]]\nsite = \"street\"\nday_types = [\"weekday\"]\n\
+         vehicles_per_day = 20000\nprofile = \"urban-street\"\nmix = { class-d = 1.0 }\n\
+         speed = { mean = \"5mph\", sd = \"0.05mph\", min = \"4.9mph\", max = \"5.1mph\" }\n",
+    )
+    .expect("scenario");
+    folder
+}
+
+fn run(dir: &Path, scenario: &Path, out: &str, extra: &[&str]) -> std::path::PathBuf {
+    let scenario = scenario.to_str().expect("utf-8 path");
+    let mut args = vec!["run", scenario, "--out", out, "--quiet"];
+    args.extend_from_slice(extra);
+    let r = bumpyield(dir, &args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    dir.join(out)
+}
+
+fn assert_within(table: f64, exact: f64, tol: f64, what: &str) {
+    let rel = (table - exact).abs() / exact.abs();
+    assert!(rel <= tol, "{what}: {table} vs {exact} kWh ({rel:.2e})");
+}
+
+/// campus-lot's 4 098 crossings a year pay for no table (none of its vehicle × speed panels has
+/// the 500 crossings a row from rest needs): the default model must then be the ODE's.
+#[test]
+fn shipped_campus_lot_with_tables_is_within_1e_5_of_exact() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = here().join("scenarios/campus-lot");
+    let table = run(dir.path(), &scenario, "table", &[]);
+    let exact = run(dir.path(), &scenario, "exact", &["--exact"]);
+    assert_within(yearly_kwh(&table), yearly_kwh(&exact), 1e-5, "campus-lot");
+    let tables = &summary(&table)["crossing_tables"];
+    assert_eq!(tables["crossing_model"], "table");
+    let exact_tally = &summary(&exact)["crossing_tables"];
+    assert_eq!(exact_tally["crossing_model"], "exact");
+    assert_eq!(exact_tally["crossings_from_table"], 0);
+    assert_eq!(exact_tally["panels"], 0);
+}
+
+#[test]
+fn dense_traffic_is_served_by_rows_over_the_spin_within_1e_5_of_exact() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = dense_street(dir.path());
+    let table = run(dir.path(), &scenario, "table", &[]);
+    let exact = run(dir.path(), &scenario, "exact", &["--exact"]);
+    assert_within(yearly_kwh(&table), yearly_kwh(&exact), 1e-5, "dense street");
+    let tables = &summary(&table)["crossing_tables"];
+    assert!(tables["panels_with_spin"].as_u64() >= Some(1), "{tables}");
+    let served = tables["crossings_from_table"].as_f64().expect("count");
+    let ode = tables["crossings_from_ode"].as_f64().expect("count");
+    // Measured 34 % (20 665 of 60 086): a spin over about 0.15 m/s (a car less than 1.5 s
+    // behind the one before, or queued behind it) is mostly left to the ODE at 5 mph.
+    assert!(served / (served + ode) >= 0.3, "{tables}");
+    let energy_error = tables["worst_check_error_energy"].as_f64().expect("error");
+    assert!(energy_error > 0.0 && energy_error <= 1e-4, "{tables}");
+}
+
+#[test]
+fn tables_give_the_same_bytes_for_any_thread_count_and_from_the_cache() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = dense_street(dir.path());
+    let cache = dir.path().join("cache");
+    let cache = cache.to_str().expect("utf-8");
+    let one = run(dir.path(), &scenario, "one", &["--threads", "1"]);
+    let two = run(
+        dir.path(),
+        &scenario,
+        "two",
+        &["--threads", "2", "--table-cache", cache],
+    );
+    let cached = run(dir.path(), &scenario, "cached", &["--table-cache", cache]);
+    for name in ["crossings.csv", "sites_yearly.csv", "site_days.csv"] {
+        let bytes = |out: &Path| std::fs::read(out.join(name)).expect(name);
+        assert!(bytes(&one) == bytes(&two), "{name}: 1 vs 2 threads");
+        assert!(bytes(&one) == bytes(&cached), "{name}: built vs cached");
+    }
+    let built = &summary(&two)["crossing_tables"];
+    let read = &summary(&cached)["crossing_tables"];
+    assert_eq!(built["panels_from_cache"], 0);
+    assert_eq!(read["panels_from_cache"], built["panels"]);
+    assert_eq!(read["exact_crossings_for_tables"], 0);
+    // A cache file that does not read back is rebuilt, not trusted.
+    for entry in std::fs::read_dir(cache).expect("cache") {
+        std::fs::write(entry.expect("entry").path(), b"{ not a table").expect("spoil");
+    }
+    let rebuilt = run(dir.path(), &scenario, "rebuilt", &["--table-cache", cache]);
+    assert_eq!(summary(&rebuilt)["crossing_tables"]["panels_from_cache"], 0);
+    let sites = |out: &Path| std::fs::read(out.join("sites_yearly.csv")).expect("sites");
+    assert!(sites(&one) == sites(&rebuilt));
+}
+
+#[test]
+fn crossing_model_exact_in_the_scenario_is_as_exact_on_the_command_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = dir.path().join("lot");
+    std::fs::create_dir_all(&folder).expect("folder");
+    let shipped = std::fs::read_to_string(here().join("scenarios/campus-lot/scenario.toml"))
+        .expect("scenario");
+    let text = shipped.replacen(
+        "[scenario]\n",
+        "[scenario]\ncrossing_model = \"exact\"\n",
+        1,
+    );
+    std::fs::write(folder.join("scenario.toml"), text).expect("write");
+    let out = run(dir.path(), &folder, "out", &[]);
+    assert_eq!(summary(&out)["crossing_tables"]["crossing_model"], "exact");
+    let bad = text_with(&shipped, "table_tol = 0.5");
+    std::fs::write(folder.join("scenario.toml"), bad).expect("write");
+    let r = bumpyield(dir.path(), &["run", "lot", "--out", "bad"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("scenario.table_tol"), "{}", r.stderr);
+}
+
+fn text_with(shipped: &str, line: &str) -> String {
+    shipped.replacen("[scenario]\n", &format!("[scenario]\n{line}\n"), 1)
+}
