@@ -6,6 +6,7 @@ use std::process::Command;
 
 pub struct Run {
     pub code: i32,
+    #[allow(dead_code)] // not every test crate reads it
     pub stdout: String,
     pub stderr: String,
 }
