@@ -9,6 +9,9 @@
 //! report::*                  CSV, JSON, HTML and plots, each from the year, in one output set
 //! ```
 //!
+//! `scan` makes every lane of a SUMO network a candidate site and ranks them, through the same
+//! stages.
+//!
 //! `cli` drives the stages; `output` writes safely; `units` parses what users type.
 
 /// A line on standard error that never panics: a closed or full standard error loses the line,
@@ -26,6 +29,7 @@ pub mod cancel;
 pub mod cli;
 pub mod output;
 pub mod report;
+pub mod scan;
 pub mod scenario;
 pub mod sweep;
 pub mod traffic;

@@ -6,6 +6,7 @@
 mod crossing;
 mod progress;
 mod run;
+mod scan;
 
 use crate::cancel::{on_interrupt, Cancel};
 use anyhow::{bail, Result};
@@ -35,6 +36,9 @@ enum Command {
     Run(RunArgs),
     /// Rank a scenario's candidates (its sites, or its designs on the same traffic).
     Compare(CompareArgs),
+    /// Every lane of a `[sumo]` scenario's network that passes its `[scan]` filters a
+    /// candidate site, all on the same SUMO runs, ranked by yearly energy.
+    Scan(ScanArgs),
     /// Helpers for running a scenario's SUMO yourself.
     #[command(subcommand)]
     Sumo(SumoCommand),
@@ -71,8 +75,8 @@ struct ScenarioArgs {
     /// Scenario folder (with scenario.toml) or file.
     scenario: PathBuf,
     /// Output folder (default: bumpyield-out/<scenario folder name>, for compare
-    /// bumpyield-out/<scenario folder name>-compare). A run replaces it as a whole, or leaves
-    /// it as it was and puts what it computed in DIR.partial.
+    /// bumpyield-out/<scenario folder name>-compare, for scan ...-scan). A run replaces it as
+    /// a whole, or leaves it as it was and puts what it computed in DIR.partial.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
@@ -101,6 +105,19 @@ struct RunArgs {
     common: ScenarioArgs,
     /// Also write DIR/report.html: the year in pictures (with the design ranking when the
     /// scenario has several designs).
+    #[arg(long)]
+    report: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct ScanArgs {
+    #[command(flatten)]
+    common: ScenarioArgs,
+    /// Candidates labelled on the map and printed (default: `[scan] top`, else 20).
+    #[arg(long)]
+    top: Option<usize>,
+    /// Also write DIR/report.html: the network map with the candidates coloured by kWh/yr, and
+    /// the ranking.
     #[arg(long)]
     report: bool,
 }
@@ -264,6 +281,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => crossing::sweep(&args),
         Command::Run(args) => run::run(&args, &cancel),
         Command::Compare(args) => run::compare(&args, &cancel),
+        Command::Scan(args) => scan::scan(&args, &cancel),
         Command::Sumo(SumoCommand::Prepare(args)) => run::sumo_prepare(&args),
     };
     match result {

@@ -16,7 +16,7 @@ use bumpyield_core::HarvesterDesign;
 use std::path::{Path, PathBuf};
 
 /// bumpyield-out/<scenario folder or file name><suffix>.
-fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
+pub(super) fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
     let name = std::fs::canonicalize(scenario)
         .ok()
         .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
@@ -28,15 +28,19 @@ fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
 const MAX_DEFAULT_BALANCE_TOL: f64 = 1e-5;
 
 /// Everything the batch needs from the command line.
-struct Context<'a> {
-    threads: Option<usize>,
-    balance_tol: f64,
+pub(super) struct Context<'a> {
+    pub(super) threads: Option<usize>,
+    pub(super) balance_tol: f64,
     quiet: bool,
     cancel: &'a Cancel,
 }
 
 impl<'a> Context<'a> {
-    fn new(args: &ScenarioArgs, scenario: &Scenario, cancel: &'a Cancel) -> Result<Self> {
+    pub(super) fn new(
+        args: &ScenarioArgs,
+        scenario: &Scenario,
+        cancel: &'a Cancel,
+    ) -> Result<Self> {
         let balance_tol = match args.balance_tol {
             Some(tol) => tol,
             // Rounded to three digits: 10 × 1e-6 is 1e-5, not 9.999999999999999e-6.
@@ -56,21 +60,21 @@ impl<'a> Context<'a> {
 
 /// What a batch left undone: failed units (one line each) and whether it was interrupted.
 #[derive(Default)]
-struct Undone {
-    failures: Vec<String>,
+pub(super) struct Undone {
+    pub(super) failures: Vec<String>,
     checks_failed: usize,
-    interrupted: bool,
+    pub(super) interrupted: bool,
 }
 
 impl Undone {
-    fn is_empty(&self) -> bool {
+    pub(super) fn is_empty(&self) -> bool {
         self.failures.is_empty() && !self.interrupted
     }
 }
 
 /// Runs the batch of `scenario` on `plan` with each site's design from `design_for`, handing
 /// every unit that ran to `sink` in order.
-fn simulate(
+pub(super) fn simulate(
     scenario: &Scenario,
     plan: &TrafficPlan,
     design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
@@ -121,7 +125,7 @@ fn simulate(
     Ok(undone)
 }
 
-fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
+pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
     serde_json::json!({
         "run_time_s": started.elapsed().as_secs_f64(),
         "threads": threads.unwrap_or_else(rayon::current_num_threads),
@@ -237,7 +241,7 @@ fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome
 }
 
 /// Swaps `set` in as `DIR.partial` with `errors` in errors.txt; returns that folder.
-fn commit_partial(set: OutputSet, errors: &str) -> Result<PathBuf> {
+pub(super) fn commit_partial(set: OutputSet, errors: &str) -> Result<PathBuf> {
     let set = set.into_partial()?;
     let partial = set.target().to_path_buf();
     set.write("errors.txt", format!("{errors}\n").as_bytes())?;

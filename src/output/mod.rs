@@ -31,6 +31,8 @@ const KNOWN_OUTPUTS: &[&str] = &[
     "compare.csv",
     "compare-designs.csv",
     "compare-sites.csv",
+    "scan.csv",
+    "scan.geojson",
 ];
 
 /// Refuses an output folder (for single files) that is a symlink or not a folder; creates it

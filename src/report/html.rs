@@ -9,6 +9,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 const TEMPLATE: &str = include_str!("templates/report.html");
+const SCAN_TEMPLATE: &str = include_str!("templates/scan.html");
 
 #[derive(Serialize)]
 struct ClassRow {
@@ -179,26 +180,96 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
         .enumerate()
         .map(|(i, c)| minijinja::context! { rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh), comfort => pct(c.share_over_comfort) })
         .collect();
+    render_page(
+        "report.html",
+        TEMPLATE,
+        minijinja::context! {
+            scenario => scenario_context(scenario),
+            sites => sites,
+            totals => minijinja::context! {
+                kwh => format!("{:.1}", years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>()),
+                vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
+            },
+            classes => class_rows,
+            charts => charts,
+            ranking => ranking_rows,
+            defaults => scenario.defaults,
+        },
+    )
+}
+
+/// The scenario as the templates show it.
+fn scenario_context(scenario: &Scenario) -> minijinja::Value {
+    minijinja::context! {
+        name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
+        seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
+        hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+        comfort_threshold_g => scenario.comfort_threshold_g,
+    }
+}
+
+/// Renders `template` (named `name`) with `context`, HTML escaped.
+fn render_page(name: &str, template: &str, context: minijinja::Value) -> Result<String> {
     let mut env = minijinja::Environment::new();
     env.set_auto_escape_callback(|_| minijinja::AutoEscape::Html);
-    env.add_template("report.html", TEMPLATE)
+    env.add_template(name, template)
         .context("report template")?;
-    let page = env.get_template("report.html").context("report template")?.render(minijinja::context! {
-        scenario => minijinja::context! {
-            name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
-            seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
-            hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
-            comfort_threshold_g => scenario.comfort_threshold_g,
+    env.get_template(name)
+        .context("report template")?
+        .render(context)
+        .context("cannot render the report")
+}
+
+/// What the scan report says besides its rows.
+pub struct ScanPage<'a> {
+    pub design: &'a str,
+    /// The filters and the loop's position, in words.
+    pub filters: String,
+    pub position: String,
+    pub without_vehicles: usize,
+    /// The candidates labelled and listed.
+    pub top: usize,
+    /// Every default applied (the scenario's and the scan's).
+    pub defaults: &'a [String],
+}
+
+/// `bumpyield scan --report`: the network map with the candidates coloured by kWh/yr and the
+/// best `page.top` labelled, and the ranking as a table and bars.
+pub fn render_scan(
+    scenario: &Scenario,
+    rows: &[crate::scan::ScanRow],
+    map: &str,
+    page: &ScanPage<'_>,
+) -> Result<String> {
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "-".into());
+    let best = &rows[..page.top.min(rows.len())];
+    let ranking: Vec<_> = best
+        .iter()
+        .map(|r| minijinja::context! {
+            rank => r.rank, lane => r.lane, kwh => format!("{:.2}", r.kwh_per_year),
+            p50 => opt(r.kwh_p50, &|v| format!("{v:.2}")), p90 => opt(r.kwh_p90, &|v| format!("{v:.2}")),
+            vehicles => format!("{:.0}", r.vehicles_per_year), per_1000 => format!("{:.3}", r.kwh_per_1000_vehicles),
+            comfort => pct(r.share_over_comfort), speed => opt(r.mean_speed_mps, &|v| format!("{:.1}", v * 3.6)),
+        })
+        .collect();
+    let bars: Vec<(String, f64)> = best
+        .iter()
+        .map(|r| (r.lane.clone(), r.kwh_per_year))
+        .collect();
+    render_page(
+        "scan.html",
+        SCAN_TEMPLATE,
+        minijinja::context! {
+            scenario => scenario_context(scenario),
+            scan => minijinja::context! {
+                design => page.design, candidates => rows.len(), filters => page.filters,
+                position => page.position, without_vehicles => page.without_vehicles, top => best.len(),
+                kwh => format!("{:.1}", rows.iter().map(|r| r.kwh_per_year).sum::<f64>()),
+            },
+            map => map,
+            bars => crate::report::map::ranking_bars(&bars),
+            ranking => ranking,
+            defaults => page.defaults,
         },
-        sites => sites,
-        totals => minijinja::context! {
-            kwh => format!("{:.1}", years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>()),
-            vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
-        },
-        classes => class_rows,
-        charts => charts,
-        ranking => ranking_rows,
-        defaults => scenario.defaults,
-    });
-    page.context("cannot render the report")
+    )
 }

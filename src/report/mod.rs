@@ -4,6 +4,7 @@
 pub mod crossing;
 pub mod csv;
 pub mod html;
+pub mod map;
 pub mod plots;
 pub mod summary;
 pub mod table;

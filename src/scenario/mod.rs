@@ -8,6 +8,7 @@
 
 pub mod calendar;
 pub mod inputs;
+pub mod scan;
 pub mod sumo;
 
 use crate::traffic::synthetic::{
@@ -41,6 +42,7 @@ struct RawScenario {
     #[serde(default)]
     recorded: Vec<RawRecorded>,
     sumo: Option<RawSumo>,
+    scan: Option<scan::RawScan>,
 }
 
 #[derive(Deserialize)]
@@ -177,6 +179,9 @@ pub struct Scenario {
     pub warnings: Vec<String>,
     /// The `[sumo]` table, checked; SUMO runs in the traffic stage.
     pub sumo: Option<SumoSetup>,
+    /// The `[scan]` table, checked (its defaults when the scenario has none): what
+    /// `bumpyield scan` makes candidates of.
+    pub scan: scan::ScanSettings,
 }
 
 /// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
@@ -261,6 +266,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
             });
         }
     }
+    let scan = scan::check_scan(raw.scan.as_ref(), raw.sumo.is_some())?;
     let mut defaults = Vec::new();
     let mut warnings = Vec::new();
     let mut default = |key: &str, value: String| defaults.push(format!("{key} = {value}"));
@@ -441,6 +447,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         defaults,
         warnings,
         sumo,
+        scan,
     })
 }
 

@@ -16,6 +16,45 @@ pub struct LaneInfo {
     pub shape: Vec<(f64, f64)>,
     /// Whether passenger cars may drive it (its `allow` / `disallow`).
     pub passenger: bool,
+    /// The lane's `allow` and `disallow` (space-separated vClasses), as written.
+    pub allow: Option<String>,
+    pub disallow: Option<String>,
+    /// Its edge's `type` (an OSM import's `highway.residential`, say), if it has one.
+    pub edge_type: Option<String>,
+}
+
+impl LaneInfo {
+    /// Whether vehicles of `vclass` may drive the lane (SUMO's `allow` / `disallow` rule).
+    pub fn allows(&self, vclass: &str) -> bool {
+        allows(self.allow.as_deref(), self.disallow.as_deref(), vclass)
+    }
+
+    /// The point `pos_m` along the lane (its length scaled to the drawn shape), in network
+    /// coordinates; None for a lane without a shape.
+    pub fn point_at(&self, pos_m: f64) -> Option<(f64, f64)> {
+        let drawn: f64 = self
+            .shape
+            .windows(2)
+            .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+            .sum();
+        let mut left = if self.length_m > 0.0 {
+            pos_m * drawn / self.length_m
+        } else {
+            0.0
+        };
+        for w in self.shape.windows(2) {
+            let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+            if left <= len && len > 0.0 {
+                let t = left / len;
+                return Some((
+                    w[0].0 + t * (w[1].0 - w[0].0),
+                    w[0].1 + t * (w[1].1 - w[0].1),
+                ));
+            }
+            left -= len;
+        }
+        self.shape.last().copied()
+    }
 }
 
 /// The network's `<location>`: network coordinates are the projection's plus `net_offset`.
@@ -65,12 +104,9 @@ fn points(text: &str) -> Option<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// Whether `allow` / `disallow` (space-separated vClasses) let passenger cars on.
-fn allows_passenger(allow: Option<&str>, disallow: Option<&str>) -> bool {
-    let has = |list: &str| {
-        list.split_whitespace()
-            .any(|c| c == "passenger" || c == "all")
-    };
+/// Whether `allow` / `disallow` (space-separated vClasses) let `vclass` on.
+fn allows(allow: Option<&str>, disallow: Option<&str>, vclass: &str) -> bool {
+    let has = |list: &str| list.split_whitespace().any(|c| c == vclass || c == "all");
     match (allow, disallow) {
         (Some(a), _) => has(a),
         (None, Some(d)) => !has(d),
@@ -81,7 +117,8 @@ fn allows_passenger(allow: Option<&str>, disallow: Option<&str>) -> bool {
 /// Reads the lanes of `path`.
 pub fn read_network(path: &Path) -> Result<Network> {
     let mut net = Network::default();
-    let mut edge: Option<(String, bool)> = None;
+    // The current edge: its id, whether it is junction-internal, its type.
+    let mut edge: Option<(String, bool, Option<String>)> = None;
     for_each_element(open(path)?, path, &["location", "edge", "lane"], &mut |e| {
         if e.name == "location" {
             let offset = e
@@ -97,10 +134,11 @@ pub fn read_network(path: &Path) -> Result<Network> {
         }
         if e.name == "edge" {
             let internal = e.get("function") == Some("internal");
-            edge = Some((e.require("id", path)?.to_string(), internal));
+            let edge_type = e.get("type").map(str::to_string);
+            edge = Some((e.require("id", path)?.to_string(), internal, edge_type));
             return Ok(());
         }
-        let Some((edge_id, internal)) = &edge else {
+        let Some((edge_id, internal, edge_type)) = &edge else {
             return Err(xml_error(path, e.line, "<lane> outside an <edge>"));
         };
         if *internal {
@@ -112,7 +150,8 @@ pub fn read_network(path: &Path) -> Result<Network> {
             .ok_or_else(|| xml_error(path, e.line, format!("lane `{id}` without a length")))?;
         let speed_mps = e.number("speed", path)?.unwrap_or(13.89);
         let shape = e.get("shape").and_then(points).unwrap_or_default();
-        let passenger = allows_passenger(e.get("allow"), e.get("disallow"));
+        let (allow, disallow) = (e.get("allow"), e.get("disallow"));
+        let passenger = allows(allow, disallow, "passenger");
         net.edges
             .entry(edge_id.clone())
             .or_default()
@@ -126,6 +165,9 @@ pub fn read_network(path: &Path) -> Result<Network> {
                 speed_mps,
                 shape,
                 passenger,
+                allow: allow.map(str::to_string),
+                disallow: disallow.map(str::to_string),
+                edge_type: edge_type.clone(),
             },
         );
         Ok(())
@@ -138,6 +180,31 @@ pub fn read_network(path: &Path) -> Result<Network> {
         ));
     }
     Ok(net)
+}
+
+/// WGS84 longitude and latitude, as proj4rs reads them.
+const WGS84: &str = "+proj=longlat +ellps=WGS84 +datum=WGS84 +no_defs";
+
+/// A network's `<location>` as a projection: network coordinates to WGS84 degrees.
+pub struct Projection {
+    wgs84: proj4rs::Proj,
+    net: proj4rs::Proj,
+    location: Location,
+}
+
+impl Projection {
+    /// The WGS84 longitude and latitude (degrees) of a point in network coordinates: the
+    /// `netOffset` taken off, then the `projParameter` inverted.
+    pub fn to_lonlat(&self, x: f64, y: f64) -> Result<(f64, f64)> {
+        let (dx, dy) = self.location.net_offset;
+        let mut point = (x - dx, y - dy, 0.0);
+        proj4rs::transform::transform(&self.net, &self.wgs84, &mut point).map_err(|e| {
+            BridgeError::Projection {
+                message: format!("`{}`: {e}", self.location.proj),
+            }
+        })?;
+        Ok((point.0.to_degrees(), point.1.to_degrees()))
+    }
 }
 
 /// Where a site's harvesters are: a position on some lanes.
@@ -184,9 +251,7 @@ impl Network {
         let fail = |e: proj4rs::errors::Error| BridgeError::Projection {
             message: format!("`{}`: {e}", location.proj),
         };
-        let wgs84 =
-            proj4rs::Proj::from_proj_string("+proj=longlat +ellps=WGS84 +datum=WGS84 +no_defs")
-                .map_err(fail)?;
+        let wgs84 = proj4rs::Proj::from_proj_string(WGS84).map_err(fail)?;
         let net = proj4rs::Proj::from_proj_string(&location.proj).map_err(fail)?;
         let mut point = (lon.to_radians(), lat.to_radians(), 0.0);
         proj4rs::transform::transform(&wgs84, &net, &mut point).map_err(fail)?;
@@ -194,6 +259,22 @@ impl Network {
             point.0 + location.net_offset.0,
             point.1 + location.net_offset.1,
         ))
+    }
+
+    /// The network's projection to WGS84, or None when it has none (`projParameter="!"`, or
+    /// no `<location>`).
+    pub fn projection(&self) -> Result<Option<Projection>> {
+        let Some(location) = self.location.as_ref().filter(|l| l.proj != "!") else {
+            return Ok(None);
+        };
+        let fail = |e: proj4rs::errors::Error| BridgeError::Projection {
+            message: format!("`{}`: {e}", location.proj),
+        };
+        Ok(Some(Projection {
+            wgs84: proj4rs::Proj::from_proj_string(WGS84).map_err(fail)?,
+            net: proj4rs::Proj::from_proj_string(&location.proj).map_err(fail)?,
+            location: location.clone(),
+        }))
     }
 
     /// Places a site on the lanes of `edge` (all of them) or on the given `lanes`, at `pos_m`
@@ -291,6 +372,20 @@ mod tests {
             (0.0..=1827.72).contains(&x) && (0.0..=1339.53).contains(&y),
             "{x}, {y}"
         );
+        // And back: network coordinates to the same degrees.
+        let projection = net.projection().unwrap().expect("a projection");
+        let (lon, lat) = projection.to_lonlat(x, y).unwrap();
+        assert!(
+            (lon - 11.3170).abs() < 1e-9 && (lat - 44.4975).abs() < 1e-9,
+            "{lon}, {lat}"
+        );
+        assert!(super::Network::default().projection().unwrap().is_none());
+        // The lane's point 130 m along: 30 m up its second segment.
+        assert_eq!(net.lanes["main_0"].point_at(130.0), Some((100.0, 40.0)));
+        assert!(
+            net.lanes["main_0"].allows("passenger") && !net.lanes["main_0"].allows("pedestrian")
+        );
+        assert!(net.lanes["bus_0"].allows("bus") && !net.lanes["bus_0"].allows("passenger"));
         let err = super::Network::default()
             .lonlat_to_xy(11.3, 44.5)
             .unwrap_err();

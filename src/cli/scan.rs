@@ -1,0 +1,230 @@
+//! `bumpyield scan`: every lane of a `[sumo]` scenario's network that passes its `[scan]`
+//! filters a candidate site, through the pipeline's stages as `run` goes: load, candidates,
+//! traffic (the same SUMO runs for all), batch, year, ranking, outputs (scan.csv,
+//! scan.geojson, summary.json, with `--report` report.html) in one output set.
+
+use super::run::{commit_partial, default_out, say, simulate, timing, Context, Undone};
+use super::{Outcome, ScanArgs};
+use crate::cancel::Cancel;
+use crate::output::{partial_of, remove_set, OutputSet};
+use crate::report::html::{render_scan, ScanPage};
+use crate::report::map::{network_map, MapLane};
+use crate::report::summary::{summary, RunSettings};
+use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
+use crate::scenario::scan::ScanPosition;
+use crate::scenario::Scenario;
+use crate::traffic;
+use crate::year::YearAccumulator;
+use anyhow::{bail, Result};
+
+/// Most candidates `--top` lists.
+const MAX_TOP: usize = 10_000;
+
+pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let common = &args.common;
+    let scenario = Scenario::load(&common.scenario, common.seed)?;
+    let ctx = Context::new(common, &scenario, cancel)?;
+    let top = match args.top {
+        Some(n) if !(1..=MAX_TOP).contains(&n) => bail!("--top {n}: expected 1 to {MAX_TOP}"),
+        Some(n) => n,
+        None => scenario.scan.top,
+    };
+    let out = common
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&common.scenario, "-scan"));
+    let network = ScanNetwork::of(&scenario)?;
+    let file = scenario.file.display().to_string();
+    let candidates = network.candidates(&scenario.scan, &file)?;
+    let scanned = scan_scenario(&scenario, &candidates)?;
+    let set = OutputSet::begin(&out, "--out")?;
+    let plan = traffic::materialize(&scanned, cancel)?;
+    let mut year = YearAccumulator::new(&scanned);
+    let mut speeds = SpeedTally::new(&scanned);
+    let design_of = |site: usize| scanned.site_design(site);
+    let undone = simulate(
+        &scanned,
+        &plan,
+        &design_of,
+        &ctx,
+        "scan",
+        &mut |unit, rows| {
+            year.add_unit(unit, rows);
+            speeds.add_unit(unit, rows);
+            Ok(())
+        },
+    )?;
+    if !undone.is_empty() {
+        return keep_partial(set, &undone);
+    }
+    let year = year.finish();
+    let rows = rank(&candidates, &year, &speeds);
+    let mut warnings = scanned.warnings.clone();
+    warnings.extend(year.warnings.iter().cloned());
+    for w in &warnings {
+        crate::note!("bumpyield: warning: {w}");
+    }
+    let mut defaults = scenario.defaults.clone();
+    defaults.extend(scenario.scan.defaults.iter().cloned());
+    let settings = RunSettings {
+        balance_tol: ctx.balance_tol,
+        balance_tol_defaulted: common.balance_tol.is_none(),
+    };
+    let mut record = summary(
+        &scanned,
+        &plan,
+        &year,
+        &settings,
+        &warnings,
+        timing(started, ctx.threads),
+    );
+    let page = ScanPage {
+        design: &scanned.sites[0].design,
+        filters: scenario.scan.filters(),
+        position: position_in_words(scenario.scan.position),
+        without_vehicles: rows.iter().filter(|r| r.vehicles_per_year == 0.0).count(),
+        top,
+        defaults: &defaults,
+    };
+    scan_record(&mut record, &rows, &page, network.projected);
+    set.write("scan.csv", &crate::scan::csv(&rows)?)?;
+    set.write(
+        "scan.geojson",
+        &geojson(&scenario, &candidates, &rows, network.projected)?,
+    )?;
+    let text = serde_json::to_string_pretty(&record)?;
+    set.write("summary.json", text.as_bytes())?;
+    if args.report {
+        let map = map_of(&network, &candidates, &rows, top);
+        set.write(
+            "report.html",
+            render_scan(&scanned, &rows, &map, &page)?.as_bytes(),
+        )?;
+    }
+    if common.strict && !warnings.is_empty() {
+        let partial = commit_partial(set, &warnings.join("\n"))?;
+        return Ok(Outcome::CheckFailed(format!(
+            "--strict: {} warning(s), the first: {}; the outputs are in {}",
+            warnings.len(),
+            warnings[0],
+            partial.display()
+        )));
+    }
+    set.commit()?;
+    remove_set(&partial_of(&out));
+    say(&table(&scenario, &rows, top))?;
+    say(&format!("outputs in {}\n", out.display()))?;
+    Ok(Outcome::Ok)
+}
+
+/// The loop's place on each lane, in words.
+fn position_in_words(position: ScanPosition) -> String {
+    match position {
+        ScanPosition::Middle => "the middle of the lane".into(),
+        ScanPosition::Metres(m) => format!("{m} m from the lane's start"),
+        ScanPosition::Fraction(f) => format!("{f} of the lane's length from its start"),
+    }
+}
+
+/// summary.json of a scan: the run's record with the best `page.top` candidates in place of
+/// every site's year (scan.csv has them all), the scan's filters and defaults beside it.
+fn scan_record(
+    record: &mut serde_json::Value,
+    rows: &[ScanRow],
+    page: &ScanPage<'_>,
+    projected: bool,
+) {
+    let best = &rows[..page.top.min(rows.len())];
+    record["sites"] = serde_json::json!(best);
+    record["defaults_applied"] = serde_json::json!(page.defaults);
+    record["scan"] = serde_json::json!({
+        "candidates": rows.len(),
+        "candidates_without_vehicles": page.without_vehicles,
+        "filters": page.filters,
+        "position": page.position,
+        "design": page.design,
+        "coordinates": if projected { "WGS84 (lon, lat) through the network's projection" } else { "network coordinates (the network has no projection)" },
+        "bumps_written": false,
+    });
+}
+
+/// The network map: every lane, the candidates coloured, the best `top` labelled by rank.
+fn map_of(network: &ScanNetwork, candidates: &[Candidate], rows: &[ScanRow], top: usize) -> String {
+    let lanes: Vec<Vec<(f64, f64)>> = network
+        .net
+        .lanes
+        .values()
+        .map(|l| l.shape.clone())
+        .collect();
+    let ranks: std::collections::BTreeMap<&str, &ScanRow> =
+        rows.iter().map(|r| (r.lane.as_str(), r)).collect();
+    let mut on_map: Vec<MapLane<'_>> = candidates
+        .iter()
+        .filter_map(|c| {
+            let lane = network.net.lanes.get(&c.lane)?;
+            let row = ranks.get(c.lane.as_str())?;
+            Some(MapLane {
+                shape: &lane.shape,
+                kwh_per_year: row.kwh_per_year,
+                label: (row.rank <= top).then(|| format!("{}. {}", row.rank, row.lane)),
+            })
+        })
+        .collect();
+    // Labels are placed best first, so the best get the places they want.
+    on_map.sort_by_key(|m| m.label.is_none());
+    network_map(&lanes, &on_map)
+}
+
+/// What a scan that did not finish leaves: errors.txt in `DIR.partial` (no ranking of some
+/// candidates only); the previous complete set in `DIR` stays as it was.
+fn keep_partial(set: OutputSet, undone: &Undone) -> Result<Outcome> {
+    let mut errors = undone.failures.join("\n");
+    if undone.interrupted {
+        errors.push_str(if errors.is_empty() {
+            "interrupted"
+        } else {
+            "\ninterrupted"
+        });
+    }
+    let partial = commit_partial(set, &errors)?;
+    if undone.interrupted {
+        crate::note!(
+            "bumpyield: interrupted; the errors are in {}",
+            partial.display()
+        );
+        return Ok(Outcome::Interrupted);
+    }
+    Ok(Outcome::CheckFailed(format!(
+        "{} failure(s) (first: {}); no ranking was written, the errors are in {}",
+        undone.failures.len(),
+        undone.failures[0],
+        partial.join("errors.txt").display()
+    )))
+}
+
+/// The best `top` candidates, as printed.
+fn table(scenario: &Scenario, rows: &[ScanRow], top: usize) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: {} candidate lanes, the best {}",
+        scenario.name,
+        rows.len(),
+        top.min(rows.len())
+    );
+    let _ = writeln!(
+        out,
+        "{:>5}  {:<24}{:>12}{:>15}{:>14}",
+        "rank", "lane", "kWh/year", "vehicles/year", "kWh/1000 veh"
+    );
+    for r in rows.iter().take(top) {
+        let _ = writeln!(
+            out,
+            "{:>5}  {:<24}{:>12.2}{:>15.0}{:>14.3}",
+            r.rank, r.lane, r.kwh_per_year, r.vehicles_per_year, r.kwh_per_1000_vehicles
+        );
+    }
+    out
+}
