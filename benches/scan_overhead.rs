@@ -78,7 +78,10 @@ fn sumo_runs_of(folder: &Path, summary: &Path) -> Vec<Vec<String>> {
         .expect("runs")
         .iter()
         .map(|r| {
-            let mut args = vec!["-n".to_string(), list(&serde_json::json!([r["net"]]))[0].clone()];
+            let mut args = vec![
+                "-n".to_string(),
+                list(&serde_json::json!([r["net"]]))[0].clone(),
+            ];
             args.extend(["-r".to_string(), list(&r["routes"]).join(",")]);
             let additional = list(&r["additional"]);
             if !additional.is_empty() {
@@ -104,7 +107,10 @@ fn main() {
         .unwrap_or(3)
         .max(1);
     let dir = tempfile::tempdir().expect("temp dir");
-    println!("{:<18}{:>12}{:>14}{:>10}{:>12}", "scenario", "candidates", "sumo alone s", "scan s", "scan/sumo");
+    println!(
+        "{:<18}{:>12}{:>14}{:>10}{:>12}",
+        "scenario", "candidates", "sumo alone s", "scan s", "scan/sumo"
+    );
     for name in ["street-grid", "bologna-pasubio"] {
         let folder = copy(dir.path(), name);
         let out = folder.join("scan-out");
