@@ -318,12 +318,17 @@ pub fn run_sumo(
         })
         .collect();
     // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the
-    // scenario's lanes are the network's as placed, in the same order.
-    let lane_index = |site: &str, lane: &str| {
-        let s = scenario.sites.iter().position(|x| x.id == site)?;
-        let l = placements[s].lanes.iter().position(|x| x == lane)?;
-        Some((s, l))
-    };
+    // scenario's lanes are the network's as placed, in the same order. Indexed once: a scan
+    // has a site per lane of the network.
+    let mut index = std::collections::HashMap::new();
+    for (s, (site, placed)) in scenario.sites.iter().zip(&placements).enumerate() {
+        for (l, lane) in placed.lanes.iter().enumerate() {
+            index
+                .entry((site.id.as_str(), lane.as_str()))
+                .or_insert((s, l));
+        }
+    }
+    let lane_index = |site: &str, lane: &str| index.get(&(site, lane)).copied();
     let mut days: BTreeMap<(usize, usize, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
     for ((day_type, rep), result) in jobs.iter().zip(results) {
         let crossings = match result {
