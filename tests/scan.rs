@@ -90,6 +90,54 @@ fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
         .unwrap_or_else(|_| panic!("{key}: {}", row[key]))
 }
 
+/// An additional file with SUMO's own instant loop at every candidate's lane and position,
+/// writing to instant.xml.
+fn loops_at(rows: &BTreeMap<String, BTreeMap<String, String>>) -> String {
+    let mut loops = String::from("<additional>\n");
+    for (lane, row) in rows {
+        loops.push_str(&format!(
+            "<instantInductionLoop id=\"{lane}\" lane=\"{lane}\" pos=\"{}\" file=\"instant.xml\"/>\n",
+            row["pos_m"]
+        ));
+    }
+    loops.push_str("</additional>\n");
+    loops
+}
+
+/// The vehicles entering each loop of SUMO's instant-loop output `file`, by loop id (every
+/// candidate's, zero included).
+fn enters(file: &Path, rows: &BTreeMap<String, BTreeMap<String, String>>) -> BTreeMap<String, f64> {
+    let instant = std::fs::read_to_string(file).expect("instant output");
+    let mut counts: BTreeMap<String, f64> = rows.keys().map(|l| (l.clone(), 0.0)).collect();
+    for line in instant.lines().filter(|l| l.contains("state=\"enter\"")) {
+        let start = line.find(" id=\"").expect("id") + 5;
+        let id = line[start..].split('"').next().expect("id");
+        *counts.get_mut(id).expect("a candidate's loop") += 1.0;
+    }
+    counts
+}
+
+/// Each candidate's vehicles per weekday, from its vehicles per year and the scan's weekdays
+/// (the only day type with SUMO traffic).
+fn per_weekday(
+    folder: &Path,
+    out: &str,
+    rows: &BTreeMap<String, BTreeMap<String, String>>,
+) -> BTreeMap<String, f64> {
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(folder.join(out).join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let runs = summary["sumo_runs"].as_array().expect("runs");
+    assert!(runs.iter().all(|r| r["day_type"] == "weekday"), "{runs:?}");
+    let weekdays = summary["day_types"]["weekday"]["weighted_days"]
+        .as_f64()
+        .expect("weighted days");
+    rows.iter()
+        .map(|(lane, row)| (lane.clone(), f(row, "vehicles_per_year") / weekdays))
+        .collect()
+}
+
 #[test]
 #[ignore = "needs SUMO (cargo xtask test)"]
 fn street_grid_scan_ranks_every_passenger_lane_the_same_for_any_thread_count() {
@@ -201,24 +249,13 @@ fn per_candidate_vehicle_counts_are_sumos_own_instant_loop_counts() {
         &std::fs::read_to_string(folder.join("out/summary.json")).expect("summary"),
     )
     .expect("json");
-    let weekdays = summary["day_types"]["weekday"]["weighted_days"]
-        .as_f64()
-        .expect("weighted days");
     let runs = summary["sumo_runs"].as_array().expect("runs");
     assert_eq!(runs.len(), 1);
     assert_eq!(runs[0]["bumps"], false, "no bumps written in for a scan");
 
     // A plain SUMO run with the scan's network, routes, seed and options, and SUMO's own
     // instant loops at the candidates' lanes and positions.
-    let mut loops = String::from("<additional>\n");
-    for (lane, row) in &rows {
-        loops.push_str(&format!(
-            "<instantInductionLoop id=\"{lane}\" lane=\"{lane}\" pos=\"{}\" file=\"instant.xml\"/>\n",
-            row["pos_m"]
-        ));
-    }
-    loops.push_str("</additional>\n");
-    std::fs::write(folder.join("loops.add.xml"), loops).expect("write");
+    std::fs::write(folder.join("loops.add.xml"), loops_at(&rows)).expect("write");
     let options: Vec<String> = runs[0]["options"]
         .as_array()
         .expect("options")
@@ -242,17 +279,8 @@ fn per_candidate_vehicle_counts_are_sumos_own_instant_loop_counts() {
         .status()
         .expect("sumo runs");
     assert!(status.success());
-    let instant = std::fs::read_to_string(folder.join("instant.xml")).expect("instant output");
-    let mut theirs: BTreeMap<String, f64> = rows.keys().map(|l| (l.clone(), 0.0)).collect();
-    for line in instant.lines().filter(|l| l.contains("state=\"enter\"")) {
-        let start = line.find(" id=\"").expect("id") + 5;
-        let id = line[start..].split('"').next().expect("id");
-        *theirs.get_mut(id).expect("a candidate's loop") += 1.0;
-    }
-    let mine: BTreeMap<String, f64> = rows
-        .iter()
-        .map(|(lane, row)| (lane.clone(), f(row, "vehicles_per_year") / weekdays))
-        .collect();
+    let theirs = enters(&folder.join("instant.xml"), &rows);
+    let mine = per_weekday(&folder, "out", &rows);
     assert!(theirs.values().sum::<f64>() > 5000.0, "{theirs:?}");
     assert_eq!(mine, theirs, "vehicles per weekday, lane by lane");
 }
@@ -301,8 +329,8 @@ fn the_shipped_placements_have_the_yearly_kwh_run_gives_them() {
 
 #[test]
 #[ignore = "needs SUMO (cargo xtask test)"]
-fn pasubio_scanned_in_wgs84() {
-    need_sumo();
+fn pasubio_scanned_in_wgs84_with_sumos_own_counts() {
+    let sumo = need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let folder = pasubio_copy(dir.path());
     let started = std::time::Instant::now();
@@ -340,6 +368,34 @@ fn pasubio_scanned_in_wgs84() {
     );
     let report = std::fs::read_to_string(folder.join("out/report.html")).expect("report");
     assert!(report.contains("<svg id=\"map\"") && !report.contains("NaN"));
+
+    // SUMO's own instant loops at every candidate, on the configuration as published with
+    // the scenario's seed: the same vehicles per lane, lane changes on the loops included.
+    let sumo_dir = folder.join("sumo");
+    std::fs::write(sumo_dir.join("loops.add.xml"), loops_at(&rows)).expect("write");
+    let config = std::fs::read_to_string(sumo_dir.join("run.sumocfg")).expect("config");
+    let additional = config
+        .split("additional-files value=\"")
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .expect("the config's additional files")
+        .to_string();
+    let status = std::process::Command::new(&sumo)
+        .args(["-c", "run.sumocfg", "--seed", "42", "--no-warnings"])
+        .args(["-a", &format!("{additional},loops.add.xml")])
+        .current_dir(&sumo_dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("sumo runs");
+    assert!(status.success());
+    let theirs = enters(&sumo_dir.join("instant.xml"), &rows);
+    assert!(theirs.values().sum::<f64>() > 10_000.0, "{theirs:?}");
+    assert_eq!(
+        per_weekday(&folder, "out", &rows),
+        theirs,
+        "vehicles per lane"
+    );
 }
 
 /// Bad `[scan]` input is refused before SUMO runs (exit 2), naming the key.
