@@ -11,24 +11,26 @@ use crate::report::html::{render_scan, ScanPage};
 use crate::report::map::{network_map, MapLane};
 use crate::report::summary::{summary, RunSettings};
 use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
-use crate::scenario::scan::ScanPosition;
+use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
 use crate::traffic;
 use crate::year::YearAccumulator;
 use anyhow::{bail, Result};
-
-/// Most candidates `--top` lists.
-const MAX_TOP: usize = 10_000;
 
 pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let common = &args.common;
     let scenario = Scenario::load(&common.scenario, common.seed)?;
     let ctx = Context::new(common, &scenario, cancel)?;
-    let top = match args.top {
+    let mut defaults = scenario.defaults.clone();
+    defaults.extend(scenario.scan.defaults.iter().cloned());
+    let top = match args.top.or(scenario.scan.top) {
         Some(n) if !(1..=MAX_TOP).contains(&n) => bail!("--top {n}: expected 1 to {MAX_TOP}"),
         Some(n) => n,
-        None => scenario.scan.top,
+        None => {
+            defaults.push(format!("scan.top = {DEFAULT_TOP}"));
+            DEFAULT_TOP
+        }
     };
     let out = common
         .out
@@ -65,8 +67,6 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     for w in &warnings {
         crate::note!("bumpyield: warning: {w}");
     }
-    let mut defaults = scenario.defaults.clone();
-    defaults.extend(scenario.scan.defaults.iter().cloned());
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: common.balance_tol.is_none(),

@@ -404,7 +404,7 @@ mod tests {
             min_length_m: None,
             edges: vec![],
             position: ScanPosition::Middle,
-            top: 20,
+            top: None,
             defaults: vec![],
         }
     }

@@ -6,12 +6,13 @@ use crate::units::speed_value;
 use anyhow::{bail, Result};
 use serde::Deserialize;
 
-/// Candidates the scan lists in its report and on standard output, unless `top` says otherwise.
-const DEFAULT_TOP: usize = 20;
+/// Candidates the scan lists in its report and on standard output, unless `top` (or `--top`)
+/// says otherwise.
+pub const DEFAULT_TOP: usize = 20;
 /// The vClass a candidate lane must allow, unless `allow` says otherwise.
 const DEFAULT_ALLOW: &str = "passenger";
 /// Most candidates the report lists.
-const MAX_TOP: usize = 10_000;
+pub const MAX_TOP: usize = 10_000;
 
 /// `[scan]`, as written.
 #[derive(Deserialize, Debug, Clone)]
@@ -71,8 +72,9 @@ pub struct ScanSettings {
     /// Only the lanes of these edges (every edge when empty).
     pub edges: Vec<String>,
     pub position: ScanPosition,
-    /// Candidates labelled on the map and listed on standard output.
-    pub top: usize,
+    /// Candidates labelled on the map and listed on standard output, as given (`--top`
+    /// overrides it; the default, [`DEFAULT_TOP`], is applied where it is used).
+    pub top: Option<usize>,
     /// Every default that was applied, as `key = value` (for the scan's summary.json).
     pub defaults: Vec<String>,
 }
@@ -171,11 +173,7 @@ pub fn check_scan(raw: Option<&RawScan>, has_sumo: bool) -> Result<ScanSettings>
             ScanPosition::Middle
         }
     };
-    let top = raw.top.unwrap_or_else(|| {
-        defaults.push(format!("scan.top = {DEFAULT_TOP}"));
-        DEFAULT_TOP
-    });
-    if !(1..=MAX_TOP).contains(&top) {
+    if let Some(top) = raw.top.filter(|t| !(1..=MAX_TOP).contains(t)) {
         bail!("key `scan.top`: expected 1 to {MAX_TOP} candidates, got {top}");
     }
     Ok(ScanSettings {
@@ -186,7 +184,7 @@ pub fn check_scan(raw: Option<&RawScan>, has_sumo: bool) -> Result<ScanSettings>
         min_length_m: raw.min_length_m,
         edges: raw.edges.clone().unwrap_or_default(),
         position,
-        top,
+        top: raw.top,
         defaults,
     })
 }
@@ -203,8 +201,8 @@ mod tests {
     fn every_default_is_applied_and_said() {
         let s = check_scan(None, true).expect("defaults");
         assert_eq!(s.allow, "passenger");
-        assert_eq!((s.position, s.top), (ScanPosition::Middle, 20));
-        assert_eq!(s.defaults.len(), 3, "{:?}", s.defaults);
+        assert_eq!((s.position, s.top), (ScanPosition::Middle, None));
+        assert_eq!(s.defaults.len(), 2, "{:?}", s.defaults);
         assert_eq!(ScanPosition::Middle.on_lane(150.0), Some(75.0));
         assert_eq!(ScanPosition::Metres(75.0).on_lane(70.0), None);
         assert_eq!(ScanPosition::Fraction(0.25).on_lane(100.0), Some(25.0));
