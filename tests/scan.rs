@@ -213,7 +213,24 @@ fn street_grid_scan_ranks_every_passenger_lane_the_same_for_any_thread_count() {
     let report = std::fs::read_to_string(outs[0].join("report.html")).expect("report.html");
     assert!(report.contains("<svg id=\"map\""));
     assert!(report.contains("<svg id=\"site-ranking\""));
-    assert!(report.contains("1. ") && !report.contains("NaN"));
+    assert!(!report.contains("NaN"));
+    // The map: well-formed SVG, every lane drawn grey and again in colour as a candidate, the
+    // best 20 (the default `top`) marked and labelled by rank.
+    let start = report.find("<svg id=\"map\"").expect("map");
+    let map = &report[start..start + report[start..].find("</svg>").expect("end") + 6];
+    let mut reader = quick_xml::Reader::from_str(map);
+    loop {
+        match reader.read_event().expect("well-formed SVG") {
+            quick_xml::events::Event::Eof => break,
+            _ => continue,
+        }
+    }
+    assert_eq!(map.matches("<polyline").count(), 2 * 48);
+    assert_eq!(map.matches("<circle").count(), 20);
+    assert!(
+        map.contains(&format!(">1. {}<", rows[0]["lane"])),
+        "the best is labelled"
+    );
     for name in ["scan.csv", "scan.geojson", "report.html"] {
         let read = |out: &PathBuf| std::fs::read(out.join(name)).expect(name);
         assert!(
