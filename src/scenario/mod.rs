@@ -8,6 +8,7 @@
 
 pub mod calendar;
 pub mod inputs;
+pub mod scan;
 pub mod sumo;
 
 use crate::traffic::synthetic::{
@@ -41,6 +42,7 @@ struct RawScenario {
     #[serde(default)]
     recorded: Vec<RawRecorded>,
     sumo: Option<RawSumo>,
+    scan: Option<scan::RawScan>,
 }
 
 #[derive(Deserialize)]
@@ -192,6 +194,9 @@ pub struct Scenario {
     pub warnings: Vec<String>,
     /// The `[sumo]` table, checked; SUMO runs in the traffic stage.
     pub sumo: Option<SumoSetup>,
+    /// The `[scan]` table, checked (its defaults when the scenario has none): what
+    /// `bumpyield scan` makes candidates of.
+    pub scan: scan::ScanSettings,
 }
 
 /// Default `table_tol`: a crossing table within 1e-4 of the exact energies (issue #14).
@@ -281,6 +286,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
             });
         }
     }
+    let scan = scan::check_scan(raw.scan.as_ref(), raw.sumo.is_some())?;
     let mut defaults = Vec::new();
     let mut warnings = Vec::new();
     let mut default = |key: &str, value: String| defaults.push(format!("{key} = {value}"));
@@ -478,6 +484,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         defaults,
         warnings,
         sumo,
+        scan,
     })
 }
 
