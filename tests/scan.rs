@@ -308,7 +308,9 @@ fn per_candidate_vehicle_counts_are_sumos_own_instant_loop_counts() {
 /// 75 m, the four sites' lanes among them, at the sites' own positions. With the bumps taken
 /// out of a copy of the scenario (a scan writes none in), `run` and `scan` run SUMO on the
 /// same network with the same seed; the scan's 44 other loops do not change the traffic, so
-/// each site's yearly kWh in `run` is its lane's in the scan, to the last digit.
+/// each site's yearly kWh in `run` is its lane's in the scan: to the last digit with every
+/// crossing from the ODE (`--exact`), within 1e-5 with crossing tables (the scan's 48 lanes
+/// pay for tables that the run's four do not).
 #[test]
 #[ignore = "needs SUMO (cargo xtask test)"]
 fn the_shipped_placements_have_the_yearly_kwh_run_gives_them() {
@@ -317,13 +319,18 @@ fn the_shipped_placements_have_the_yearly_kwh_run_gives_them() {
     let folder = grid_copy(dir.path(), "grid", &|text| {
         without_bumps(text) + "\n[scan]\npos_m = 75.0\n"
     });
-    let rows = scan(&folder, "scan", &[]);
-    assert_eq!(rows.len(), 48, "every lane, each at 75 m");
-    let r = bumpyield(&folder, &["run", ".", "--out", "run", "--quiet"]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let yearly = records(
-        &std::fs::read_to_string(folder.join("run/sites_yearly.csv")).expect("sites_yearly"),
-    );
+    let exact = scan(&folder, "scan-exact", &["--exact"]);
+    let tables = scan(&folder, "scan", &[]);
+    assert_eq!(exact.len(), 48, "every lane, each at 75 m");
+    let yearly_of = |out: &str, extra: &[&str]| {
+        let mut args = vec!["run", ".", "--out", out, "--quiet"];
+        args.extend_from_slice(extra);
+        let r = bumpyield(&folder, &args);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        records(&std::fs::read_to_string(folder.join(out).join("sites_yearly.csv")).expect("sites"))
+    };
+    let run_exact = yearly_of("run-exact", &["--exact"]);
+    let run_tables = yearly_of("run", &[]);
     let sites = [
         ("inner-east", "B1C1_0"),
         ("inner-west", "C2B2_0"),
@@ -331,14 +338,20 @@ fn the_shipped_placements_have_the_yearly_kwh_run_gives_them() {
         ("border-south", "B0C0_0"),
     ];
     for (site, lane) in sites {
-        let run = yearly.iter().find(|y| y["site"] == site).expect(site);
+        let run = run_exact.iter().find(|y| y["site"] == site).expect(site);
         assert_eq!(run["lanes"], "1", "{site}");
-        let candidate = &rows[lane];
+        let candidate = &exact[lane];
         assert_eq!(f(candidate, "pos_m"), 75.0);
         assert_eq!(run["yearly_kwh_mean"], candidate["kwh_per_year"], "{site}");
         assert_eq!(
             run["vehicles_per_year"], candidate["vehicles_per_year"],
             "{site}"
+        );
+        let run = run_tables.iter().find(|y| y["site"] == site).expect(site);
+        let (a, b) = (f(run, "yearly_kwh_mean"), f(&tables[lane], "kwh_per_year"));
+        assert!(
+            (a - b).abs() <= 1e-5 * b,
+            "{site}: {a} vs {b} kWh with tables"
         );
         assert!(f(candidate, "kwh_per_year") > 1.0, "{candidate:?}");
     }
