@@ -8,6 +8,7 @@ mod progress;
 mod run;
 
 use crate::cancel::{on_interrupt, Cancel};
+use crate::report::CrossingsFormat;
 use anyhow::{bail, Result};
 use bumpyield_core::{CrossingOptions, Tyre};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -103,6 +104,10 @@ struct RunArgs {
     /// scenario has several designs).
     #[arg(long)]
     report: bool,
+    /// The file every crossing goes to: DIR/crossings.csv, DIR/crossings.parquet (the same
+    /// columns, typed, zstd-compressed) or none (the year's files only).
+    #[arg(long, value_enum, default_value = "csv")]
+    crossings: CrossingsFormat,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]

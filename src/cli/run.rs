@@ -7,7 +7,7 @@ use crate::batch::{self, BatchSettings, CrossingRow, Unit, UnitFailure};
 use crate::cancel::Cancel;
 use crate::output::{partial_of, remove_set, write_file, OutputSet};
 use crate::report::summary::{summary, RunSettings};
-use crate::report::{self, RunWriter};
+use crate::report::{self, CrossingsFormat, RunWriter};
 use crate::scenario::Scenario;
 use crate::traffic::{self, TrafficPlan};
 use crate::year::{ranked, Candidate, Year, YearAccumulator};
@@ -140,7 +140,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let set = OutputSet::begin(&out, "--out")?;
     let plan = traffic::materialize(&scenario, cancel)?;
     let design_of = |site: usize| scenario.site_design(site);
-    let mut writer = RunWriter::new(&scenario, set, true)?;
+    let mut writer = RunWriter::new(&scenario, set, run_args.crossings)?;
     let undone = simulate(
         &scenario,
         &plan,
@@ -151,7 +151,12 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     )?;
     let (set, year) = writer.finish()?;
     if !undone.is_empty() {
-        return keep_partial(set, &undone, batch::units(&scenario).len());
+        return keep_partial(
+            set,
+            &undone,
+            batch::units(&scenario).len(),
+            run_args.crossings,
+        );
     }
     let mut warnings = scenario.warnings.clone();
     warnings.extend(year.warnings.iter().cloned());
@@ -161,6 +166,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: args.balance_tol.is_none(),
+        crossings: run_args.crossings,
     };
     let timing = timing(started, ctx.threads);
     let record = summary(&scenario, &plan, &year, &settings, &warnings, timing);
@@ -169,7 +175,14 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         let ranking = if scenario.designs.len() > 1 {
             match rank_designs(&scenario, &plan, &ctx, Some(&year))? {
                 Ok(ranking) => ranking,
-                Err(undone) => return keep_partial(set, &undone, batch::units(&scenario).len()),
+                Err(undone) => {
+                    return keep_partial(
+                        set,
+                        &undone,
+                        batch::units(&scenario).len(),
+                        run_args.crossings,
+                    )
+                }
             }
         } else {
             Vec::new()
@@ -203,9 +216,14 @@ pub fn say(text: &str) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
 }
 
-/// A run that did not finish: what it computed goes to `DIR.partial` with errors.txt; the
-/// previous complete set in `DIR` stays as it was.
-fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome> {
+/// A run that did not finish: what it computed (its crossings in the file of `crossings`) goes
+/// to `DIR.partial` with errors.txt; the previous complete set in `DIR` stays as it was.
+fn keep_partial(
+    set: OutputSet,
+    undone: &Undone,
+    units: usize,
+    crossings: CrossingsFormat,
+) -> Result<Outcome> {
     let mut errors = undone.failures.join("\n");
     if undone.interrupted {
         errors.push_str(if errors.is_empty() {
@@ -227,11 +245,17 @@ fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome
     } else {
         "failed"
     };
+    let kept = match crossings.file() {
+        Some(file) => format!(
+            "the crossings of the others are in {}, the errors in",
+            partial.join(file).display()
+        ),
+        None => "the errors are in".to_string(),
+    };
     Ok(Outcome::CheckFailed(format!(
-        "{} of {units} site-days {what} (first: {}); the crossings of the others are in {}, the errors in {}",
+        "{} of {units} site-days {what} (first: {}); {kept} {}",
         undone.failures.len(),
         undone.failures[0],
-        partial.join("crossings.csv").display(),
         partial.join("errors.txt").display()
     )))
 }

@@ -23,6 +23,7 @@ pub const MARKER: &str = ".bumpyield-output";
 const KNOWN_OUTPUTS: &[&str] = &[
     MARKER,
     "crossings.csv",
+    "crossings.parquet",
     "site_days.csv",
     "sites_yearly.csv",
     "summary.json",

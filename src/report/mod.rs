@@ -1,9 +1,10 @@
-//! Stage 5, the reports: every output of a run written from its [`Year`] (and crossings.csv
+//! Stage 5, the reports: every output of a run written from its [`Year`] (and its crossings
 //! from the batch as it goes), into one [`OutputSet`] swapped in as a whole.
 
 pub mod crossing;
 pub mod csv;
 pub mod html;
+pub mod parquet;
 pub mod plots;
 pub mod summary;
 pub mod table;
@@ -16,24 +17,77 @@ use anyhow::{Context, Result};
 use std::fs::File;
 use std::io::BufWriter;
 
-/// A run's outputs as they are made: crossings streamed to crossings.csv in the staging folder,
+/// Where a run's crossings go (`--crossings`): a file of the output set, or none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CrossingsFormat {
+    /// crossings.csv, a row per crossing.
+    Csv,
+    /// crossings.parquet: crossings.csv's columns, typed, zstd-compressed.
+    Parquet,
+    /// No crossings file (the year's files only).
+    None,
+}
+
+impl CrossingsFormat {
+    /// The name of the file the crossings go to, if any.
+    pub fn file(self) -> Option<&'static str> {
+        match self {
+            Self::Csv => Some("crossings.csv"),
+            Self::Parquet => Some("crossings.parquet"),
+            Self::None => None,
+        }
+    }
+}
+
+/// The crossings file being written.
+enum CrossingsFile {
+    Csv(csv::CrossingsWriter<BufWriter<File>>),
+    Parquet(parquet::CrossingsParquet<BufWriter<File>>),
+}
+
+impl CrossingsFile {
+    /// The file of `format` in `set`, none for [`CrossingsFormat::None`].
+    fn open(set: &OutputSet, format: CrossingsFormat) -> Result<Option<Self>> {
+        let Some(name) = format.file() else {
+            return Ok(None);
+        };
+        let out = set.create(name)?;
+        Ok(Some(if format == CrossingsFormat::Parquet {
+            Self::Parquet(parquet::CrossingsParquet::new(out)?)
+        } else {
+            Self::Csv(csv::CrossingsWriter::new(out))
+        }))
+    }
+
+    fn add_unit(&mut self, scenario: &Scenario, unit: &Unit, rows: &[CrossingRow]) -> Result<()> {
+        match self {
+            Self::Csv(w) => w.add_unit(scenario, unit, rows),
+            Self::Parquet(w) => w.add_unit(scenario, unit, rows),
+        }
+    }
+
+    fn finish(self) -> Result<()> {
+        match self {
+            Self::Csv(w) => w.finish(),
+            Self::Parquet(w) => w.finish(),
+        }
+    }
+}
+
+/// A run's outputs as they are made: crossings streamed to their file in the staging folder,
 /// the year accumulated beside them.
 pub struct RunWriter<'s> {
     scenario: &'s Scenario,
     set: OutputSet,
-    crossings: Option<csv::CrossingsWriter<BufWriter<File>>>,
+    crossings: Option<CrossingsFile>,
     year: YearAccumulator<'s>,
 }
 
 impl<'s> RunWriter<'s> {
-    /// `write_crossings = false` keeps crossings.csv out of the set (a design candidate of a
-    /// ranking needs only its year).
-    pub fn new(scenario: &'s Scenario, set: OutputSet, write_crossings: bool) -> Result<Self> {
-        let crossings = if write_crossings {
-            Some(csv::CrossingsWriter::new(set.create("crossings.csv")?))
-        } else {
-            None
-        };
+    /// The crossings go to the file of `format`, or nowhere for [`CrossingsFormat::None`].
+    pub fn new(scenario: &'s Scenario, set: OutputSet, format: CrossingsFormat) -> Result<Self> {
+        let crossings = CrossingsFile::open(&set, format)?;
         Ok(Self {
             scenario,
             set,
@@ -50,7 +104,7 @@ impl<'s> RunWriter<'s> {
         Ok(())
     }
 
-    /// Closes crossings.csv; the set and the year go on to the other writers.
+    /// Closes the crossings file; the set and the year go on to the other writers.
     pub fn finish(self) -> Result<(OutputSet, Year)> {
         if let Some(w) = self.crossings {
             w.finish()?;

@@ -1,5 +1,6 @@
 //! summary.json: the run's inputs, settings, totals, every default applied and every warning.
 
+use crate::report::CrossingsFormat;
 use crate::scenario::Scenario;
 use crate::traffic::TrafficPlan;
 use crate::year::Year;
@@ -10,6 +11,8 @@ pub struct RunSettings {
     pub balance_tol: f64,
     /// Whether `--balance-tol` was left to its default.
     pub balance_tol_defaulted: bool,
+    /// `--crossings`: where the crossings went.
+    pub crossings: CrossingsFormat,
 }
 
 /// The summary of a finished run. `timing` is the only part that varies between identical runs.
@@ -51,6 +54,7 @@ pub fn summary(
         "comfort_threshold_g": scenario.comfort_threshold_g,
         "rtol": scenario.options.rtol,
         "balance_tol": settings.balance_tol,
+        "crossings": crossings(settings.crossings),
         "day_types": day_types,
         "totals": {
             "yearly_kwh_mean": years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>(),
@@ -77,4 +81,13 @@ pub fn summary(
         summary["sumo_runs"] = json!(plan.sumo_runs);
     }
     summary
+}
+
+/// summary.json's `crossings`: the `--crossings` format and the file written, if any.
+fn crossings(format: CrossingsFormat) -> Value {
+    let mut entry = json!({ "format": format });
+    if let Some(file) = format.file() {
+        entry["file"] = json!(file);
+    }
+    entry
 }
