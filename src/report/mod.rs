@@ -41,6 +41,7 @@ impl CrossingsFormat {
 }
 
 /// The crossings file being written.
+#[allow(clippy::large_enum_variant)] // one per run: its size does not matter
 enum CrossingsFile {
     Csv(csv::CrossingsWriter<BufWriter<File>>),
     Parquet(parquet::CrossingsParquet<BufWriter<File>>),

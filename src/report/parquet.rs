@@ -184,6 +184,7 @@ impl<W: Write + Send> CrossingsParquet<W> {
 mod tests {
     use super::*;
     use crate::report::csv::CROSSINGS_HEADER;
+    use ::parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
     #[test]
     fn the_columns_are_those_of_crossings_csv() {
@@ -192,5 +193,70 @@ mod tests {
         assert_eq!(names, CROSSINGS_HEADER);
         let arrays = Columns::default().take();
         assert!(RecordBatch::try_new(Arc::new(schema), arrays).is_ok());
+    }
+
+    fn row(i: usize) -> CrossingRow {
+        CrossingRow {
+            time_s: i as f64,
+            waited_s: 0.0,
+            vehicle_id: format!("car{i}"),
+            vehicle: "class-c".into(),
+            speed_mps: 2.2,
+            energy_load_j: 600.0,
+            energy_gen_j: 700.0,
+            peak_power_load_w: 900.0,
+            max_stroke_m: 0.05,
+            bottomed_out: false,
+            peak_body_accel_g: 0.3,
+            tyre_work_j: 800.0,
+            not_simulated: None,
+        }
+    }
+
+    #[test]
+    fn rows_go_in_row_groups_of_bounded_size_and_the_file_carries_no_time() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        std::fs::write(
+            dir.path().join("scenario.toml"),
+            "[scenario]\nname = \"t\"\n[calendar]\nyear = 2027\n[[site]]\nid = \"a\"\n",
+        )
+        .expect("write");
+        let scenario = Scenario::load(dir.path(), None).expect("scenario");
+        let unit = Unit {
+            site: 0,
+            lane: 0,
+            day_type: "weekday".into(),
+            replication: 0,
+        };
+        let rows: Vec<CrossingRow> = (0..ROW_GROUP_ROWS + BATCH_ROWS + 7).map(row).collect();
+        let path = dir.path().join("crossings.parquet");
+        let file = std::fs::File::create(&path).expect("file");
+        let mut writer = CrossingsParquet::new(file).expect("writer");
+        // Handed over in units of uneven size, as the batch does.
+        for chunk in rows.chunks(10_000) {
+            writer.add_unit(&scenario, &unit, chunk).expect("rows");
+        }
+        writer.finish().expect("finish");
+        let file = std::fs::File::open(&path).expect("file");
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file).expect("parquet");
+        let metadata = reader.metadata().file_metadata();
+        let groups: Vec<i64> = reader
+            .metadata()
+            .row_groups()
+            .iter()
+            .map(|g| g.num_rows())
+            .collect();
+        assert_eq!(groups, [ROW_GROUP_ROWS as i64, (BATCH_ROWS + 7) as i64]);
+        assert_eq!(
+            metadata.created_by(),
+            Some(::parquet::file::properties::DEFAULT_CREATED_BY)
+        );
+        let keys: Vec<&str> = metadata
+            .key_value_metadata()
+            .into_iter()
+            .flatten()
+            .map(|kv| kv.key.as_str())
+            .collect();
+        assert_eq!(keys, ["ARROW:schema"], "the arrow schema alone");
     }
 }
