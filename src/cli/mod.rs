@@ -104,8 +104,7 @@ struct RunArgs {
     /// scenario has several designs).
     #[arg(long)]
     report: bool,
-    /// The file every crossing goes to: DIR/crossings.csv, DIR/crossings.parquet (the same
-    /// columns, typed, zstd-compressed) or none (the year's files only).
+    /// Where every crossing goes: a file in DIR, or none.
     #[arg(long, value_enum, default_value = "csv")]
     crossings: CrossingsFormat,
 }

@@ -25,7 +25,7 @@ pub enum CrossingsFormat {
     Csv,
     /// crossings.parquet: crossings.csv's columns, typed, zstd-compressed.
     Parquet,
-    /// No crossings file (the year's files only).
+    /// No crossings file: the year's files only.
     None,
 }
 
