@@ -20,11 +20,14 @@ use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use std::io::Write;
 use std::sync::Arc;
 
-/// Rows gathered before they are handed to the Parquet writer as one record batch.
-pub const BATCH_ROWS: usize = 65_536;
+/// Rows gathered before they are handed to the Parquet writer as one record batch (its size
+/// changes the memory held, not the file's bytes).
+pub const BATCH_ROWS: usize = 8_192;
 
-/// Rows of a row group: the writer holds one row group, encoded, until it is full.
-pub const ROW_GROUP_ROWS: usize = 4 * BATCH_ROWS;
+/// Rows of a row group: the writer holds one row group, encoded, until it is full. On the
+/// scenario of `cargo xtask memory` (320 245 crossings) 65 536 rows peaked 17 MB above a run
+/// writing crossings.csv; 262 144 rows made a file 1 % smaller for 17 MB more.
+pub const ROW_GROUP_ROWS: usize = 8 * BATCH_ROWS;
 
 /// The file's schema: crossings.csv's columns, each with its type, none nullable.
 pub fn crossings_schema() -> Schema {
@@ -48,6 +51,22 @@ pub fn crossings_schema() -> Schema {
         number("peak_body_accel_g"),
         number("tyre_work_j"),
     ])
+}
+
+/// Zstd, row groups of [`ROW_GROUP_ROWS`], and dictionaries for the columns that repeat (the
+/// floats, nearly all distinct, would fill a dictionary per row group for nothing).
+fn properties(schema: &Schema) -> WriterProperties {
+    let mut properties = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+        .set_dictionary_enabled(false);
+    for field in schema.fields() {
+        if field.data_type() == &DataType::Utf8 {
+            properties =
+                properties.set_column_dictionary_enabled(field.name().as_str().into(), true);
+        }
+    }
+    properties.build()
 }
 
 /// The rows of the record batch being gathered, a builder per column of [`crossings_schema`].
@@ -131,11 +150,7 @@ pub struct CrossingsParquet<W: Write + Send> {
 impl<W: Write + Send> CrossingsParquet<W> {
     pub fn new(out: W) -> Result<Self> {
         let schema = Arc::new(crossings_schema());
-        let properties = WriterProperties::builder()
-            .set_compression(Compression::ZSTD(ZstdLevel::default()))
-            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-            .build();
-        let writer = ArrowWriter::try_new(out, schema.clone(), Some(properties))
+        let writer = ArrowWriter::try_new(out, schema.clone(), Some(properties(&schema)))
             .context("cannot write crossings.parquet")?;
         Ok(Self {
             writer,
