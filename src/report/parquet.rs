@@ -10,6 +10,7 @@ use crate::batch::{CrossingRow, Unit};
 use crate::scenario::Scenario;
 use ::parquet::arrow::ArrowWriter;
 use ::parquet::basic::{Compression, ZstdLevel};
+use ::parquet::errors::ParquetError;
 use ::parquet::file::properties::WriterProperties;
 use anyhow::{Context, Result};
 use arrow_array::builder::{
@@ -151,7 +152,7 @@ impl<W: Write + Send> CrossingsParquet<W> {
     pub fn new(out: W) -> Result<Self> {
         let schema = Arc::new(crossings_schema());
         let writer = ArrowWriter::try_new(out, schema.clone(), Some(properties(&schema)))
-            .context("cannot write crossings.parquet")?;
+            .map_err(write_error)?;
         Ok(Self {
             writer,
             schema,
@@ -178,9 +179,7 @@ impl<W: Write + Send> CrossingsParquet<W> {
     fn write_batch(&mut self) -> Result<()> {
         let batch = RecordBatch::try_new(self.schema.clone(), self.columns.take())
             .context("cannot write crossings.parquet")?;
-        self.writer
-            .write(&batch)
-            .context("cannot write crossings.parquet")
+        self.writer.write(&batch).map_err(write_error)
     }
 
     /// Writes the last rows and the footer (a file of no row group when there was no crossing).
@@ -188,11 +187,19 @@ impl<W: Write + Send> CrossingsParquet<W> {
         if self.columns.len() > 0 {
             self.write_batch()?;
         }
-        self.writer
-            .close()
-            .context("cannot write crossings.parquet")?;
+        self.writer.close().map_err(write_error)?;
         Ok(())
     }
+}
+
+/// A failed write, naming the file; an I/O error is said as itself, not as Parquet's
+/// "External: ...".
+fn write_error(e: ParquetError) -> anyhow::Error {
+    let cause = match e {
+        ParquetError::External(inner) => anyhow::Error::from_boxed(inner),
+        other => other.into(),
+    };
+    cause.context("cannot write crossings.parquet")
 }
 
 #[cfg(test)]
