@@ -9,6 +9,7 @@ mod run;
 mod scan;
 
 use crate::cancel::{on_interrupt, Cancel};
+use crate::report::CrossingsFormat;
 use anyhow::{bail, Result};
 use bumpyield_core::{CrossingOptions, Tyre};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -114,6 +115,9 @@ struct RunArgs {
     /// scenario has several designs).
     #[arg(long)]
     report: bool,
+    /// Where every crossing goes: a file in DIR, or none.
+    #[arg(long, value_enum, default_value = "csv")]
+    crossings: CrossingsFormat,
 }
 
 #[derive(clap::Args, Debug)]
@@ -127,6 +131,9 @@ struct ScanArgs {
     /// the ranking.
     #[arg(long)]
     report: bool,
+    /// Where every candidate's crossings go: crossings.csv, crossings.parquet or nowhere.
+    #[arg(long, value_enum, default_value = "none")]
+    crossings: CrossingsFormat,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]

@@ -10,11 +10,11 @@ use crate::output::{partial_of, remove_set, OutputSet};
 use crate::report::html::{render_scan, ScanPage};
 use crate::report::map::{network_map, MapLane};
 use crate::report::summary::{summary, RunSettings};
+use crate::report::RunWriter;
 use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
 use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
 use crate::traffic;
-use crate::year::YearAccumulator;
 use anyhow::{bail, Result};
 
 pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
@@ -42,7 +42,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     let scanned = scan_scenario(&scenario, &candidates)?;
     let set = OutputSet::begin(&out, "--out")?;
     let plan = traffic::materialize(&scanned, cancel)?;
-    let mut year = YearAccumulator::new(&scanned);
+    let mut writer = RunWriter::new(&scanned, set, args.crossings)?;
     let mut speeds = SpeedTally::new(&scanned);
     let design_of = |site: usize| scanned.site_design(site);
     let (undone, tables) = simulate(
@@ -52,15 +52,14 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
         &ctx,
         "scan",
         &mut |unit, rows| {
-            year.add_unit(unit, rows);
             speeds.add_unit(unit, rows);
-            Ok(())
+            writer.add_unit(unit, rows)
         },
     )?;
+    let (set, year) = writer.finish()?;
     if !undone.is_empty() {
         return keep_partial(set, &undone);
     }
-    let year = year.finish();
     let rows = rank(&candidates, &year, &speeds);
     let mut warnings = scanned.warnings.clone();
     warnings.extend(year.warnings.iter().cloned());
@@ -71,6 +70,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: common.balance_tol.is_none(),
         tables,
+        crossings: args.crossings,
     };
     let mut record = summary(
         &scanned,

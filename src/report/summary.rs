@@ -1,5 +1,6 @@
 //! summary.json: the run's inputs, settings, totals, every default applied and every warning.
 
+use crate::report::CrossingsFormat;
 use crate::scenario::Scenario;
 use crate::traffic::TrafficPlan;
 use crate::year::Year;
@@ -12,6 +13,8 @@ pub struct RunSettings {
     pub balance_tol_defaulted: bool,
     /// How the crossing tables served the run.
     pub tables: crate::batch::tables::TableReport,
+    /// `--crossings`: where the crossings went.
+    pub crossings: CrossingsFormat,
 }
 
 /// The summary of a finished run. `timing` is the only part that varies between identical runs.
@@ -54,6 +57,7 @@ pub fn summary(
         "rtol": scenario.options.rtol,
         "balance_tol": settings.balance_tol,
         "crossing_tables": settings.tables,
+        "crossings": crossings(settings.crossings),
         "day_types": day_types,
         "totals": {
             "yearly_kwh_mean": years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>(),
@@ -80,4 +84,13 @@ pub fn summary(
         summary["sumo_runs"] = json!(plan.sumo_runs);
     }
     summary
+}
+
+/// summary.json's `crossings`: the `--crossings` format and the file written, if any.
+fn crossings(format: CrossingsFormat) -> Value {
+    let mut entry = json!({ "format": format });
+    if let Some(file) = format.file() {
+        entry["file"] = json!(file);
+    }
+    entry
 }
