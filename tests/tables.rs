@@ -77,9 +77,8 @@ fn dense_traffic_is_served_by_rows_over_the_spin_within_1e_5_of_exact() {
     assert!(tables["panels_with_spin"].as_u64() >= Some(1), "{tables}");
     let served = tables["crossings_from_table"].as_f64().expect("count");
     let ode = tables["crossings_from_ode"].as_f64().expect("count");
-    // Measured 34 % (20 665 of 60 086): a spin over about 0.15 m/s (a car less than 1.5 s
-    // behind the one before, or queued behind it) is mostly left to the ODE at 5 mph.
-    assert!(served / (served + ode) >= 0.3, "{tables}");
+    // Measured 77 % (46 404 of 60 086) on the smallest budget of rows over the spin.
+    assert!(served / (served + ode) >= 0.7, "{tables}");
     let energy_error = tables["worst_check_error_energy"].as_f64().expect("error");
     assert!(energy_error > 0.0 && energy_error <= 1e-4, "{tables}");
 }

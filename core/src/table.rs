@@ -15,7 +15,8 @@
 //!   sequence of the two rows bracketing it (where those two differ, the ODE serves). It is
 //!   checked at the middle and the quarters of every cell between two rows, at the ends and the
 //!   middle of every leaf of both, to half the tolerance; a row is added where a check fails or
-//!   the bracketing rows differ, down to [`MIN_ROW_SHARE`].
+//!   the bracketing rows differ, in sweeps of ever closer rows ([`ROW_SHARES`]) while the
+//!   panel's budget of exact crossings lasts.
 //! - What cannot be validated (a leaf at the narrowest width, the sliver around an event
 //!   change, a spot that still fails at the closest row spacing, a panel out of its budget of
 //!   exact crossings, spins above [`MAX_TABLE_U0`]) is [`Lookup::Exact`]: those crossings run
@@ -86,15 +87,16 @@ const MIN_LEAF_SHARE: f64 = 1e-3;
 const ROW_SAMPLES: usize = 4;
 /// Width, relative to the speed, to which an event change is located.
 const EVENT_CHANGE_SHARE: f64 = 1e-6;
-/// Closest rows, relative to the upper one's u₀: at most three halvings of an octave.
-const MIN_ROW_SHARE: f64 = 1.0 / 8.0;
+/// Closest rows of each sweep, relative to the upper one's u₀, down to five halvings of an
+/// octave (the budget decides how far a panel gets).
+const ROW_SHARES: [f64; 4] = [1.0 / 4.0, 1.0 / 8.0, 1.0 / 16.0, 1.0 / 32.0];
 /// Checks must meet this share of the tolerance, so that the interpolant keeps within it
 /// between the check points too: between rows, and (tighter, since the rows' errors carry
 /// into every interpolation between them) along a row.
 const CHECK_SHARE: f64 = 0.5;
 const LEAF_CHECK_SHARE: f64 = 0.25;
-/// Most exact crossings one panel may spend; past it, what still fails runs the ODE.
-const MAX_PANEL_CROSSINGS: usize = 8_000;
+/// Exact crossings a panel from rest alone may spend (it needs 30–100).
+const REST_BUDGET: usize = 2_000;
 
 /// What a tabulated crossing gives: what a run reports and carries.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -298,17 +300,20 @@ impl TableInputs {
         )
     }
 
-    /// Builds panel `k` (see [`panel_bounds`]): with `with_spin`, for every inherited generator
-    /// speed up to [`MAX_TABLE_U0`]; else for crossings from rest only (one row, a few hundred
-    /// exact crossings instead of several thousand).
-    pub fn build_panel(&self, k: usize, with_spin: bool) -> Result<Panel> {
+    /// Builds panel `k` (see [`panel_bounds`]): with `spin_budget`, for every inherited
+    /// generator speed up to [`MAX_TABLE_U0`], spending at most about that many exact crossings
+    /// (past it, what still fails runs the ODE; a busy panel is worth more); else for crossings
+    /// from rest only (one row, 30–100 exact crossings).
+    pub fn build_panel(&self, k: usize, spin_budget: Option<usize>) -> Result<Panel> {
         let mut b = Builder {
             inputs: self,
             lo: panel_bounds(k).0,
             hi: panel_bounds(k).1,
             memo: BTreeMap::new(),
             stats: PanelStats::default(),
+            budget: spin_budget.unwrap_or(REST_BUDGET),
         };
+        let with_spin = spin_budget.is_some();
         let mut start = vec![0.0];
         if self.design.mmr && with_spin {
             let slowest = (2.0 * REST_ENERGY_J / self.design.generator_mass()).sqrt();
@@ -481,6 +486,22 @@ fn worse(a: Errors, b: &Errors) -> Errors {
     out
 }
 
+/// What the checks of one cell between rows found.
+struct CellCheck {
+    /// The speeds checked, in order.
+    speeds: Vec<f64>,
+    /// Indices of `speeds` where a check failed.
+    failed: Vec<usize>,
+    /// The bracketing rows differ in their event sequence somewhere.
+    differ: bool,
+}
+
+impl CellCheck {
+    fn passed(&self) -> bool {
+        self.failed.is_empty() && !self.differ
+    }
+}
+
 /// Builds one panel: the exact crossings met so far, and the tally.
 struct Builder<'a> {
     inputs: &'a TableInputs,
@@ -489,6 +510,8 @@ struct Builder<'a> {
     /// Exact crossings by (speed, u₀) bits: a point met twice runs once.
     memo: BTreeMap<(u64, u64), Node>,
     stats: PanelStats,
+    /// Most exact crossings to spend.
+    budget: usize,
 }
 
 impl Builder<'_> {
@@ -522,7 +545,7 @@ impl Builder<'_> {
     }
 
     fn budget_left(&self) -> bool {
-        self.stats.exact_crossings < MAX_PANEL_CROSSINGS
+        self.stats.exact_crossings < self.budget
     }
 
     /// The row at `u0`: cut at every event change found, each piece covered by leaves.
@@ -625,64 +648,86 @@ impl Builder<'_> {
         Ok(())
     }
 
-    /// Checks the cubic in u₀ halfway between neighbouring rows, at the middle of every leaf of
-    /// either row; where it fails, a row is added between them (until MIN_ROW_SHARE, after
-    /// which the spot is left to the ODE).
+    /// Checks the polynomial in u₀ between neighbouring rows (see [`Builder::cell_check`]) and
+    /// adds a row where a check fails, in sweeps of ever closer rows ([`ROW_SHARES`]) so that a
+    /// budget is spent across the whole range of spins, not on the first hard cell; then marks
+    /// what still fails for the ODE.
     fn check_between_rows(&mut self, panel: &mut Panel) -> Result<()> {
-        // Cell 0, between rest and the slowest spin, is never interpolated (see START_U0).
-        let mut j = 1;
-        while j + 1 < panel.rows.len() {
-            let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
-            let u = 0.5 * (u_lo + u_hi);
-            let mut speeds: Vec<f64> = panel.rows[j]
-                .leaves
-                .iter()
-                .chain(&panel.rows[j + 1].leaves)
-                .flat_map(|l| [l.lo, 0.5 * (l.lo + l.hi), l.hi])
-                .collect();
-            speeds.sort_by(f64::total_cmp);
-            speeds.dedup();
-            // The middle of the cell and its quarters: a kink in u₀ can hide from one point.
-            let checks = [u, 0.5 * (u_lo + u), 0.5 * (u + u_hi)];
-            let points: Vec<(f64, f64)> = checks
-                .iter()
-                .flat_map(|&u| speeds.iter().map(move |&v| (v, u)))
-                .collect();
-            self.run(&points)?;
-            let mut failed = Vec::new();
-            let mut differ = false;
-            for &u in &checks {
-                let (f, d) = self.failing_speeds(panel, &speeds, u)?;
-                failed.extend(f);
-                differ |= d;
-            }
-            failed.sort_unstable();
-            failed.dedup();
-            if failed.is_empty() && !differ {
-                j += 1;
-                continue;
-            }
-            if u_hi - u_lo > MIN_ROW_SHARE * u_hi && self.budget_left() {
-                let row = self.row(u)?;
-                panel.rows.insert(j + 1, row);
-                panel.exact_ranges.insert(j + 1, Vec::new());
-                // The new row changes the stencils of the cells around it: look again from
-                // the cell before.
-                j = (j - 1).max(1);
-                continue;
-            }
+        for &share in &ROW_SHARES {
             if !self.budget_left() {
-                // Out of budget: the cell is not refined further, so none of it is trusted.
-                panel.exact_ranges[j] = vec![(self.lo, self.hi)];
+                break;
             }
-            for i in failed {
-                let a = if i == 0 { self.lo } else { speeds[i - 1] };
-                let b = speeds.get(i + 1).copied().unwrap_or(self.hi);
+            // Cell 0, between rest and the slowest spin, is never interpolated (START_U0).
+            let mut j = 1;
+            while j + 1 < panel.rows.len() && self.budget_left() {
+                let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
+                if u_hi - u_lo > share * u_hi && !self.cell_check(panel, j)?.passed() {
+                    let u = 0.5 * (u_lo + u_hi);
+                    let row = self.row(u)?;
+                    panel.rows.insert(j + 1, row);
+                    panel.exact_ranges.insert(j + 1, Vec::new());
+                    // The new row changes the stencils of the cells around it: look again
+                    // from the cell before.
+                    j = (j - 1).max(1);
+                    continue;
+                }
+                j += 1;
+            }
+        }
+        let finest = ROW_SHARES[ROW_SHARES.len() - 1];
+        for j in 1..panel.rows.len() - 1 {
+            let check = self.cell_check(panel, j)?;
+            let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
+            if check.failed.is_empty() {
+                continue;
+            }
+            if u_hi - u_lo > finest * u_hi {
+                // Not refined to the end (out of budget): none of the cell is trusted.
+                panel.exact_ranges[j] = vec![(self.lo, self.hi)];
+                continue;
+            }
+            for &i in &check.failed {
+                let a = if i == 0 { self.lo } else { check.speeds[i - 1] };
+                let b = check.speeds.get(i + 1).copied().unwrap_or(self.hi);
                 panel.exact_ranges[j].push((a, b));
             }
-            j += 1;
         }
         Ok(())
+    }
+
+    /// The checks of cell j (between rows j and j + 1): at the middle and the quarters of the
+    /// cell (a kink in u₀ can hide from one point), at the ends and middle of every leaf of
+    /// either row.
+    fn cell_check(&mut self, panel: &Panel, j: usize) -> Result<CellCheck> {
+        let (u_lo, u_hi) = (panel.rows[j].u0, panel.rows[j + 1].u0);
+        let u = 0.5 * (u_lo + u_hi);
+        let mut speeds: Vec<f64> = panel.rows[j]
+            .leaves
+            .iter()
+            .chain(&panel.rows[j + 1].leaves)
+            .flat_map(|l| [l.lo, 0.5 * (l.lo + l.hi), l.hi])
+            .collect();
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        let checks = [u, 0.5 * (u_lo + u), 0.5 * (u + u_hi)];
+        let points: Vec<(f64, f64)> = checks
+            .iter()
+            .flat_map(|&u| speeds.iter().map(move |&v| (v, u)))
+            .collect();
+        self.run(&points)?;
+        let mut check = CellCheck {
+            speeds,
+            failed: Vec::new(),
+            differ: false,
+        };
+        for &u in &checks {
+            let (f, d) = self.failing_speeds(panel, &check.speeds, u)?;
+            check.failed.extend(f);
+            check.differ |= d;
+        }
+        check.failed.sort_unstable();
+        check.failed.dedup();
+        Ok(check)
     }
 
     /// Indices of `speeds` where the panel, at u, serves a crossing outside the tolerance;

@@ -7,6 +7,8 @@ use bumpyield_core::{
 use proptest::prelude::*;
 
 const TABLE_TOL: f64 = 1e-4;
+/// The least a run lets rows over the spin spend (src/batch/tables.rs).
+const SPIN_BUDGET: usize = 8_000;
 
 fn inputs(vehicle: &str, design: &str, tyre: Tyre) -> TableInputs {
     TableInputs {
@@ -71,7 +73,7 @@ proptest! {
         let tyre = if point { Tyre::Point } else { Tyre::Disc };
         let inputs = inputs(VEHICLE_NAMES[vehicle], design, tyre);
         let k = panel_of(speed.max(0.5)).expect("in range");
-        let panel = inputs.build_panel(k, true).expect("panel");
+        let panel = inputs.build_panel(k, Some(SPIN_BUDGET)).expect("panel");
         let (lo, hi) = panel_bounds(k);
         for (a, b) in points {
             // Half the arrivals from rest, half with the generator still spinning (up to the
@@ -88,7 +90,7 @@ proptest! {
 fn the_table_serves_a_cars_crossings() {
     let inputs = inputs("class-d", "thesis", Tyre::Disc);
     let k = panel_of(2.2352).expect("in range");
-    let panel = inputs.build_panel(k, true).expect("panel");
+    let panel = inputs.build_panel(k, Some(SPIN_BUDGET)).expect("panel");
     let (lo, hi) = panel_bounds(k);
     let at = |i: usize| lo + (hi - lo) * (i as f64 + 0.5) / 20.0;
     let from_rest = (0..20)
@@ -119,7 +121,7 @@ fn the_bottoming_threshold_is_exact() {
         }
     }
     let panel = inputs
-        .build_panel(panel_of(a).expect("in range"), false)
+        .build_panel(panel_of(a).expect("in range"), None)
         .expect("panel");
     for speed in [a - 1e-6, a, b, b + 1e-6] {
         if let Lookup::Served(t) = panel.lookup(speed, 0.0, &inputs.design) {
@@ -138,7 +140,7 @@ fn a_panel_does_not_depend_on_the_thread_count() {
             .num_threads(threads)
             .build()
             .expect("pool")
-            .install(|| inputs.build_panel(k, true).expect("panel"))
+            .install(|| inputs.build_panel(k, Some(SPIN_BUDGET)).expect("panel"))
     };
     assert_eq!(on(1), on(2));
 }

@@ -29,8 +29,21 @@ use super::Unit;
 /// pays off: it costs 30–100 exact crossings.
 pub const REST_TABLE_MIN: f64 = 500.0;
 /// Expected crossings with the generator still spinning from which a panel's rows over the
-/// spin pay off: they cost up to 8 000 exact crossings.
+/// spin pay off: they cost SPIN_BUDGET_MIN exact crossings and more.
 pub const SPIN_TABLE_MIN: f64 = 40_000.0;
+/// A panel's rows over the spin may spend this share of the spinning crossings it will serve
+/// in exact crossings, within [SPIN_BUDGET_MIN, SPIN_BUDGET_MAX]: the more it serves, the
+/// closer its rows may get (scenarios/README.md has what each budget served).
+const SPIN_BUDGET_SHARE: f64 = 0.1;
+const SPIN_BUDGET_MIN: usize = 8_000;
+const SPIN_BUDGET_MAX: usize = 40_000;
+
+/// The exact crossings a panel's rows over the spin may spend, for `spinning` expected
+/// crossings with a spinning generator; None below SPIN_TABLE_MIN.
+fn spin_budget(spinning: f64) -> Option<usize> {
+    (spinning >= SPIN_TABLE_MIN)
+        .then(|| ((SPIN_BUDGET_SHARE * spinning) as usize).clamp(SPIN_BUDGET_MIN, SPIN_BUDGET_MAX))
+}
 /// A crossing counts as starting with a spinning generator when the one before it came less
 /// than this long before: the time a generator at 1 m/s needs to fall under REST_ENERGY_J.
 fn spin_window_s(design: &HarvesterDesign) -> f64 {
@@ -153,11 +166,11 @@ impl Tables {
         settings: &TableSettings<'_>,
     ) -> Result<Self> {
         let counts = count(scenario, plan, units, design_for);
-        let wanted: Vec<(Combination, usize, bool)> = counts
+        let wanted: Vec<(Combination, usize, Option<usize>)> = counts
             .crossings
             .iter()
             .filter(|(_, &(all, _))| all >= REST_TABLE_MIN)
-            .map(|((combo, k), &(_, spinning))| (combo.clone(), *k, spinning >= SPIN_TABLE_MIN))
+            .map(|((combo, k), &(_, spinning))| (combo.clone(), *k, spin_budget(spinning)))
             .collect();
         let inputs: BTreeMap<&Combination, TableInputs> = counts
             .inputs
@@ -185,7 +198,7 @@ impl Tables {
             if panel.stats.worst_balance > settings.balance_tol {
                 continue;
             }
-            tables.note(&panel, spin, cached);
+            tables.note(&panel, spin.is_some(), cached);
             tables.panels.insert((combo, k), Arc::new(panel));
         }
         tables.report.combinations = {
@@ -244,7 +257,7 @@ impl Tables {
 fn panel(
     inputs: &TableInputs,
     k: usize,
-    spin: bool,
+    spin: Option<usize>,
     cache: Option<&Path>,
 ) -> Result<(Panel, bool)> {
     let file = cache.map(|dir| cache_file(dir, inputs, k, spin));
@@ -265,13 +278,13 @@ fn panel(
 }
 
 /// DIR/<hash>.json, the hash over everything the panel depends on (the program's version too).
-fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: bool) -> PathBuf {
+fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: Option<usize>) -> PathBuf {
     let key = serde_json::json!({
         "program": concat!("bumpyield ", env!("CARGO_PKG_VERSION")),
         "format": 1,
         "inputs": inputs,
         "panel": k,
-        "spin": spin,
+        "spin_budget": spin,
     });
     let hash = Sha256::digest(key.to_string().as_bytes());
     let name: String = hash.iter().map(|b| format!("{b:02x}")).collect();
