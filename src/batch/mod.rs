@@ -417,8 +417,11 @@ impl Batch<'_> {
             }
             let vehicle = &self.scenario.vehicles[class];
             let scaled = a.mass_kg.and_then(|m| vehicle.with_total_mass(m).ok());
-            let combo = Combination::of(design, scaled.as_ref().unwrap_or(vehicle), site.tyre);
-            out.insert(key, self.settings.tables.of(&combo));
+            if let Some(combo) =
+                Combination::of(design, scaled.as_ref().unwrap_or(vehicle), site.tyre)
+            {
+                out.insert(key, self.settings.tables.of(&combo));
+            }
         }
         out
     }

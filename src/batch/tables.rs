@@ -4,9 +4,9 @@
 //! A table is built for a (vehicle, design, tyre, panel of speeds) only where the run crosses it
 //! often enough to pay for it, judged from the traffic alone (the recipes' expected volumes,
 //! the recorded and SUMO crossings as they are), so the choice never depends on timing or the
-//! thread count: from [`REST_TABLE_MIN`] crossings its row from rest (a few hundred exact
-//! crossings), from [`SPIN_TABLE_MIN`] crossings that start with the generator still spinning
-//! its rows over the inherited spin too (several thousand). Everything else runs the ODE.
+//! thread count: from [`REST_TABLE_MIN`] crossings its row from rest (30–100 exact crossings),
+//! from [`SPIN_TABLE_MIN`] crossings that start with the generator still spinning its rows over
+//! the inherited spin too (thousands). Everything else runs the ODE.
 
 use crate::output::write_file;
 use crate::scenario::{Direction, Scenario};
@@ -44,6 +44,7 @@ fn spin_budget(spinning: f64) -> Option<usize> {
     (spinning >= SPIN_TABLE_MIN)
         .then(|| ((SPIN_BUDGET_SHARE * spinning) as usize).clamp(SPIN_BUDGET_MIN, SPIN_BUDGET_MAX))
 }
+
 /// A crossing counts as starting with a spinning generator when the one before it came less
 /// than this long before: the time a generator at 1 m/s needs to fall under REST_ENERGY_J.
 fn spin_window_s(design: &HarvesterDesign) -> f64 {
@@ -60,18 +61,15 @@ pub struct Combination {
 }
 
 impl Combination {
-    pub fn of(design: &HarvesterDesign, vehicle: &Vehicle, tyre: Tyre) -> Self {
-        Self {
-            design: json(design),
-            vehicle: json(vehicle),
-            tyre: json(&tyre),
-        }
+    /// The combination, None if one of its parts does not serialise (its crossings then run
+    /// the ODE).
+    pub fn of(design: &HarvesterDesign, vehicle: &Vehicle, tyre: Tyre) -> Option<Self> {
+        Some(Self {
+            design: serde_json::to_string(design).ok()?,
+            vehicle: serde_json::to_string(vehicle).ok()?,
+            tyre: serde_json::to_string(&tyre).ok()?,
+        })
     }
-}
-
-/// serde_json of a value (every input here serialises; an empty key would only miss a table).
-fn json<T: Serialize>(value: &T) -> String {
-    serde_json::to_string(value).unwrap_or_default()
 }
 
 /// How a run's tables came out: in summary.json.
@@ -120,18 +118,19 @@ struct Counts {
 }
 
 impl Counts {
-    /// The combination of a vehicle on a design and tyre, registered.
+    /// The combination of a vehicle on a design and tyre, registered (None: see
+    /// [`Combination::of`]).
     fn combination(
         &mut self,
         design: &HarvesterDesign,
         vehicle: &Vehicle,
         tyre: Tyre,
-    ) -> Combination {
-        let combo = Combination::of(design, vehicle, tyre);
+    ) -> Option<Combination> {
+        let combo = Combination::of(design, vehicle, tyre)?;
         self.inputs
             .entry(combo.clone())
             .or_insert_with(|| (design.clone(), vehicle.clone(), tyre));
-        combo
+        Some(combo)
     }
 
     fn add(&mut self, combo: &Combination, k: usize, n: f64, spinning: f64) {
@@ -331,7 +330,10 @@ fn count(
                     .sum::<f64>()
                     / t.vehicles_per_day.max(1e-300);
                 for ((class, share), speeds) in t.mix.iter().zip(&t.speeds) {
-                    let combo = counts.combination(&design, &scenario.vehicles[class], site.tyre);
+                    let vehicle = &scenario.vehicles[class];
+                    let Some(combo) = counts.combination(&design, vehicle, site.tyre) else {
+                        continue;
+                    };
                     let n = t.vehicles_per_day * share;
                     for (k, p) in panel_shares(speeds) {
                         counts.add(&combo, k, n * p, n * p * spinning);
@@ -341,7 +343,8 @@ fn count(
             Some(LaneTraffic::Recorded(days)) => {
                 let day = days.get(unit.replication as usize).or(days.first());
                 let mut last = f64::NEG_INFINITY;
-                let mut combos: BTreeMap<(&str, Option<u64>), Combination> = BTreeMap::new();
+                let mut combos: BTreeMap<(&str, Option<u64>), Option<Combination>> =
+                    BTreeMap::new();
                 for a in day.into_iter().flatten() {
                     let spinning = a.time_s - last < window;
                     last = a.time_s;
@@ -363,7 +366,9 @@ fn count(
                             combo
                         }
                     };
-                    counts.add(&combo, k, 1.0, f64::from(u8::from(spinning)));
+                    if let Some(combo) = combo {
+                        counts.add(&combo, k, 1.0, f64::from(u8::from(spinning)));
+                    }
                 }
             }
             None => {}
