@@ -443,6 +443,7 @@ fn bad_scan_input_is_refused_naming_the_key() {
             "[scan]\nspeed_limit = { min = \"90kmh\" }\nmin_length_m = 100\n",
         ),
         ("unknown edge", "[scan]\nedges = [\"Z9Z8\"]\n"),
+        ("unknown vclass", "[scan]\nallow = \"pasenger\"\n"),
     ];
     let mut report = String::new();
     for (name, table) in cases {

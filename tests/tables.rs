@@ -107,14 +107,24 @@ fn tables_give_the_same_bytes_for_any_thread_count_and_from_the_cache() {
     assert_eq!(built["panels_from_cache"], 0);
     assert_eq!(read["panels_from_cache"], built["panels"]);
     assert_eq!(read["exact_crossings_for_tables"], 0);
-    // A cache file that does not read back is rebuilt, not trusted.
-    for entry in std::fs::read_dir(cache).expect("cache") {
-        std::fs::write(entry.expect("entry").path(), b"{ not a table").expect("spoil");
-    }
-    let rebuilt = run(dir.path(), &scenario, "rebuilt", &["--table-cache", cache]);
-    assert_eq!(summary(&rebuilt)["crossing_tables"]["panels_from_cache"], 0);
+    // A cache file edited by hand (every energy ×10, the shape intact) or that does not read
+    // back is rebuilt, not trusted.
+    let files: Vec<_> = std::fs::read_dir(cache)
+        .expect("cache")
+        .map(|e| e.expect("entry").path())
+        .collect();
     let sites = |out: &Path| std::fs::read(out.join("sites_yearly.csv")).expect("sites");
-    assert!(sites(&one) == sites(&rebuilt));
+    for spoil in [tenfold_energies as fn(&str) -> String, |_: &str| {
+        "{ not a table".into()
+    }] {
+        for file in &files {
+            let text = std::fs::read_to_string(file).expect("cache file");
+            std::fs::write(file, spoil(&text)).expect("spoil");
+        }
+        let rebuilt = run(dir.path(), &scenario, "rebuilt", &["--table-cache", cache]);
+        assert_eq!(summary(&rebuilt)["crossing_tables"]["panels_from_cache"], 0);
+        assert!(sites(&one) == sites(&rebuilt));
+    }
 }
 
 #[test]
@@ -141,4 +151,20 @@ fn crossing_model_exact_in_the_scenario_is_as_exact_on_the_command_line() {
 
 fn text_with(shipped: &str, line: &str) -> String {
     shipped.replacen("[scenario]\n", &format!("[scenario]\n{line}\n"), 1)
+}
+
+/// A cache file with every node's energy (the first figure of a node) multiplied by ten.
+fn tenfold_energies(text: &str) -> String {
+    let mut table: Value = serde_json::from_str(text).expect("a cached table");
+    let rows = table["panel"]["rows"].as_array_mut().expect("rows");
+    for leaf in rows
+        .iter_mut()
+        .flat_map(|r| r["leaves"].as_array_mut().expect("leaves"))
+    {
+        for node in leaf["nodes"].as_array_mut().expect("nodes") {
+            let e = node["fig"][0].as_f64().expect("energy");
+            node["fig"][0] = serde_json::json!(10.0 * e);
+        }
+    }
+    serde_json::to_string(&table).expect("json")
 }

@@ -337,6 +337,37 @@ impl TableInputs {
 }
 
 impl Panel {
+    /// Whether the panel is one [`TableInputs::build_panel`] could have made for panel `k`:
+    /// rows from rest upward in order, each covering the panel with ordered leaves of finite
+    /// figures, and a list of ODE ranges per cell (a panel read back from a file is checked
+    /// before it serves).
+    pub fn is_consistent(&self, k: usize) -> bool {
+        let Some(first) = self.rows.first() else {
+            return false;
+        };
+        let (lo, hi) = panel_bounds(k);
+        let slack = 1e-9 * hi;
+        let rows_ordered = self.rows.windows(2).all(|w| w[0].u0 < w[1].u0);
+        let leaves_ok = self.rows.iter().all(|r| {
+            !r.leaves.is_empty()
+                && r.leaves.windows(2).all(|w| w[0].hi <= w[1].lo)
+                && r.leaves.iter().all(|l| {
+                    lo - slack <= l.lo
+                        && l.lo < l.hi
+                        && l.hi <= hi + slack
+                        && l.nodes.iter().all(|n| n.fig.iter().all(|x| x.is_finite()))
+                })
+        });
+        first.u0 == 0.0
+            && self
+                .rows
+                .iter()
+                .all(|r| (0.0..=MAX_TABLE_U0).contains(&r.u0))
+            && rows_ordered
+            && leaves_ok
+            && self.exact_ranges.len() + 1 == self.rows.len()
+    }
+
     /// Rows, leaves, leaves left to the ODE, and ranges between rows left to the ODE.
     pub fn shape(&self) -> [usize; 4] {
         let leaves = self.rows.iter().map(|r| r.leaves.len()).sum();

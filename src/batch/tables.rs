@@ -252,16 +252,16 @@ impl Tables {
 }
 
 /// Panel `k` of `inputs`, from the cache when it holds it (and true then), else built (and
-/// put in the cache).
+/// put in the cache; a cache that cannot take it is said, not fatal).
 fn panel(
     inputs: &TableInputs,
     k: usize,
     spin: Option<usize>,
     cache: Option<&Path>,
 ) -> Result<(Panel, bool)> {
-    let file = cache.map(|dir| cache_file(dir, inputs, k, spin));
+    let file = cache.and_then(|dir| cache_file(dir, inputs, k, spin));
     if let Some(file) = &file {
-        if let Some(panel) = read_cached(file) {
+        if let Some(panel) = read_cached(file, k) {
             return Ok((panel, true));
         }
     }
@@ -270,33 +270,76 @@ fn panel(
         format!("building the crossing table of {lo:.2}–{hi:.2} m/s")
     })?;
     if let Some(file) = &file {
-        let bytes = serde_json::to_vec(&panel)?;
-        write_file(file, &bytes, "--table-cache")?;
+        let kept = serde_json::to_vec(&Cached::of(&panel)?)
+            .map_err(anyhow::Error::from)
+            .and_then(|bytes| write_file(file, &bytes, "--table-cache"));
+        if let Err(e) = kept {
+            crate::note!("bumpyield: warning: the crossing table is not kept in the cache: {e:#}");
+        }
     }
     Ok((panel, false))
 }
 
-/// DIR/<hash>.json, the hash over everything the panel depends on (the program's version too).
-fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: Option<usize>) -> PathBuf {
+/// A cache file: the panel and the SHA-256 of its serialisation, so that a file edited by hand
+/// (or damaged) is rebuilt, not trusted.
+#[derive(Serialize, serde::Deserialize)]
+struct Cached {
+    panel_sha256: String,
+    panel: Panel,
+}
+
+impl Cached {
+    fn of(panel: &Panel) -> Result<Self> {
+        Ok(Self {
+            panel_sha256: sha256(&serde_json::to_vec(panel)?),
+            panel: panel.clone(),
+        })
+    }
+}
+
+fn sha256(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The SHA-256 of the running program: a table is only reused by the very build that made it
+/// (a change to the physics changes the tables). None when the program cannot be read: no
+/// cache then.
+fn program_sha256() -> Option<&'static str> {
+    static PROGRAM: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    PROGRAM
+        .get_or_init(|| {
+            let exe = std::env::current_exe().ok()?;
+            Some(sha256(&std::fs::read(exe).ok()?))
+        })
+        .as_deref()
+}
+
+/// DIR/table-<hash>.json, the hash over everything the panel depends on: its inputs, the
+/// panel, its budget and the program that builds it.
+fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: Option<usize>) -> Option<PathBuf> {
     let key = serde_json::json!({
         "program": concat!("bumpyield ", env!("CARGO_PKG_VERSION")),
-        "format": 1,
+        "program_sha256": program_sha256()?,
         "inputs": inputs,
         "panel": k,
         "spin_budget": spin,
     });
-    let hash = Sha256::digest(key.to_string().as_bytes());
-    let name: String = hash.iter().map(|b| format!("{b:02x}")).collect();
-    dir.join(format!("table-{name}.json"))
+    Some(dir.join(format!("table-{}.json", sha256(key.to_string().as_bytes()))))
 }
 
-/// A cached panel, if the file is a regular file that parses (anything else is rebuilt).
-fn read_cached(file: &Path) -> Option<Panel> {
+/// A cached panel, if the file is a regular file that parses, whose panel matches its hash and
+/// is consistent (anything else is rebuilt).
+fn read_cached(file: &Path, k: usize) -> Option<Panel> {
     let meta = std::fs::symlink_metadata(file).ok()?;
     if !meta.is_file() || meta.len() > 64 << 20 {
         return None;
     }
-    serde_json::from_slice(&std::fs::read(file).ok()?).ok()
+    let cached: Cached = serde_json::from_slice(&std::fs::read(file).ok()?).ok()?;
+    let bytes = serde_json::to_vec(&cached.panel).ok()?;
+    (sha256(&bytes) == cached.panel_sha256 && cached.panel.is_consistent(k)).then_some(cached.panel)
 }
 
 /// Expected crossings per (combination, panel) over `units`, and those with a spinning

@@ -54,7 +54,8 @@ impl<'a> Context<'a> {
                 .unwrap_or(MAX_DEFAULT_BALANCE_TOL)
                 .min(MAX_DEFAULT_BALANCE_TOL),
         };
-        if let Some(dir) = &args.table_cache {
+        let exact = args.exact || scenario.crossing_model == CrossingModel::Exact;
+        if let (Some(dir), false) = (&args.table_cache, exact) {
             crate::output::prepare_folder(dir, "--table-cache")?;
         }
         Ok(Self {
@@ -62,7 +63,7 @@ impl<'a> Context<'a> {
             balance_tol: super::checked_balance_tol(balance_tol)?,
             quiet: args.quiet,
             cancel,
-            exact: args.exact || scenario.crossing_model == CrossingModel::Exact,
+            exact,
             table_tol: scenario.table_tol,
             table_cache: args.table_cache.clone(),
         })

@@ -62,7 +62,7 @@ pub fn summary(
         "totals": {
             "yearly_kwh_mean": years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>(),
             "vehicles_per_year": years.iter().map(|y| y.vehicles_per_year).sum::<f64>(),
-            "crossings_simulated": year.rows,
+            "crossings_simulated": year.rows - year.not_simulated.total(),
             "crossings_not_simulated": year.not_simulated,
         },
         "sites": years,

@@ -9,6 +9,43 @@ use serde::Deserialize;
 /// Candidates the scan lists in its report and on standard output, unless `top` (or `--top`)
 /// says otherwise.
 pub const DEFAULT_TOP: usize = 20;
+/// SUMO's vehicle classes (SUMO 1.28, "Vehicle Type Parameter Defaults"): what `allow` may name.
+const SUMO_VCLASSES: &[&str] = &[
+    "private",
+    "emergency",
+    "authority",
+    "army",
+    "vip",
+    "pedestrian",
+    "passenger",
+    "hov",
+    "taxi",
+    "bus",
+    "coach",
+    "delivery",
+    "truck",
+    "trailer",
+    "motorcycle",
+    "moped",
+    "bicycle",
+    "evehicle",
+    "tram",
+    "rail_urban",
+    "rail",
+    "rail_electric",
+    "rail_fast",
+    "ship",
+    "container",
+    "cable_car",
+    "subway",
+    "aircraft",
+    "wheelchair",
+    "scooter",
+    "drone",
+    "custom1",
+    "custom2",
+];
+
 /// The vClass a candidate lane must allow, unless `allow` says otherwise.
 const DEFAULT_ALLOW: &str = "passenger";
 /// Most candidates the report lists.
@@ -129,8 +166,11 @@ pub fn check_scan(raw: Option<&RawScan>, has_sumo: bool) -> Result<ScanSettings>
         defaults.push(format!("scan.allow = \"{DEFAULT_ALLOW}\""));
         DEFAULT_ALLOW.to_string()
     });
-    if allow.is_empty() || allow.contains(char::is_whitespace) {
-        bail!("key `scan.allow`: expected one SUMO vClass such as \"passenger\", got `{allow}`");
+    if !SUMO_VCLASSES.contains(&allow.as_str()) {
+        bail!(
+            "key `scan.allow`: expected one of SUMO's vClasses ({}), got `{allow}`",
+            SUMO_VCLASSES.join(", ")
+        );
     }
     let (speed_min_mps, speed_max_mps) = match &raw.speed_limit {
         None => (None, None),

@@ -53,6 +53,12 @@ pub struct NotSimulatedCounts {
     pub too_fast: usize,
 }
 
+impl NotSimulatedCounts {
+    pub fn total(&self) -> usize {
+        self.too_light + self.stopped_on_the_bump + self.too_fast
+    }
+}
+
 /// Everything the writers need, summed as the crossings go by.
 pub struct YearAccumulator<'s> {
     scenario: &'s Scenario,
