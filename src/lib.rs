@@ -31,6 +31,7 @@ pub mod output;
 pub mod report;
 pub mod scan;
 pub mod scenario;
+pub mod shard;
 pub mod sweep;
 pub mod traffic;
 pub mod units;

@@ -7,6 +7,8 @@ mod crossing;
 mod progress;
 mod run;
 mod scan;
+mod shard;
+mod slurm;
 
 use crate::cancel::{on_interrupt, Cancel};
 use crate::report::CrossingsFormat;
@@ -40,6 +42,12 @@ enum Command {
     /// Every lane of a `[sumo]` scenario's network that passes its `[scan]` filters a
     /// candidate site, all on the same SUMO runs, ranked by yearly energy.
     Scan(ScanArgs),
+    /// Merge the shards of `run --shard K/N --out DIR` into DIR: the output set an unsharded
+    /// run writes, byte for byte (summary.json's `timing` aside).
+    Merge(MergeArgs),
+    /// Write DIR/run.sbatch (a Slurm array, one shard per task) and DIR/merge.sbatch (the
+    /// merge, after every task succeeded), and with --submit submit both.
+    Slurm(SlurmArgs),
     /// Helpers for running a scenario's SUMO yourself.
     #[command(subcommand)]
     Sumo(SumoCommand),
@@ -118,6 +126,57 @@ struct RunArgs {
     /// Where every crossing goes: a file in DIR, or none.
     #[arg(long, value_enum, default_value = "csv")]
     crossings: CrossingsFormat,
+    /// Run share K of N of the scenario's site-days (K from 0, as SLURM_ARRAY_TASK_ID) into
+    /// DIR/shards/K-of-N, for `bumpyield merge DIR`; `auto` reads SLURM_ARRAY_TASK_ID and
+    /// SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX (Kubernetes) with --shards N.
+    #[arg(long, value_name = "K/N|auto")]
+    shard: Option<String>,
+    /// The number of shards, for `--shard auto` (needed with JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "N", requires = "shard")]
+    shards: Option<usize>,
+}
+
+#[derive(clap::Args, Debug)]
+struct SlurmArgs {
+    /// Scenario folder (with scenario.toml) or file.
+    scenario: PathBuf,
+    /// Array tasks: the number of shards.
+    #[arg(long)]
+    tasks: usize,
+    /// Output folder (the shards go to DIR/shards, the merged set to DIR, Slurm's logs to
+    /// DIR/slurm-logs).
+    #[arg(long)]
+    out: PathBuf,
+    /// Slurm partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task and for the merge (HH:MM:SS).
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task: each task runs that many threads.
+    #[arg(long)]
+    cpus_per_task: Option<usize>,
+    /// Memory per task and for the merge (as Slurm takes it: 4G).
+    #[arg(long)]
+    mem: Option<String>,
+    /// Another #SBATCH line, such as --account=ACC (repeat for more).
+    #[arg(long, allow_hyphen_values = true)]
+    sbatch_arg: Vec<String>,
+    /// Seed of the traffic streams, instead of the scenario's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Where every crossing goes, as `run --crossings`.
+    #[arg(long, value_enum, default_value = "csv")]
+    crossings: CrossingsFormat,
+    /// Submit the array with sbatch, and the merge to run after it succeeded.
+    #[arg(long)]
+    submit: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// The --out folder of the shards (holding shards/K-of-N).
+    dir: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -296,6 +355,8 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args, &cancel),
         Command::Compare(args) => run::compare(&args, &cancel),
         Command::Scan(args) => scan::scan(&args, &cancel),
+        Command::Merge(args) => shard::merge(&args),
+        Command::Slurm(args) => slurm::slurm(&args),
         Command::Sumo(SumoCommand::Prepare(args)) => run::sumo_prepare(&args),
     };
     match result {

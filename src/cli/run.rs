@@ -32,11 +32,11 @@ const MAX_DEFAULT_BALANCE_TOL: f64 = 1e-5;
 pub(super) struct Context<'a> {
     pub(super) threads: Option<usize>,
     pub(super) balance_tol: f64,
-    quiet: bool,
+    pub(super) quiet: bool,
     cancel: &'a Cancel,
     /// Every crossing from the ODE (`--exact` or `crossing_model = "exact"`).
-    exact: bool,
-    table_tol: f64,
+    pub(super) exact: bool,
+    pub(super) table_tol: f64,
     table_cache: Option<PathBuf>,
 }
 
@@ -115,7 +115,21 @@ pub(super) fn simulate(
     sink: &mut (dyn FnMut(&Unit, &[CrossingRow]) -> Result<()> + Send),
 ) -> Result<(Undone, TableReport)> {
     let units = batch::units(scenario);
-    let tables = tables(scenario, plan, &units, design_for, ctx)?;
+    simulate_units(scenario, plan, &units, design_for, ctx, stage, sink)
+}
+
+/// As [`simulate`], running only `units` (a shard's); the tables are those of every unit of
+/// the scenario, so that each crossing is served as an unsharded run serves it.
+pub(super) fn simulate_units(
+    scenario: &Scenario,
+    plan: &TrafficPlan,
+    units: &[Unit],
+    design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
+    ctx: &Context<'_>,
+    stage: &str,
+    sink: &mut (dyn FnMut(&Unit, &[CrossingRow]) -> Result<()> + Send),
+) -> Result<(Undone, TableReport)> {
+    let tables = tables(scenario, plan, &batch::units(scenario), design_for, ctx)?;
     let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet);
     let settings = BatchSettings {
         balance_tol: ctx.balance_tol,
@@ -136,7 +150,7 @@ pub(super) fn simulate(
         batch::run(
             scenario,
             plan,
-            &units,
+            units,
             design_for,
             &settings,
             &mut |unit, outcome| {
@@ -167,6 +181,9 @@ pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> ser
 }
 
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
+    if let Some(shard) = &run_args.shard {
+        return super::shard::run_shard(run_args, shard, cancel);
+    }
     let started = std::time::Instant::now();
     let args = &run_args.common;
     let scenario = Scenario::load(&args.scenario, args.seed)?;

@@ -34,7 +34,13 @@ const KNOWN_OUTPUTS: &[&str] = &[
     "compare-sites.csv",
     "scan.csv",
     "scan.geojson",
+    "manifest.json",
+    "units.bin",
 ];
+
+/// What an output folder may hold that is not the set's own and that outlives it: the shards
+/// it is merged from, the scheduler's scripts and logs. A new set takes them over as they are.
+pub const CARRIED: &[&str] = &["shards", "slurm-logs", "run.sbatch", "merge.sbatch"];
 
 /// Refuses an output folder (for single files) that is a symlink or not a folder; creates it
 /// when it is missing.
@@ -250,15 +256,32 @@ impl OutputSet {
                 let aside = staging.with_extension("old");
                 std::fs::rename(&self.target, &aside).map_err(failed)?;
                 std::fs::rename(&staging, &self.target).map_err(failed)?;
-                let _ = std::fs::remove_dir_all(&aside);
-                return Ok(());
+                return carry_over(&aside, &self.target);
             }
             Err(e) => return Err(failed(e)),
         }
         // `staging` now holds the previous set.
-        let _ = std::fs::remove_dir_all(&staging);
-        Ok(())
+        carry_over(&staging, &self.target)
     }
+}
+
+/// Moves what is [`CARRIED`] from the previous set `old` into the new one `target`, then
+/// removes `old`; if an entry cannot be moved, `old` stays, and the error says where.
+fn carry_over(old: &Path, target: &Path) -> Result<()> {
+    for name in CARRIED {
+        let from = old.join(name);
+        if std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_dir() || m.is_file()) {
+            std::fs::rename(&from, target.join(name)).with_context(|| {
+                format!(
+                    "{}: cannot move `{name}` from the previous set, kept in {}",
+                    target.display(),
+                    old.display()
+                )
+            })?;
+        }
+    }
+    let _ = std::fs::remove_dir_all(old);
+    Ok(())
 }
 
 fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
@@ -303,7 +326,10 @@ fn check_set_target(target: &Path, flag: &str) -> Result<()> {
         let entry = entry?;
         let name = entry.file_name().to_string_lossy().into_owned();
         let regular = entry.file_type().is_ok_and(|t| t.is_file());
-        if !(regular && KNOWN_OUTPUTS.contains(&name.as_str())) {
+        let folder = entry.file_type().is_ok_and(|t| t.is_dir());
+        let carried = (folder || regular) && CARRIED.contains(&name.as_str());
+        let known = regular && KNOWN_OUTPUTS.contains(&name.as_str());
+        if !(carried || known) {
             others.push(name);
         }
     }

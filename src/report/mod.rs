@@ -19,7 +19,9 @@ use std::fs::File;
 use std::io::BufWriter;
 
 /// Where a run's crossings go (`--crossings`): a file of the output set, or none.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum CrossingsFormat {
     /// crossings.csv, a row per crossing.

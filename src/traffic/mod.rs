@@ -95,6 +95,16 @@ impl TrafficPlan {
 /// Every lane-day's traffic: the scenario's synthetic and recorded sources as they are, and
 /// SUMO's crossings from its runs (which stop at `cancel`).
 pub fn materialize(scenario: &Scenario, cancel: &Cancel) -> Result<TrafficPlan> {
+    materialize_runs(scenario, cancel, &|_, _| true)
+}
+
+/// As [`materialize`], with only the SUMO runs (day type, replication) that `wanted` picks: a
+/// shard's. The lane-days of the others have no traffic.
+pub fn materialize_runs(
+    scenario: &Scenario,
+    cancel: &Cancel,
+    wanted: &(dyn Fn(&str, u32) -> bool + Sync),
+) -> Result<TrafficPlan> {
     let mut plan = TrafficPlan::default();
     for (s, site) in scenario.sites.iter().enumerate() {
         for (l, lane) in site.lanes.iter().enumerate() {
@@ -104,7 +114,7 @@ pub fn materialize(scenario: &Scenario, cancel: &Cancel) -> Result<TrafficPlan> 
         }
     }
     if let Some(setup) = &scenario.sumo {
-        sumo::run_sumo(scenario, setup, cancel, &mut plan)?;
+        sumo::run_sumo(scenario, setup, cancel, wanted, &mut plan)?;
     }
     Ok(plan)
 }

@@ -283,11 +283,12 @@ fn run_one(
 
 /// Runs SUMO for every day type of `[sumo.routes]` and replication, in parallel, and gives
 /// each site lane its crossings per day type in `plan`. A run that fails leaves its days
-/// without vehicles and says why in `plan.failures`.
+/// without vehicles and says why in `plan.failures`. Only the runs `wanted` picks run.
 pub fn run_sumo(
     scenario: &Scenario,
     setup: &SumoSetup,
     cancel: &Cancel,
+    wanted: &(dyn Fn(&str, u32) -> bool + Sync),
     plan: &mut TrafficPlan,
 ) -> Result<()> {
     // Without SUMO nothing can run: said once, before any run (exit 2), not once per day.
@@ -307,6 +308,7 @@ pub fn run_sumo(
     let jobs: Vec<(String, u32)> = setup
         .day_types()
         .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
+        .filter(|(d, r)| wanted(d, *r))
         .collect();
     let results: Vec<Result<(Vec<Crossing>, SumoRunRecord)>> = jobs
         .par_iter()

@@ -1,0 +1,483 @@
+//! `bumpyield run --shard K/N` and `bumpyield merge DIR`: a run split over processes and put
+//! back together, byte for byte (see [`crate::shard`]).
+
+use super::run::{default_out, say, simulate_units, timing, Context};
+use super::{MergeArgs, Outcome, RunArgs};
+use crate::batch::{self, Unit};
+use crate::cancel::Cancel;
+use crate::output::OutputSet;
+use crate::report::summary::{summary, RunSettings};
+use crate::report::{self, RunWriter};
+use crate::scenario::Scenario;
+use crate::shard::units_file::{UnitsReader, UnitsWriter};
+use crate::shard::{self, Manifest, Shard, ShardSettings, UnitRecord, MANIFEST, UNITS_FILE};
+use crate::traffic::{self, TrafficPlan};
+use anyhow::{anyhow, bail, Context as _, Result};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The shard's settings, as its manifest records them.
+fn settings_of(run_args: &RunArgs, ctx: &Context<'_>) -> ShardSettings {
+    ShardSettings {
+        balance_tol: ctx.balance_tol,
+        balance_tol_defaulted: run_args.common.balance_tol.is_none(),
+        crossings: run_args.crossings,
+        exact: ctx.exact,
+        table_tol: ctx.table_tol,
+    }
+}
+
+/// Runs share `shard` of the scenario's units into `DIR/shards/K-of-N/`.
+pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let args = &run_args.common;
+    if run_args.report {
+        bail!("--report with --shard: the report needs the whole year; run `bumpyield run --report` once merged, or without --shard");
+    }
+    let shard = Shard::parse(shard, run_args.shards, &|k| std::env::var(k).ok())?;
+    let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let ctx = Context::new(args, &scenario, cancel)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.scenario, ""));
+    let folder = out.join("shards").join(shard.folder());
+    // Neither DIR nor DIR/shards may be a symlink: no write goes through one.
+    crate::output::prepare_folder(&out, "--out")?;
+    crate::output::prepare_folder(&out.join("shards"), "--out")?;
+    let set = OutputSet::begin(&folder, "--out")?;
+    let all = batch::units(&scenario);
+    let shard_of = shard::split(&scenario, &all, shard.count);
+    let mine: Vec<usize> = (0..all.len())
+        .filter(|&i| shard_of[i] == shard.index)
+        .collect();
+    let runs: BTreeSet<(String, u32)> = mine
+        .iter()
+        .map(|&i| (all[i].day_type.clone(), all[i].replication))
+        .collect();
+    // A SUMO run no site-day reads (a day type the calendar does not have) is still listed in
+    // summary.json's `sumo_runs`: shard 0 runs it.
+    let read: BTreeSet<(String, u32)> = all
+        .iter()
+        .map(|u| (u.day_type.clone(), u.replication))
+        .collect();
+    let plan = traffic::materialize_runs(&scenario, cancel, &|d, r| {
+        let run = (d.to_string(), r);
+        runs.contains(&run) || (shard.index == 0 && !read.contains(&run))
+    })?;
+    let units: Vec<Unit> = mine.iter().map(|&i| all[i].clone()).collect();
+    let index_of: BTreeMap<(usize, usize, String, u32), usize> =
+        mine.iter().map(|&i| (key(&all[i]), i)).collect();
+    let mut rows_file = UnitsWriter::new(set.create(UNITS_FILE)?)?;
+    let mut writer = RunWriter::new(&scenario, set, run_args.crossings)?;
+    let mut done = BTreeSet::new();
+    let design_of = |site: usize| scenario.site_design(site);
+    let (undone, tables) = simulate_units(
+        &scenario,
+        &plan,
+        &units,
+        &design_of,
+        &ctx,
+        &format!("shard {}", shard.folder()),
+        &mut |unit, rows| {
+            let index = *index_of
+                .get(&key(unit))
+                .ok_or_else(|| anyhow!("a site-day that is not this shard's"))?;
+            done.insert(index);
+            rows_file.add_unit(index, rows)?;
+            writer.add_unit(unit, rows)
+        },
+    )?;
+    rows_file.finish()?;
+    let (set, _) = writer.finish()?;
+    let status = match (undone.interrupted, undone.failures.is_empty()) {
+        (true, _) => "interrupted",
+        (false, false) => "failed",
+        (false, true) => "complete",
+    };
+    let manifest = Manifest {
+        program: format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+        scenario: std::fs::canonicalize(&scenario.file)
+            .unwrap_or_else(|_| scenario.file.clone())
+            .display()
+            .to_string(),
+        scenario_file: scenario.file.display().to_string(),
+        scenario_sha256: scenario.hash.clone(),
+        sumo_inputs_sha256: scenario
+            .sumo
+            .as_ref()
+            .map(|s| serde_json::json!(s.demand.inputs_sha256)),
+        seed: scenario.seed,
+        shard: shard.index,
+        shards: shard.count,
+        settings: settings_of(run_args, &ctx),
+        status: status.to_string(),
+        errors: undone.failures.clone(),
+        units: mine
+            .iter()
+            .map(|&i| record(&scenario, &all[i], i, done.contains(&i)))
+            .collect(),
+        crossing_tables: serde_json::to_value(&tables)?,
+        sumo_runs: plan
+            .sumo_runs
+            .iter()
+            .map(serde_json::to_value)
+            .collect::<Result<_, _>>()?,
+        sumo_version: plan.sumo_version.clone(),
+        timing: timing(started, ctx.threads),
+    };
+    set.write(MANIFEST, &serde_json::to_vec_pretty(&manifest)?)?;
+    set.commit()?;
+    match status {
+        "interrupted" => Ok(Outcome::Interrupted),
+        "failed" => Ok(Outcome::CheckFailed(format!(
+            "shard {}: {} site-days failed (first: {}); see {}",
+            shard.folder(),
+            undone.failures.len(),
+            undone.failures[0],
+            folder.join(MANIFEST).display()
+        ))),
+        _ => {
+            say(&format!(
+                "shard {}: {} of {} site-days in {}\n",
+                shard.folder(),
+                mine.len(),
+                all.len(),
+                folder.display()
+            ))?;
+            Ok(Outcome::Ok)
+        }
+    }
+}
+
+fn key(unit: &Unit) -> (usize, usize, String, u32) {
+    (
+        unit.site,
+        unit.lane,
+        unit.day_type.clone(),
+        unit.replication,
+    )
+}
+
+fn record(scenario: &Scenario, unit: &Unit, index: usize, done: bool) -> UnitRecord {
+    let site = &scenario.sites[unit.site];
+    UnitRecord {
+        index,
+        site: site.id.clone(),
+        lane: site.lanes[unit.lane].id.clone(),
+        day_type: unit.day_type.clone(),
+        replication: unit.replication,
+        status: if done { "complete" } else { "failed" }.to_string(),
+    }
+}
+
+/// A shard folder under `DIR/shards` and what its manifest says (None when it has none that
+/// reads).
+struct Found {
+    folder: String,
+    manifest: Option<Manifest>,
+}
+
+fn find_shards(dir: &Path) -> Result<Vec<Found>> {
+    let shards = dir.join("shards");
+    let entries = std::fs::read_dir(&shards)
+        .with_context(|| format!("{}: no shards to merge", shards.display()))?;
+    let mut found = Vec::new();
+    for entry in entries {
+        let entry = entry?;
+        let folder = entry.file_name().to_string_lossy().into_owned();
+        if !entry.file_type().is_ok_and(|t| t.is_dir()) || folder.starts_with('.') {
+            continue;
+        }
+        let manifest = std::fs::read(entry.path().join(MANIFEST))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<Manifest>(&b).ok());
+        found.push(Found { folder, manifest });
+    }
+    found.sort_by(|a, b| a.folder.cmp(&b.folder));
+    Ok(found)
+}
+
+/// What every shard of one run shares.
+fn identity(m: &Manifest) -> serde_json::Value {
+    serde_json::json!({
+        "program": m.program,
+        "scenario_sha256": m.scenario_sha256,
+        "sumo_inputs_sha256": m.sumo_inputs_sha256,
+        "seed": m.seed,
+        "shards": m.shards,
+        "settings": m.settings,
+    })
+}
+
+/// The shards of one run, complete, one per index; or why not (bad input: shards of another
+/// run, exit 2; missing or failed shards: a failed check, exit 1, naming them).
+fn checked_shards(
+    dir: &Path,
+    found: Vec<Found>,
+) -> Result<std::result::Result<Vec<Manifest>, String>> {
+    let with: Vec<(&str, &Manifest)> = found
+        .iter()
+        .filter_map(|f| f.manifest.as_ref().map(|m| (f.folder.as_str(), m)))
+        .collect();
+    let Some(&(first_folder, first)) = with.first() else {
+        return Ok(Err(format!(
+            "{}: no shard with a manifest: run `bumpyield run SCENARIO --shard K/N --out {}` first",
+            dir.join("shards").display(),
+            dir.display()
+        )));
+    };
+    let reference = identity(first);
+    let others: Vec<String> = with
+        .iter()
+        .filter(|(_, m)| identity(m) != reference)
+        .map(|(folder, m)| {
+            format!(
+                "shards/{folder} ({} of {}, {}, scenario sha256 {})",
+                m.shard, m.shards, m.program, m.scenario_sha256
+            )
+        })
+        .collect();
+    if !others.is_empty() {
+        bail!(
+            "{}: shards of another run than shards/{first_folder} ({}, {} shards, {}, scenario sha256 {}): {}; remove them or merge them apart",
+            dir.display(),
+            first.scenario,
+            first.shards,
+            first.program,
+            first.scenario_sha256,
+            others.join(", ")
+        );
+    }
+    let n = first.shards;
+    let mut by_index: BTreeMap<usize, Manifest> = BTreeMap::new();
+    let mut failed = BTreeSet::new();
+    for &(folder, m) in &with {
+        if folder
+            != (Shard {
+                index: m.shard,
+                count: n,
+            })
+            .folder()
+            || m.shard >= n
+        {
+            bail!(
+                "{}: shards/{folder} holds the manifest of shard {}/{n}",
+                dir.display(),
+                m.shard
+            );
+        }
+        if m.status != "complete" {
+            failed.insert(m.shard);
+        }
+        by_index.insert(m.shard, m.clone());
+    }
+    // A folder without a manifest that reads is a shard that did not finish.
+    for f in found.iter().filter(|f| f.manifest.is_none()) {
+        if let Some(k) = f
+            .folder
+            .strip_suffix(&format!("-of-{n}"))
+            .and_then(|k| k.parse().ok())
+        {
+            failed.insert(k);
+        }
+    }
+    let missing: Vec<usize> = (0..n)
+        .filter(|k| !by_index.contains_key(k) && !failed.contains(k))
+        .collect();
+    if missing.is_empty() && failed.is_empty() {
+        return Ok(Ok(by_index.into_values().collect()));
+    }
+    let list = |ks: &mut dyn Iterator<Item = usize>| {
+        ks.map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+    };
+    let mut why = Vec::new();
+    if !missing.is_empty() {
+        why.push(format!(
+            "missing shard(s) {} of {n}",
+            list(&mut missing.iter().copied())
+        ));
+    }
+    if !failed.is_empty() {
+        why.push(format!(
+            "failed shard(s) {} of {n}",
+            list(&mut failed.iter().copied())
+        ));
+    }
+    Ok(Err(format!(
+        "{}: {}; re-run only those: bumpyield run {} --shard K/{n} --out {}",
+        dir.display(),
+        why.join(", "),
+        first.scenario,
+        dir.display()
+    )))
+}
+
+pub fn merge(args: &MergeArgs) -> Result<Outcome> {
+    let started = std::time::Instant::now();
+    let dir = &args.dir;
+    let shards = match checked_shards(dir, find_shards(dir)?)? {
+        Ok(shards) => shards,
+        Err(why) => return Ok(Outcome::CheckFailed(why)),
+    };
+    let first = &shards[0];
+    check_tables(dir, &shards)?;
+    let scenario = Scenario::load(Path::new(&first.scenario), Some(first.seed))?;
+    if scenario.hash != first.scenario_sha256 {
+        bail!(
+            "{}: changed since the shards ran (sha256 {}, theirs {}): run them again",
+            first.scenario,
+            scenario.hash,
+            first.scenario_sha256
+        );
+    }
+    let all = batch::units(&scenario);
+    let shard_of = shard::split(&scenario, &all, first.shards);
+    for m in &shards {
+        let ran: Vec<usize> = m.units.iter().map(|u| u.index).collect();
+        let expected: Vec<usize> = (0..all.len()).filter(|&i| shard_of[i] == m.shard).collect();
+        if ran != expected {
+            bail!(
+                "{}: shard {}/{} ran other site-days than this scenario gives it",
+                dir.display(),
+                m.shard,
+                m.shards
+            );
+        }
+    }
+    let set = OutputSet::begin(dir, "merge")?;
+    let mut readers = shards
+        .iter()
+        .map(|m| {
+            let path = shard_folder(dir, m).join(UNITS_FILE);
+            let file = std::fs::File::open(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            UnitsReader::new(std::io::BufReader::new(file), path.display().to_string())
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let settings = &first.settings;
+    let mut writer = RunWriter::new(&scenario, set, settings.crossings)?;
+    let (mut from_table, mut from_ode) = (0u64, 0u64);
+    for (i, unit) in all.iter().enumerate() {
+        let reader = &mut readers[shard_of[i]];
+        let (index, rows) = reader.next_unit()?.ok_or_else(|| {
+            anyhow!(
+                "shard {}/{}: its units file ends before site-day {i}",
+                shard_of[i],
+                first.shards
+            )
+        })?;
+        if index != i {
+            bail!(
+                "shard {}/{}: site-day {index} where {i} was expected",
+                shard_of[i],
+                first.shards
+            );
+        }
+        let simulated = rows.iter().filter(|r| r.not_simulated.is_none());
+        let tabled = simulated.clone().filter(|r| r.from_table).count() as u64;
+        from_table += tabled;
+        from_ode += simulated.count() as u64 - tabled;
+        writer.add_unit(unit, &rows)?;
+    }
+    let (set, year) = writer.finish()?;
+    let mut warnings = scenario.warnings.clone();
+    warnings.extend(year.warnings.iter().cloned());
+    for w in &warnings {
+        crate::note!("bumpyield: warning: {w}");
+    }
+    let plan = merged_plan(&shards);
+    let run_settings = RunSettings {
+        balance_tol: settings.balance_tol,
+        balance_tol_defaulted: settings.balance_tol_defaulted,
+        tables: Default::default(),
+        crossings: settings.crossings,
+    };
+    let timing = serde_json::json!({
+        "merge_time_s": started.elapsed().as_secs_f64(),
+        "shards": shards.iter().map(|m| serde_json::json!({"shard": m.shard, "timing": m.timing})).collect::<Vec<_>>(),
+    });
+    let mut record = summary(&scenario, &plan, &year, &run_settings, &warnings, timing);
+    let mut tables = first.crossing_tables.clone();
+    tables["crossings_from_table"] = serde_json::json!(from_table);
+    tables["crossings_from_ode"] = serde_json::json!(from_ode);
+    record["crossing_tables"] = tables;
+    record["file"] = serde_json::json!(first.scenario_file);
+    if scenario.sumo.is_some() {
+        record["sumo_runs"] = serde_json::json!(plan_runs(&scenario, &shards));
+    }
+    report::write_year(&set, &scenario, &year, &record)?;
+    set.commit()?;
+    say(&crate::report::table::table(&scenario, &year.site_years))?;
+    say(&format!(
+        "merged {} shards into {}\n",
+        shards.len(),
+        dir.display()
+    ))?;
+    Ok(Outcome::Ok)
+}
+
+/// Every shard must have served its crossings from the same tables, as one run would: a
+/// `[sumo]` shard decides them from its own SUMO runs' traffic and may have decided otherwise.
+fn check_tables(dir: &Path, shards: &[Manifest]) -> Result<()> {
+    let built = |m: &Manifest| {
+        let mut t = m.crossing_tables.clone();
+        if let Some(t) = t.as_object_mut() {
+            t.remove("crossings_from_table");
+            t.remove("crossings_from_ode");
+        }
+        t
+    };
+    let reference = built(&shards[0]);
+    let others: Vec<String> = shards
+        .iter()
+        .filter(|m| built(m) != reference)
+        .map(|m| m.shard.to_string())
+        .collect();
+    if !others.is_empty() {
+        bail!(
+            "{}: shard(s) {} of {} built other crossing tables than shard 0 (a [sumo] shard decides them from its own SUMO runs): run every shard with --exact",
+            dir.display(),
+            others.join(", "),
+            shards[0].shards
+        );
+    }
+    Ok(())
+}
+
+fn shard_folder(dir: &Path, m: &Manifest) -> PathBuf {
+    dir.join("shards").join(
+        Shard {
+            index: m.shard,
+            count: m.shards,
+        }
+        .folder(),
+    )
+}
+
+/// What the summary reads of the traffic: SUMO's version (the lane-days are in the rows).
+fn merged_plan(shards: &[Manifest]) -> TrafficPlan {
+    TrafficPlan {
+        sumo_version: shards.iter().find_map(|m| m.sumo_version.clone()),
+        ..TrafficPlan::default()
+    }
+}
+
+/// Every shard's SUMO runs in the order an unsharded run lists them: by day type, then
+/// replication.
+fn plan_runs(scenario: &Scenario, shards: &[Manifest]) -> Vec<serde_json::Value> {
+    let order: Vec<&str> = scenario
+        .sumo
+        .as_ref()
+        .map_or_else(Vec::new, |s| s.day_types().collect());
+    let mut runs: Vec<&serde_json::Value> = shards.iter().flat_map(|m| &m.sumo_runs).collect();
+    let place = |r: &serde_json::Value| {
+        let day = r["day_type"].as_str().unwrap_or_default();
+        (
+            order.iter().position(|d| *d == day).unwrap_or(usize::MAX),
+            r["replication"].as_u64().unwrap_or_default(),
+        )
+    };
+    runs.sort_by_key(|r| place(r));
+    runs.into_iter().cloned().collect()
+}

@@ -1,0 +1,168 @@
+//! `bumpyield slurm`: a scenario as a Slurm array of shards and a merge that runs once they
+//! all succeeded (`--dependency=afterok`), written as two scripts and optionally submitted.
+
+use super::run::say;
+use super::{Outcome, SlurmArgs};
+use crate::output::write_file;
+use crate::scenario::Scenario;
+use crate::shard::MAX_SHARDS;
+use anyhow::{anyhow, bail, Context, Result};
+use std::path::Path;
+
+/// A word for bash, in single quotes.
+fn quoted(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
+fn absolute(path: &Path, what: &str) -> Result<String> {
+    let path = std::fs::canonicalize(path)
+        .with_context(|| format!("{what} {}: cannot find it", path.display()))?;
+    path.to_str()
+        .map(String::from)
+        .ok_or_else(|| anyhow!("{what} {}: not UTF-8", path.display()))
+}
+
+/// The `#SBATCH` lines every job of the run shares: partition, time, memory, the user's own.
+fn shared_lines(args: &SlurmArgs) -> Result<String> {
+    let mut lines = String::new();
+    let options = [
+        ("--partition", &args.partition),
+        ("--time", &args.time),
+        ("--mem", &args.mem),
+    ];
+    for (flag, value) in options {
+        if let Some(v) = value {
+            lines.push_str(&format!("#SBATCH {flag}={v}\n"));
+        }
+    }
+    for arg in &args.sbatch_arg {
+        lines.push_str(&format!("#SBATCH {arg}\n"));
+    }
+    if lines.contains('\r') || lines.lines().any(|l| !l.starts_with("#SBATCH ")) {
+        bail!("--partition, --time, --mem, --sbatch-arg: a value holds a line break");
+    }
+    Ok(lines)
+}
+
+/// run.sbatch and merge.sbatch for `args`, with absolute paths and this very binary.
+fn scripts(args: &SlurmArgs, scenario: &str, dir: &str) -> Result<(String, String)> {
+    let exe = std::env::current_exe().context("the path of this bumpyield")?;
+    let exe = absolute(&exe, "bumpyield")?;
+    let shared = shared_lines(args)?;
+    let sumo_home = std::env::var("SUMO_HOME")
+        .map(|h| format!("export SUMO_HOME={}\n", quoted(&h)))
+        .unwrap_or_default();
+    let head = format!(
+        "#!/bin/bash\n# Written by `bumpyield slurm` ({}): {} in {} shards into {}.\n",
+        env!("CARGO_PKG_VERSION"),
+        scenario,
+        args.tasks,
+        dir
+    );
+    let cpus = args
+        .cpus_per_task
+        .map(|c| format!("#SBATCH --cpus-per-task={c}\n"))
+        .unwrap_or_default();
+    let seed = args
+        .seed
+        .map(|s| format!(" --seed {s}"))
+        .unwrap_or_default();
+    let crossings = serde_json::to_value(args.crossings)?;
+    let run = format!(
+        "{head}#SBATCH --job-name=bumpyield-run\n#SBATCH --array=0-{last}\n#SBATCH --output={logs}/run_%A_%a.out\n{cpus}{shared}{sumo_home}exec {exe} run {scenario_q} --shard auto --shards {n} --out {dir_q} --quiet --crossings {crossings}{seed} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
+        last = args.tasks - 1,
+        logs = dir_logs(dir),
+        exe = quoted(&exe),
+        scenario_q = quoted(scenario),
+        n = args.tasks,
+        dir_q = quoted(dir),
+        crossings = crossings.as_str().unwrap_or("csv"),
+    );
+    let merge = format!(
+        "{head}#SBATCH --job-name=bumpyield-merge\n#SBATCH --output={logs}/merge_%j.out\n{shared}exec {exe} merge {dir_q}\n",
+        logs = dir_logs(dir),
+        exe = quoted(&exe),
+        dir_q = quoted(dir),
+    );
+    Ok((run, merge))
+}
+
+fn dir_logs(dir: &str) -> String {
+    format!("{dir}/slurm-logs")
+}
+
+pub fn slurm(args: &SlurmArgs) -> Result<Outcome> {
+    if !(1..=MAX_SHARDS).contains(&args.tasks) {
+        bail!("--tasks {}: expected 1 to {MAX_SHARDS}", args.tasks);
+    }
+    // Bad input is said here, not in every task.
+    Scenario::load(&args.scenario, args.seed)?;
+    let scenario_file = if args.scenario.is_dir() {
+        args.scenario.join("scenario.toml")
+    } else {
+        args.scenario.clone()
+    };
+    let scenario = absolute(&scenario_file, "SCENARIO")?;
+    crate::output::prepare_folder(&args.out, "--out")?;
+    let dir = absolute(&args.out, "--out")?;
+    if dir.chars().any(char::is_whitespace) {
+        bail!("--out {dir}: Slurm's #SBATCH --output cannot take a path with spaces");
+    }
+    crate::output::prepare_folder(Path::new(&dir_logs(&dir)), "--out")?;
+    let (run, merge) = scripts(args, &scenario, &dir)?;
+    let run_script = Path::new(&dir).join("run.sbatch");
+    let merge_script = Path::new(&dir).join("merge.sbatch");
+    write_file(&run_script, run.as_bytes(), "--out")?;
+    write_file(&merge_script, merge.as_bytes(), "--out")?;
+    if !args.submit {
+        say(&format!(
+            "wrote {} and {}; submit them with\n  A=$(sbatch --parsable {})\n  sbatch --dependency=afterok:${{A%%;*}} {}\n",
+            run_script.display(),
+            merge_script.display(),
+            run_script.display(),
+            merge_script.display()
+        ))?;
+        return Ok(Outcome::Ok);
+    }
+    let array = sbatch(&[run_script.to_string_lossy().as_ref()])?;
+    let after = format!("--dependency=afterok:{array}");
+    let merge_job = sbatch(&[&after, merge_script.to_string_lossy().as_ref()])?;
+    say(&format!(
+        "array job {array} ({} tasks), merge job {merge_job} (runs once every task succeeded)\nfollow them with\n  squeue -j {array},{merge_job}\n  sacct -j {array},{merge_job} --format=JobID,JobName,State,ExitCode,Elapsed\nlogs in {}, outputs in {dir}\n",
+        args.tasks,
+        dir_logs(&dir)
+    ))?;
+    Ok(Outcome::Ok)
+}
+
+/// `sbatch --parsable ARGS`: the job id it gave.
+fn sbatch(args: &[&str]) -> Result<String> {
+    let out = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .args(args)
+        .output()
+        .context("cannot start sbatch (is Slurm's client installed and on PATH?)")?;
+    if !out.status.success() {
+        bail!(
+            "sbatch {}: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    // `--parsable` prints "jobid" or "jobid;cluster".
+    let id = text
+        .trim()
+        .split(';')
+        .next()
+        .unwrap_or_default()
+        .to_string();
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
+        bail!(
+            "sbatch {}: no job id in its answer `{}`",
+            args.join(" "),
+            text.trim()
+        );
+    }
+    Ok(id)
+}

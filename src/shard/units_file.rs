@@ -1,0 +1,158 @@
+//! `units.bin`: a shard's units and their rows, every figure as its exact bits, so that `merge`
+//! hands the writers the very rows the batch made. Little-endian: a magic line, then per unit
+//! its index and row count, then its rows.
+
+use crate::batch::{CrossingRow, NotSimulated};
+use anyhow::{bail, Context, Result};
+use std::io::{BufRead, Write};
+
+const MAGIC: &[u8; 16] = b"bumpyield-units1";
+
+/// Writes units one after the other.
+pub struct UnitsWriter<W: Write> {
+    out: W,
+}
+
+impl<W: Write> UnitsWriter<W> {
+    pub fn new(mut out: W) -> Result<Self> {
+        out.write_all(MAGIC)?;
+        Ok(Self { out })
+    }
+
+    /// Unit `index` of the scenario and its rows.
+    pub fn add_unit(&mut self, index: usize, rows: &[CrossingRow]) -> Result<()> {
+        let o = &mut self.out;
+        o.write_all(&(index as u64).to_le_bytes())?;
+        o.write_all(&(rows.len() as u64).to_le_bytes())?;
+        for r in rows {
+            for x in [r.time_s, r.waited_s] {
+                o.write_all(&x.to_bits().to_le_bytes())?;
+            }
+            for s in [&r.vehicle_id, &r.vehicle] {
+                o.write_all(&(s.len() as u64).to_le_bytes())?;
+                o.write_all(s.as_bytes())?;
+            }
+            for x in [
+                r.speed_mps,
+                r.energy_load_j,
+                r.energy_gen_j,
+                r.peak_power_load_w,
+                r.max_stroke_m,
+                r.peak_body_accel_g,
+                r.tyre_work_j,
+            ] {
+                o.write_all(&x.to_bits().to_le_bytes())?;
+            }
+            let why = match r.not_simulated {
+                None => 0u8,
+                Some(NotSimulated::TooLight) => 1,
+                Some(NotSimulated::Stopped) => 2,
+                Some(NotSimulated::TooFast) => 3,
+            };
+            o.write_all(&[u8::from(r.bottomed_out), why, u8::from(r.from_table)])?;
+        }
+        Ok(())
+    }
+
+    pub fn finish(mut self) -> Result<()> {
+        self.out.flush()?;
+        Ok(())
+    }
+}
+
+/// Reads the units back, one at a time.
+pub struct UnitsReader<R: BufRead> {
+    input: R,
+    name: String,
+}
+
+impl<R: BufRead> UnitsReader<R> {
+    /// `name` says which file it is, in errors.
+    pub fn new(mut input: R, name: String) -> Result<Self> {
+        let mut magic = [0u8; 16];
+        input
+            .read_exact(&mut magic)
+            .with_context(|| format!("{name}: not a bumpyield units file"))?;
+        if &magic != MAGIC {
+            bail!("{name}: not a bumpyield units file (or of another version)");
+        }
+        Ok(Self { input, name })
+    }
+
+    /// The next unit's index and rows, None at the end.
+    pub fn next_unit(&mut self) -> Result<Option<(usize, Vec<CrossingRow>)>> {
+        if self.input.fill_buf()?.is_empty() {
+            return Ok(None);
+        }
+        let name = self.name.clone();
+        self.read_unit()
+            .map(Some)
+            .with_context(|| format!("{name}: cut short or damaged"))
+    }
+
+    fn read_unit(&mut self) -> Result<(usize, Vec<CrossingRow>)> {
+        let index = self.u64()? as usize;
+        let n = self.u64()?;
+        let mut rows = Vec::new();
+        for _ in 0..n {
+            rows.push(self.row()?);
+        }
+        Ok((index, rows))
+    }
+
+    fn row(&mut self) -> Result<CrossingRow> {
+        let time_s = self.f64()?;
+        let waited_s = self.f64()?;
+        let vehicle_id = self.string()?;
+        let vehicle = self.string()?;
+        let mut x = [0.0; 7];
+        for v in &mut x {
+            *v = self.f64()?;
+        }
+        let mut flags = [0u8; 3];
+        self.input.read_exact(&mut flags)?;
+        let not_simulated = match flags[1] {
+            0 => None,
+            1 => Some(NotSimulated::TooLight),
+            2 => Some(NotSimulated::Stopped),
+            3 => Some(NotSimulated::TooFast),
+            other => bail!("unknown reason {other} for a counted vehicle"),
+        };
+        Ok(CrossingRow {
+            time_s,
+            waited_s,
+            vehicle_id,
+            vehicle,
+            speed_mps: x[0],
+            energy_load_j: x[1],
+            energy_gen_j: x[2],
+            peak_power_load_w: x[3],
+            max_stroke_m: x[4],
+            bottomed_out: flags[0] != 0,
+            peak_body_accel_g: x[5],
+            tyre_work_j: x[6],
+            not_simulated,
+            from_table: flags[2] != 0,
+        })
+    }
+
+    fn u64(&mut self) -> Result<u64> {
+        let mut b = [0u8; 8];
+        self.input.read_exact(&mut b)?;
+        Ok(u64::from_le_bytes(b))
+    }
+
+    fn f64(&mut self) -> Result<f64> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+
+    fn string(&mut self) -> Result<String> {
+        let len = self.u64()?;
+        if len > 1 << 20 {
+            bail!("a name of {len} bytes");
+        }
+        let mut b = vec![0u8; len as usize];
+        self.input.read_exact(&mut b)?;
+        Ok(String::from_utf8(b)?)
+    }
+}

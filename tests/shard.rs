@@ -1,0 +1,213 @@
+//! `bumpyield run --shard K/N` and `bumpyield merge`: shards merged are the unsharded run,
+//! byte for byte; missing, failed and foreign shards are named.
+
+mod common;
+
+use common::{bumpyield, here};
+use std::path::Path;
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// summary.json without `timing`, as text: the only key that differs between identical runs.
+fn without_timing(summary: &str) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(summary).expect("summary.json");
+    v.as_object_mut().expect("object").remove("timing");
+    serde_json::to_string_pretty(&v).expect("json")
+}
+
+/// Fails the test unless SUMO_HOME has a SUMO.
+fn need_sumo() {
+    let found =
+        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
+    assert!(
+        found,
+        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
+         eclipse-sumo==1.28.0 and set SUMO_HOME"
+    );
+}
+
+fn run(args: &[&str]) {
+    let run = bumpyield(here(), args);
+    assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+}
+
+fn shard(scenario: &str, k: usize, n: usize, out: &Path) -> common::Run {
+    bumpyield(
+        here(),
+        &[
+            "run",
+            scenario,
+            "--shard",
+            &format!("{k}/{n}"),
+            "--out",
+            &out.to_string_lossy(),
+            "--quiet",
+        ],
+    )
+}
+
+/// Asserts that `merged` holds the output set of `whole`, byte for byte (timing aside).
+fn assert_same_set(whole: &Path, merged: &Path, what: &str) {
+    for name in ["crossings.csv", "site_days.csv", "sites_yearly.csv"] {
+        assert!(
+            read(whole, name) == read(merged, name),
+            "{what}: {name} differs from the unsharded run's"
+        );
+    }
+    assert_eq!(
+        without_timing(&read(whole, "summary.json")),
+        without_timing(&read(merged, "summary.json")),
+        "{what}: summary.json"
+    );
+}
+
+/// Every shard count of the issue, and more shards than units, merged equal to `run`.
+fn shards_merge_to_the_run(name: &str) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = format!("scenarios/{name}");
+    let whole = dir.path().join("whole");
+    run(&[
+        "run",
+        &scenario,
+        "--out",
+        &whole.to_string_lossy(),
+        "--quiet",
+    ]);
+    for n in [1, 2, 3, 7] {
+        let out = dir.path().join(format!("n{n}"));
+        for k in 0..n {
+            let ran = shard(&scenario, k, n, &out);
+            assert_eq!(ran.code, 0, "shard {k}/{n}: {}", ran.stderr);
+        }
+        run(&["merge", &out.to_string_lossy()]);
+        assert_same_set(&whole, &out, &format!("{name} in {n} shards"));
+        let timing: serde_json::Value =
+            serde_json::from_str(&read(&out, "summary.json")).expect("summary");
+        assert_eq!(
+            timing["timing"]["shards"].as_array().map(Vec::len),
+            Some(n),
+            "the merged timing lists every shard's"
+        );
+    }
+}
+
+#[test]
+fn campus_lot_in_shards_merges_to_the_unsharded_run() {
+    shards_merge_to_the_run("campus-lot");
+}
+
+#[test]
+#[ignore = "needs SUMO (cargo xtask test)"]
+fn campus_lot_sumo_in_shards_merges_to_the_unsharded_run() {
+    need_sumo();
+    shards_merge_to_the_run("campus-lot-sumo");
+}
+
+#[test]
+#[ignore = "needs SUMO (cargo xtask test)"]
+fn street_grid_in_shards_merges_to_the_unsharded_run() {
+    need_sumo();
+    shards_merge_to_the_run("street-grid");
+}
+
+#[test]
+fn a_missing_shard_is_named_and_only_it_is_run_again() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    for k in 0..3 {
+        assert_eq!(shard("scenarios/campus-lot", k, 3, &out).code, 0);
+    }
+    run(&["merge", &out.to_string_lossy()]);
+    let first = read(&out, "crossings.csv");
+    std::fs::remove_dir_all(out.join("shards/1-of-3")).expect("remove shard 1");
+    let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
+    assert_eq!(merge.code, 1, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("missing shard(s) 1 of 3"),
+        "{}",
+        merge.stderr
+    );
+    // The merged set from before is left as it was.
+    assert!(read(&out, "crossings.csv") == first);
+    assert_eq!(shard("scenarios/campus-lot", 1, 3, &out).code, 0);
+    run(&["merge", &out.to_string_lossy()]);
+    // Idempotent: merged again, the same set, shards kept.
+    run(&["merge", &out.to_string_lossy()]);
+    assert!(read(&out, "crossings.csv") == first);
+    assert!(out.join("shards/2-of-3/manifest.json").is_file());
+}
+
+#[test]
+fn shards_of_two_scenarios_are_refused_by_name() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let other = dir.path().join("other");
+    std::fs::create_dir(&other).expect("folder");
+    let text = read(&here().join("scenarios/campus-lot"), "scenario.toml");
+    std::fs::write(other.join("scenario.toml"), format!("{text}\n# another\n")).expect("copy");
+    for f in std::fs::read_dir(here().join("scenarios/campus-lot")).expect("list") {
+        let f = f.expect("entry").path();
+        if f.file_name().is_some_and(|n| n != "scenario.toml") && f.is_file() {
+            let name = f.file_name().expect("name");
+            std::fs::copy(&f, other.join(name)).expect("copy");
+        }
+    }
+    assert_eq!(shard("scenarios/campus-lot", 0, 2, &out).code, 0);
+    assert_eq!(shard(&other.to_string_lossy(), 1, 2, &out).code, 0);
+    let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("shards of another run") && merge.stderr.contains("shards/1-of-2"),
+        "{}",
+        merge.stderr
+    );
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn a_shard_is_k_of_n_or_the_schedulers() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let bad = shard("scenarios/campus-lot", 3, 3, &out);
+    assert_eq!(bad.code, 2);
+    assert!(
+        bad.stderr.contains("K = 3 is not below N = 3"),
+        "{}",
+        bad.stderr
+    );
+    let auto = |vars: &[(&str, &str)], extra: &[&str]| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bumpyield"));
+        cmd.args([
+            "run",
+            "scenarios/campus-lot",
+            "--shard",
+            "auto",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .args(extra)
+        .current_dir(here())
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .env_remove("JOB_COMPLETION_INDEX");
+        for (k, v) in vars {
+            cmd.env(k, v);
+        }
+        cmd.output().expect("runs").status.code()
+    };
+    let slurm = [
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+    ];
+    assert_eq!(auto(&slurm, &[]), Some(0));
+    assert!(out.join("shards/1-of-2/manifest.json").is_file());
+    assert_eq!(auto(&[("JOB_COMPLETION_INDEX", "0")], &[]), Some(2));
+    assert_eq!(
+        auto(&[("JOB_COMPLETION_INDEX", "0")], &["--shards", "2"]),
+        Some(0)
+    );
+    run(&["merge", &out.to_string_lossy()]);
+}
