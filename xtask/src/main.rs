@@ -83,6 +83,7 @@ fn run() -> Result<ExitCode> {
 fn test(ws: &Workspace, test_args: &[OsString]) -> Result<ExitCode> {
     let home = sumo_home(ws)?;
     let chromium = chromium()?;
+    slurm()?;
     let runs: [&[&str]; 3] = [
         &["test", "--workspace", "--locked"],
         // The libsumo feature (off by default) links SUMO in process.
@@ -286,6 +287,37 @@ fn check_sumo(home: &Path) -> Result<()> {
     eprintln!("{first}");
     if !first.contains(SUMO_VERSION) {
         eprintln!("xtask: warning: the tests are written against SUMO {SUMO_VERSION}");
+    }
+    Ok(())
+}
+
+/// Slurm's daemons and client, for the real-Slurm test (tests/slurm.rs), which needs root: a
+/// single-node Slurm in a private network namespace (docs in the test).
+const SLURM_DEBIAN_PACKAGES: [&str; 3] = ["slurmctld", "slurmd", "slurm-client"];
+
+fn slurm() -> Result<()> {
+    step("Slurm");
+    let installed = || {
+        ["slurmctld", "slurmd", "sbatch"].iter().all(|b| {
+            Path::new("/usr/sbin").join(b).is_file() || Path::new("/usr/bin").join(b).is_file()
+        })
+    };
+    if installed() {
+        return Ok(());
+    }
+    if !can_apt() {
+        bail!(
+            "the real-Slurm test needs root and Slurm: as root, apt-get install {} (Debian)",
+            SLURM_DEBIAN_PACKAGES.join(" ")
+        );
+    }
+    eprintln!(
+        "Slurm is not installed: installing Debian's {}",
+        SLURM_DEBIAN_PACKAGES.join(" ")
+    );
+    apt_install(&SLURM_DEBIAN_PACKAGES)?;
+    if !installed() {
+        bail!("Debian's Slurm was installed but slurmctld, slurmd or sbatch is missing");
     }
     Ok(())
 }
