@@ -211,3 +211,47 @@ fn a_shard_is_k_of_n_or_the_schedulers() {
     );
     run(&["merge", &out.to_string_lossy()]);
 }
+
+#[test]
+#[ignore = "needs SUMO (cargo xtask test)"]
+fn a_scan_in_shards_merges_to_the_unsharded_scan_and_tables_that_differ_are_refused() {
+    need_sumo();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scan = |out: &Path, extra: &[&str]| {
+        let out = out.to_string_lossy();
+        let mut args = vec!["scan", "scenarios/street-grid", "--out", &out, "--quiet"];
+        args.extend_from_slice(&["--crossings", "csv"]);
+        args.extend_from_slice(extra);
+        let ran = bumpyield(here(), &args);
+        assert_eq!(ran.code, 0, "{args:?}: {}", ran.stderr);
+    };
+    // With tables, each shard decides them from its own SUMO runs: the merge says so.
+    let tabled = dir.path().join("tabled");
+    for k in 0..3 {
+        scan(&tabled, &["--shard", &format!("{k}/3")]);
+    }
+    let merge = bumpyield(here(), &["merge", &tabled.to_string_lossy()]);
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("built other crossing tables"),
+        "{}",
+        merge.stderr
+    );
+    let whole = dir.path().join("whole");
+    scan(&whole, &["--exact"]);
+    let out = dir.path().join("sharded");
+    for k in 0..3 {
+        scan(&out, &["--exact", "--shard", &format!("{k}/3")]);
+    }
+    run(&["merge", &out.to_string_lossy()]);
+    for name in ["crossings.csv", "scan.csv", "scan.geojson"] {
+        assert!(
+            read(&whole, name) == read(&out, name),
+            "{name} differs from the unsharded scan's"
+        );
+    }
+    assert_eq!(
+        without_timing(&read(&whole, "summary.json")),
+        without_timing(&read(&out, "summary.json"))
+    );
+}

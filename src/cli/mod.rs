@@ -193,6 +193,13 @@ struct ScanArgs {
     /// Where every candidate's crossings go: crossings.csv, crossings.parquet or nowhere.
     #[arg(long, value_enum, default_value = "none")]
     crossings: CrossingsFormat,
+    /// Run share K of N of the candidates' site-days into DIR/shards/K-of-N, for `bumpyield
+    /// merge DIR` (as `run --shard`).
+    #[arg(long, value_name = "K/N|auto")]
+    shard: Option<String>,
+    /// The number of shards, for `--shard auto` (needed with JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "N", requires = "shard")]
+    shards: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]

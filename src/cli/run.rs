@@ -181,13 +181,22 @@ pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> ser
 }
 
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
-    if let Some(shard) = &run_args.shard {
-        return super::shard::run_shard(run_args, shard, cancel);
-    }
     let started = std::time::Instant::now();
     let args = &run_args.common;
     let scenario = Scenario::load(&args.scenario, args.seed)?;
     let ctx = Context::new(args, &scenario, cancel)?;
+    if let Some(shard) = &run_args.shard {
+        let job = super::shard::ShardJob {
+            common: args,
+            crossings: run_args.crossings,
+            report: run_args.report,
+            shard,
+            shards: run_args.shards,
+            command: "run",
+            top: None,
+        };
+        return super::shard::run_shard(&job, &scenario, &ctx, cancel);
+    }
     let out = args
         .out
         .clone()

@@ -4,6 +4,7 @@
 //! scan.geojson, summary.json, with `--report` report.html) in one output set.
 
 use super::run::{commit_partial, default_out, say, simulate, timing, Context, Undone};
+use super::shard::ShardJob;
 use super::{Outcome, ScanArgs};
 use crate::cancel::Cancel;
 use crate::output::{partial_of, remove_set, OutputSet};
@@ -14,39 +15,79 @@ use crate::report::RunWriter;
 use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
 use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
-use crate::traffic;
+use crate::traffic::{self, TrafficPlan};
+use crate::year::Year;
 use anyhow::{bail, Result};
+
+/// A scan's candidates: the network, its lanes that pass the filters and the scenario with a
+/// site per candidate, and how many are shown.
+pub(super) struct Scan<'s> {
+    scenario: &'s Scenario,
+    network: ScanNetwork,
+    candidates: Vec<Candidate>,
+    pub(super) scanned: Scenario,
+    defaults: Vec<String>,
+    top: usize,
+}
+
+impl<'s> Scan<'s> {
+    /// The candidates of `scenario`, `top` (`--top`) of them shown.
+    pub(super) fn of(scenario: &'s Scenario, top: Option<usize>) -> Result<Self> {
+        let mut defaults = scenario.defaults.clone();
+        defaults.extend(scenario.scan.defaults.iter().cloned());
+        let top = match top.or(scenario.scan.top) {
+            Some(n) if !(1..=MAX_TOP).contains(&n) => bail!("--top {n}: expected 1 to {MAX_TOP}"),
+            Some(n) => n,
+            None => {
+                defaults.push(format!("scan.top = {DEFAULT_TOP}"));
+                DEFAULT_TOP
+            }
+        };
+        let network = ScanNetwork::of(scenario)?;
+        let file = scenario.file.display().to_string();
+        let candidates = network.candidates(&scenario.scan, &file)?;
+        let scanned = scan_scenario(scenario, &candidates)?;
+        Ok(Self {
+            scenario,
+            network,
+            candidates,
+            scanned,
+            defaults,
+            top,
+        })
+    }
+}
 
 pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let common = &args.common;
     let scenario = Scenario::load(&common.scenario, common.seed)?;
     let ctx = Context::new(common, &scenario, cancel)?;
-    let mut defaults = scenario.defaults.clone();
-    defaults.extend(scenario.scan.defaults.iter().cloned());
-    let top = match args.top.or(scenario.scan.top) {
-        Some(n) if !(1..=MAX_TOP).contains(&n) => bail!("--top {n}: expected 1 to {MAX_TOP}"),
-        Some(n) => n,
-        None => {
-            defaults.push(format!("scan.top = {DEFAULT_TOP}"));
-            DEFAULT_TOP
-        }
-    };
+    let scan = Scan::of(&scenario, args.top)?;
+    if let Some(shard) = &args.shard {
+        let job = ShardJob {
+            common,
+            crossings: args.crossings,
+            report: args.report,
+            shard,
+            shards: args.shards,
+            command: "scan",
+            top: args.top,
+        };
+        return super::shard::run_shard(&job, &scan.scanned, &ctx, cancel);
+    }
     let out = common
         .out
         .clone()
         .unwrap_or_else(|| default_out(&common.scenario, "-scan"));
-    let network = ScanNetwork::of(&scenario)?;
-    let file = scenario.file.display().to_string();
-    let candidates = network.candidates(&scenario.scan, &file)?;
-    let scanned = scan_scenario(&scenario, &candidates)?;
+    let scanned = &scan.scanned;
     let set = OutputSet::begin(&out, "--out")?;
-    let plan = traffic::materialize(&scanned, cancel)?;
-    let mut writer = RunWriter::new(&scanned, set, args.crossings)?;
-    let mut speeds = SpeedTally::new(&scanned);
+    let plan = traffic::materialize(scanned, cancel)?;
+    let mut writer = RunWriter::new(scanned, set, args.crossings)?;
+    let mut speeds = SpeedTally::new(scanned);
     let design_of = |site: usize| scanned.site_design(site);
     let (undone, tables) = simulate(
-        &scanned,
+        scanned,
         &plan,
         &design_of,
         &ctx,
@@ -60,63 +101,100 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     if !undone.is_empty() {
         return keep_partial(set, &undone);
     }
-    let rows = rank(&candidates, &year, &speeds);
-    let mut warnings = scanned.warnings.clone();
-    warnings.extend(year.warnings.iter().cloned());
-    for w in &warnings {
-        crate::note!("bumpyield: warning: {w}");
-    }
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: common.balance_tol.is_none(),
         tables,
         crossings: args.crossings,
     };
-    let mut record = summary(
-        &scanned,
-        &plan,
-        &year,
-        &settings,
-        &warnings,
-        timing(started, ctx.threads),
-    );
-    let page = ScanPage {
-        design: &scanned.sites[0].design,
-        filters: scenario.scan.filters(),
-        position: position_in_words(scenario.scan.position),
-        without_vehicles: rows.iter().filter(|r| r.vehicles_per_year == 0.0).count(),
-        top,
-        defaults: &defaults,
+    let made = Made {
+        plan: &plan,
+        year: &year,
+        speeds: &speeds,
+        settings: &settings,
+        timing: timing(started, ctx.threads),
     };
-    scan_record(&mut record, &rows, &page, network.projected);
-    set.write("scan.csv", &crate::scan::csv(&rows)?)?;
-    set.write(
-        "scan.geojson",
-        &geojson(&scenario, &candidates, &rows, network.projected)?,
-    )?;
-    let text = serde_json::to_string_pretty(&record)?;
-    set.write("summary.json", text.as_bytes())?;
-    if args.report {
-        let map = map_of(&network, &candidates, &rows, top);
-        set.write(
-            "report.html",
-            render_scan(&scanned, &rows, &map, &page)?.as_bytes(),
-        )?;
+    let ending = Ending {
+        out: &out,
+        report: args.report,
+        strict: common.strict,
+    };
+    scan.write(set, &made, &ending, &|_| {})
+}
+
+/// What a scan's batch made (or a merge of its shards).
+pub(super) struct Made<'a> {
+    pub(super) plan: &'a TrafficPlan,
+    pub(super) year: &'a Year,
+    pub(super) speeds: &'a SpeedTally,
+    pub(super) settings: &'a RunSettings,
+    pub(super) timing: serde_json::Value,
+}
+
+/// Where a scan's outputs go and what it was asked for besides.
+pub(super) struct Ending<'a> {
+    pub(super) out: &'a std::path::Path,
+    pub(super) report: bool,
+    pub(super) strict: bool,
+}
+
+impl Scan<'_> {
+    /// The ranking and the scan's files into `set`, committed; `adjust` has the last word on
+    /// summary.json (a merge's shards).
+    pub(super) fn write(
+        &self,
+        set: OutputSet,
+        made: &Made<'_>,
+        ending: &Ending<'_>,
+        adjust: &dyn Fn(&mut serde_json::Value),
+    ) -> Result<Outcome> {
+        let (scenario, scanned, year) = (self.scenario, &self.scanned, made.year);
+        let rows = rank(&self.candidates, year, made.speeds);
+        let mut warnings = scanned.warnings.clone();
+        warnings.extend(year.warnings.iter().cloned());
+        for w in &warnings {
+            crate::note!("bumpyield: warning: {w}");
+        }
+        let timing = made.timing.clone();
+        let mut record = summary(scanned, made.plan, year, made.settings, &warnings, timing);
+        let page = ScanPage {
+            design: &scanned.sites[0].design,
+            filters: scenario.scan.filters(),
+            position: position_in_words(scenario.scan.position),
+            without_vehicles: rows.iter().filter(|r| r.vehicles_per_year == 0.0).count(),
+            top: self.top,
+            defaults: &self.defaults,
+        };
+        scan_record(&mut record, &rows, &page, self.network.projected);
+        adjust(&mut record);
+        set.write("scan.csv", &crate::scan::csv(&rows)?)?;
+        let projected = self.network.projected;
+        let shapes = geojson(scenario, &self.candidates, &rows, projected)?;
+        set.write("scan.geojson", &shapes)?;
+        let text = serde_json::to_string_pretty(&record)?;
+        set.write("summary.json", text.as_bytes())?;
+        if ending.report {
+            let map = map_of(&self.network, &self.candidates, &rows, self.top);
+            set.write(
+                "report.html",
+                render_scan(scanned, &rows, &map, &page)?.as_bytes(),
+            )?;
+        }
+        if ending.strict && !warnings.is_empty() {
+            let partial = commit_partial(set, &warnings.join("\n"))?;
+            return Ok(Outcome::CheckFailed(format!(
+                "--strict: {} warning(s), the first: {}; the outputs are in {}",
+                warnings.len(),
+                warnings[0],
+                partial.display()
+            )));
+        }
+        set.commit()?;
+        remove_set(&partial_of(ending.out));
+        say(&table(scenario, &rows, self.top))?;
+        say(&format!("outputs in {}\n", ending.out.display()))?;
+        Ok(Outcome::Ok)
     }
-    if common.strict && !warnings.is_empty() {
-        let partial = commit_partial(set, &warnings.join("\n"))?;
-        return Ok(Outcome::CheckFailed(format!(
-            "--strict: {} warning(s), the first: {}; the outputs are in {}",
-            warnings.len(),
-            warnings[0],
-            partial.display()
-        )));
-    }
-    set.commit()?;
-    remove_set(&partial_of(&out));
-    say(&table(&scenario, &rows, top))?;
-    say(&format!("outputs in {}\n", out.display()))?;
-    Ok(Outcome::Ok)
 }
 
 /// The loop's place on each lane, in words.

@@ -1,13 +1,15 @@
-//! `bumpyield run --shard K/N` and `bumpyield merge DIR`: a run split over processes and put
-//! back together, byte for byte (see [`crate::shard`]).
+//! `bumpyield run --shard K/N` (and `scan --shard K/N`) and `bumpyield merge DIR`: a run split
+//! over processes and put back together, byte for byte (see [`crate::shard`]).
 
 use super::run::{default_out, say, simulate_units, timing, Context};
-use super::{MergeArgs, Outcome, RunArgs};
+use super::scan::{Ending, Made, Scan};
+use super::{MergeArgs, Outcome, ScenarioArgs};
 use crate::batch::{self, Unit};
 use crate::cancel::Cancel;
 use crate::output::OutputSet;
 use crate::report::summary::{summary, RunSettings};
-use crate::report::{self, RunWriter};
+use crate::report::{self, CrossingsFormat, RunWriter};
+use crate::scan::SpeedTally;
 use crate::scenario::Scenario;
 use crate::shard::units_file::{UnitsReader, UnitsWriter};
 use crate::shard::{self, Manifest, Shard, ShardSettings, UnitRecord, MANIFEST, UNITS_FILE};
@@ -16,38 +18,56 @@ use anyhow::{anyhow, bail, Context as _, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+/// What a shard of `run` or `scan` was asked for.
+pub(super) struct ShardJob<'a> {
+    pub(super) common: &'a ScenarioArgs,
+    pub(super) crossings: CrossingsFormat,
+    pub(super) report: bool,
+    /// `--shard` as typed, and `--shards`.
+    pub(super) shard: &'a str,
+    pub(super) shards: Option<usize>,
+    /// "run" or "scan", and scan's `--top`.
+    pub(super) command: &'static str,
+    pub(super) top: Option<usize>,
+}
+
 /// The shard's settings, as its manifest records them.
-fn settings_of(run_args: &RunArgs, ctx: &Context<'_>) -> ShardSettings {
+fn settings_of(job: &ShardJob<'_>, ctx: &Context<'_>) -> ShardSettings {
     ShardSettings {
         balance_tol: ctx.balance_tol,
-        balance_tol_defaulted: run_args.common.balance_tol.is_none(),
-        crossings: run_args.crossings,
+        balance_tol_defaulted: job.common.balance_tol.is_none(),
+        crossings: job.crossings,
         exact: ctx.exact,
         table_tol: ctx.table_tol,
     }
 }
 
-/// Runs share `shard` of the scenario's units into `DIR/shards/K-of-N/`.
-pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Outcome> {
+/// Runs share `job.shard` of the units of `scenario` (a scan's: a site per candidate) into
+/// `DIR/shards/K-of-N/`.
+pub(super) fn run_shard(
+    job: &ShardJob<'_>,
+    scenario: &Scenario,
+    ctx: &Context<'_>,
+    cancel: &Cancel,
+) -> Result<Outcome> {
     let started = std::time::Instant::now();
-    let args = &run_args.common;
-    if run_args.report {
-        bail!("--report with --shard: the report needs the whole year; run `bumpyield run --report` once merged, or without --shard");
+    let args = job.common;
+    if job.report {
+        bail!("--report with --shard: the report needs the whole year; run without --shard for it");
     }
-    let shard = Shard::parse(shard, run_args.shards, &|k| std::env::var(k).ok())?;
-    let scenario = Scenario::load(&args.scenario, args.seed)?;
-    let ctx = Context::new(args, &scenario, cancel)?;
+    let shard = Shard::parse(job.shard, job.shards, &|k| std::env::var(k).ok())?;
+    let suffix = if job.command == "scan" { "-scan" } else { "" };
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&args.scenario, ""));
+        .unwrap_or_else(|| default_out(&args.scenario, suffix));
     let folder = out.join("shards").join(shard.folder());
     // Neither DIR nor DIR/shards may be a symlink: no write goes through one.
     crate::output::prepare_folder(&out, "--out")?;
     crate::output::prepare_folder(&out.join("shards"), "--out")?;
     let set = OutputSet::begin(&folder, "--out")?;
-    let all = batch::units(&scenario);
-    let shard_of = shard::split(&scenario, &all, shard.count);
+    let all = batch::units(scenario);
+    let shard_of = shard::split(scenario, &all, shard.count);
     let mine: Vec<usize> = (0..all.len())
         .filter(|&i| shard_of[i] == shard.index)
         .collect();
@@ -61,7 +81,7 @@ pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Out
         .iter()
         .map(|u| (u.day_type.clone(), u.replication))
         .collect();
-    let plan = traffic::materialize_runs(&scenario, cancel, &|d, r| {
+    let plan = traffic::materialize_runs(scenario, cancel, &|d, r| {
         let run = (d.to_string(), r);
         runs.contains(&run) || (shard.index == 0 && !read.contains(&run))
     })?;
@@ -69,15 +89,15 @@ pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Out
     let index_of: BTreeMap<(usize, usize, String, u32), usize> =
         mine.iter().map(|&i| (key(&all[i]), i)).collect();
     let mut rows_file = UnitsWriter::new(set.create(UNITS_FILE)?)?;
-    let mut writer = RunWriter::new(&scenario, set, run_args.crossings)?;
+    let mut writer = RunWriter::new(scenario, set, job.crossings)?;
     let mut done = BTreeSet::new();
     let design_of = |site: usize| scenario.site_design(site);
     let (undone, tables) = simulate_units(
-        &scenario,
+        scenario,
         &plan,
         &units,
         &design_of,
-        &ctx,
+        ctx,
         &format!("shard {}", shard.folder()),
         &mut |unit, rows| {
             let index = *index_of
@@ -97,6 +117,8 @@ pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Out
     };
     let manifest = Manifest {
         program: format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+        command: job.command.to_string(),
+        top: job.top,
         scenario: std::fs::canonicalize(&scenario.file)
             .unwrap_or_else(|_| scenario.file.clone())
             .display()
@@ -110,12 +132,12 @@ pub fn run_shard(run_args: &RunArgs, shard: &str, cancel: &Cancel) -> Result<Out
         seed: scenario.seed,
         shard: shard.index,
         shards: shard.count,
-        settings: settings_of(run_args, &ctx),
+        settings: settings_of(job, ctx),
         status: status.to_string(),
         errors: undone.failures.clone(),
         units: mine
             .iter()
-            .map(|&i| record(&scenario, &all[i], i, done.contains(&i)))
+            .map(|&i| record(scenario, &all[i], i, done.contains(&i)))
             .collect(),
         crossing_tables: serde_json::to_value(&tables)?,
         sumo_runs: plan
@@ -202,6 +224,8 @@ fn find_shards(dir: &Path) -> Result<Vec<Found>> {
 fn identity(m: &Manifest) -> serde_json::Value {
     serde_json::json!({
         "program": m.program,
+        "command": m.command,
+        "top": m.top,
         "scenario_sha256": m.scenario_sha256,
         "sumo_inputs_sha256": m.sumo_inputs_sha256,
         "seed": m.seed,
@@ -331,9 +355,25 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
             first.scenario_sha256
         );
     }
-    let all = batch::units(&scenario);
-    let shard_of = shard::split(&scenario, &all, first.shards);
-    for m in &shards {
+    if first.command == "scan" {
+        let scan = Scan::of(&scenario, first.top)?;
+        return merge_into(dir, &shards, &scan.scanned, Some(&scan), started);
+    }
+    merge_into(dir, &shards, &scenario, None, started)
+}
+
+/// The output set of `scenario` (of `scan`'s candidates, for a scan) into `dir`, from `shards`.
+fn merge_into(
+    dir: &Path,
+    shards: &[Manifest],
+    scenario: &Scenario,
+    scan: Option<&Scan<'_>>,
+    started: std::time::Instant,
+) -> Result<Outcome> {
+    let first = &shards[0];
+    let all = batch::units(scenario);
+    let shard_of = shard::split(scenario, &all, first.shards);
+    for m in shards {
         let ran: Vec<usize> = m.units.iter().map(|u| u.index).collect();
         let expected: Vec<usize> = (0..all.len()).filter(|&i| shard_of[i] == m.shard).collect();
         if ran != expected {
@@ -356,11 +396,11 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
         })
         .collect::<Result<Vec<_>>>()?;
     let settings = &first.settings;
-    let mut writer = RunWriter::new(&scenario, set, settings.crossings)?;
+    let mut writer = RunWriter::new(scenario, set, settings.crossings)?;
+    let mut speeds = SpeedTally::new(scenario);
     let (mut from_table, mut from_ode) = (0u64, 0u64);
     for (i, unit) in all.iter().enumerate() {
-        let reader = &mut readers[shard_of[i]];
-        let (index, rows) = reader.next_unit()?.ok_or_else(|| {
+        let (index, rows) = readers[shard_of[i]].next_unit()?.ok_or_else(|| {
             anyhow!(
                 "shard {}/{}: its units file ends before site-day {i}",
                 shard_of[i],
@@ -378,15 +418,13 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
         let tabled = simulated.clone().filter(|r| r.from_table).count() as u64;
         from_table += tabled;
         from_ode += simulated.count() as u64 - tabled;
+        if scan.is_some() {
+            speeds.add_unit(unit, &rows);
+        }
         writer.add_unit(unit, &rows)?;
     }
     let (set, year) = writer.finish()?;
-    let mut warnings = scenario.warnings.clone();
-    warnings.extend(year.warnings.iter().cloned());
-    for w in &warnings {
-        crate::note!("bumpyield: warning: {w}");
-    }
-    let plan = merged_plan(&shards);
+    let plan = merged_plan(shards);
     let run_settings = RunSettings {
         balance_tol: settings.balance_tol,
         balance_tol_defaulted: settings.balance_tol_defaulted,
@@ -397,18 +435,43 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
         "merge_time_s": started.elapsed().as_secs_f64(),
         "shards": shards.iter().map(|m| serde_json::json!({"shard": m.shard, "timing": m.timing})).collect::<Vec<_>>(),
     });
-    let mut record = summary(&scenario, &plan, &year, &run_settings, &warnings, timing);
     let mut tables = first.crossing_tables.clone();
     tables["crossings_from_table"] = serde_json::json!(from_table);
     tables["crossings_from_ode"] = serde_json::json!(from_ode);
-    record["crossing_tables"] = tables;
-    record["file"] = serde_json::json!(first.scenario_file);
-    if scenario.sumo.is_some() {
-        record["sumo_runs"] = serde_json::json!(plan_runs(&scenario, &shards));
+    let runs = plan_runs(scenario, shards);
+    // What one run would have said: its tables' counts, the scenario as named, all SUMO runs.
+    let adjust = |record: &mut serde_json::Value| {
+        record["crossing_tables"] = tables.clone();
+        record["file"] = serde_json::json!(first.scenario_file);
+        if scenario.sumo.is_some() {
+            record["sumo_runs"] = serde_json::json!(runs);
+        }
+    };
+    if let Some(scan) = scan {
+        let made = Made {
+            plan: &plan,
+            year: &year,
+            speeds: &speeds,
+            settings: &run_settings,
+            timing,
+        };
+        let ending = Ending {
+            out: dir,
+            report: false,
+            strict: false,
+        };
+        return scan.write(set, &made, &ending, &adjust);
     }
-    report::write_year(&set, &scenario, &year, &record)?;
+    let mut warnings = scenario.warnings.clone();
+    warnings.extend(year.warnings.iter().cloned());
+    for w in &warnings {
+        crate::note!("bumpyield: warning: {w}");
+    }
+    let mut record = summary(scenario, &plan, &year, &run_settings, &warnings, timing);
+    adjust(&mut record);
+    report::write_year(&set, scenario, &year, &record)?;
     set.commit()?;
-    say(&crate::report::table::table(&scenario, &year.site_years))?;
+    say(&crate::report::table::table(scenario, &year.site_years))?;
     say(&format!(
         "merged {} shards into {}\n",
         shards.len(),

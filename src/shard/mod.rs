@@ -162,6 +162,9 @@ pub struct UnitRecord {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
     pub program: String,
+    /// "run" or "scan" (a site per candidate lane), and scan's `--top`.
+    pub command: String,
+    pub top: Option<usize>,
     /// The scenario file (absolute, for `merge` to read), as the command line named it (for
     /// summary.json), its hash, and the hash of SUMO's inputs.
     pub scenario: String,
