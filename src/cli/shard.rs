@@ -397,7 +397,8 @@ fn merge_into(
         .collect::<Result<Vec<_>>>()?;
     let settings = &first.settings;
     let mut writer = RunWriter::new(scenario, set, settings.crossings)?;
-    let mut speeds = SpeedTally::new(scenario);
+    // A scan ranks its candidates by their speeds too.
+    let mut speeds = scan.map(|_| SpeedTally::new(scenario));
     let (mut from_table, mut from_ode) = (0u64, 0u64);
     for (i, unit) in all.iter().enumerate() {
         let (index, rows) = readers[shard_of[i]].next_unit()?.ok_or_else(|| {
@@ -418,7 +419,7 @@ fn merge_into(
         let tabled = simulated.clone().filter(|r| r.from_table).count() as u64;
         from_table += tabled;
         from_ode += simulated.count() as u64 - tabled;
-        if scan.is_some() {
+        if let Some(speeds) = &mut speeds {
             speeds.add_unit(unit, &rows);
         }
         writer.add_unit(unit, &rows)?;
@@ -447,11 +448,11 @@ fn merge_into(
             record["sumo_runs"] = serde_json::json!(runs);
         }
     };
-    if let Some(scan) = scan {
+    if let (Some(scan), Some(speeds)) = (scan, &speeds) {
         let made = Made {
             plan: &plan,
             year: &year,
-            speeds: &speeds,
+            speeds,
             settings: &run_settings,
             timing,
         };
