@@ -137,6 +137,113 @@ fn a_missing_shard_is_named_and_only_it_is_run_again() {
     run(&["merge", &out.to_string_lossy()]);
     assert!(read(&out, "crossings.csv") == first);
     assert!(out.join("shards/2-of-3/manifest.json").is_file());
+    // A shard that failed, and one whose folder has no manifest (it did not finish), are named.
+    let manifest = out.join("shards/0-of-3/manifest.json");
+    let text = read(&out.join("shards/0-of-3"), "manifest.json");
+    std::fs::write(
+        &manifest,
+        text.replace(
+            "\"status\": \"complete\",\n  \"errors\"",
+            "\"status\": \"failed\",\n  \"errors\"",
+        ),
+    )
+    .expect("manifest");
+    std::fs::remove_file(out.join("shards/2-of-3/manifest.json")).expect("remove");
+    let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
+    assert_eq!(merge.code, 1, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("failed shard(s) 0, 2 of 3"),
+        "{}",
+        merge.stderr
+    );
+}
+
+#[test]
+fn the_slurm_scripts_run_the_shards_and_the_merge() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let slurm = |extra: &[&str]| {
+        let out = out.to_string_lossy();
+        let mut args = vec![
+            "slurm",
+            "scenarios/campus-lot",
+            "--tasks",
+            "3",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        bumpyield(here(), &args)
+    };
+    let bad = slurm(&["--partition", "a\n#SBATCH --x"]);
+    assert_eq!(bad.code, 2, "{}", bad.stderr);
+    let written = slurm(&[
+        "--partition",
+        "batch",
+        "--time",
+        "01:00:00",
+        "--cpus-per-task",
+        "2",
+        "--mem",
+        "1G",
+        "--sbatch-arg=--account=roads",
+    ]);
+    assert_eq!(written.code, 0, "{}", written.stderr);
+    let run_script = read(&out, "run.sbatch");
+    for line in [
+        "#SBATCH --array=0-2\n",
+        "_%A_%a.out\n",
+        "#SBATCH --partition=batch\n",
+        "#SBATCH --time=01:00:00\n",
+        "#SBATCH --cpus-per-task=2\n",
+        "#SBATCH --mem=1G\n",
+        "#SBATCH --account=roads\n",
+        "--shard auto --shards 3",
+        "SLURM_CPUS_PER_TASK",
+        env!("CARGO_BIN_EXE_bumpyield"),
+    ] {
+        assert!(run_script.contains(line), "`{line}` in:\n{run_script}");
+    }
+    // The scripts as a Slurm task runs them: each shard, then the merge.
+    for k in 0..3 {
+        let task = std::process::Command::new("bash")
+            .arg(out.join("run.sbatch"))
+            .env("SLURM_ARRAY_TASK_ID", k.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .current_dir(dir.path())
+            .output()
+            .expect("bash");
+        assert!(
+            task.status.success(),
+            "{}",
+            String::from_utf8_lossy(&task.stderr)
+        );
+    }
+    let merge = std::process::Command::new("bash")
+        .arg(out.join("merge.sbatch"))
+        .current_dir(dir.path())
+        .output()
+        .expect("bash");
+    assert!(
+        merge.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merge.stderr)
+    );
+    // The scripts name the scenario by its absolute path, and summary.json's `file` says so.
+    let whole = dir.path().join("whole");
+    let scenario = here().join("scenarios/campus-lot");
+    run(&[
+        "run",
+        &scenario.to_string_lossy(),
+        "--out",
+        &whole.to_string_lossy(),
+        "--quiet",
+    ]);
+    assert_same_set(&whole, &out, "campus-lot from the Slurm scripts");
+    assert!(
+        out.join("run.sbatch").is_file(),
+        "the scripts stay beside the merged set"
+    );
 }
 
 #[test]

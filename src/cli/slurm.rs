@@ -30,16 +30,22 @@ fn shared_lines(args: &SlurmArgs) -> Result<String> {
         ("--time", &args.time),
         ("--mem", &args.mem),
     ];
+    // One line each: a line break would add lines of its own to the script.
+    let one_line = |flag: &str, v: &str| {
+        if v.chars().any(char::is_control) {
+            bail!("{flag} {v:?}: a value of one line expected");
+        }
+        Ok(())
+    };
     for (flag, value) in options {
         if let Some(v) = value {
+            one_line(flag, v)?;
             lines.push_str(&format!("#SBATCH {flag}={v}\n"));
         }
     }
     for arg in &args.sbatch_arg {
+        one_line("--sbatch-arg", arg)?;
         lines.push_str(&format!("#SBATCH {arg}\n"));
-    }
-    if lines.contains('\r') || lines.lines().any(|l| !l.starts_with("#SBATCH ")) {
-        bail!("--partition, --time, --mem, --sbatch-arg: a value holds a line break");
     }
     Ok(lines)
 }
