@@ -288,9 +288,10 @@ fn table(scenario: &Scenario, rows: &[ScanRow], top: usize) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{}: {} candidate lanes, the best {}",
+        "{}: {} candidate lane{}, the best {}",
         scenario.name,
         rows.len(),
+        if rows.len() == 1 { "" } else { "s" },
         top.min(rows.len())
     );
     let _ = writeln!(

@@ -79,6 +79,8 @@ impl ScanNetwork {
                 continue;
             }
             let (x, y) = lane.point_at(pos_m).unwrap_or(lane.shape[0]);
+            // To the millimetre, as SUMO writes shapes to the centimetre: no float noise.
+            let (x, y) = (to_mm(x), to_mm(y));
             let (lonlat, shape) = match &projection {
                 Some(p) => (
                     Some(p.to_lonlat(x, y)?),
@@ -107,6 +109,11 @@ impl ScanNetwork {
         }
         Ok(out)
     }
+}
+
+/// A length in metres rounded to the millimetre.
+fn to_mm(m: f64) -> f64 {
+    (m * 1000.0).round() / 1000.0
 }
 
 /// Whether a lane passes the filters (the position is checked by the caller).
@@ -139,14 +146,14 @@ pub fn scan_scenario(scenario: &Scenario, candidates: &[Candidate]) -> Result<Sc
         .find(|s| s.design != first.design || s.tyre != first.tyre)
     {
         bail!(
-            "{}: a scan simulates every candidate with the scenario's one design and tyre, but site `{}` has {} ({:?}) and site `{}` has {} ({:?})",
+            "{}: a scan simulates every candidate with the scenario's one design and tyre, but site `{}` has design `{}` with the {} tyre and site `{}` design `{}` with the {} tyre",
             scenario.file.display(),
             first.id,
             first.design,
-            first.tyre,
+            first.tyre.name(),
             other.id,
             other.design,
-            other.tyre
+            other.tyre.name()
         );
     }
     let mut scanned = scenario.clone();
