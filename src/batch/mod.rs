@@ -108,6 +108,21 @@ impl CrossingRow {
         }
     }
 
+    /// Whether every figure of the row that reaches an output is finite.
+    fn figures_finite(&self) -> bool {
+        [
+            self.energy_load_j,
+            self.energy_gen_j,
+            self.peak_power_load_w,
+            self.max_stroke_m,
+            self.peak_body_accel_g,
+            self.tyre_work_j,
+            self.time_s,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+    }
+
     fn tabulated(
         arrival: &RecordedCrossing,
         time_s: f64,
@@ -500,8 +515,9 @@ impl Batch<'_> {
                     &scenario.options,
                 )
                 .map_err(|e| failed(e.to_string()))?;
-            self.check(&r, unit, plan, arrival, time_s)?;
-            rows.push(CrossingRow::simulated(arrival, time_s, &r));
+            let row = CrossingRow::simulated(arrival, time_s, &r);
+            self.check(&r, &row, unit, plan)?;
+            rows.push(row);
         }
         Ok((rows, harvester))
     }
@@ -511,32 +527,23 @@ impl Batch<'_> {
     fn check(
         &self,
         r: &CrossingResult,
+        row: &CrossingRow,
         unit: &Unit,
         plan: &UnitPlan<'_>,
-        arrival: &RecordedCrossing,
-        time_s: f64,
     ) -> std::result::Result<(), UnitFailure> {
         let cover_work = r.tyre_work_j + r.gravity_work_j;
         let residual = r.balance_residual_j / cover_work.abs().max(1.0);
-        let figures = [
-            r.energy_load_j,
-            r.energy_gen_j,
-            r.peak_power_load_w,
-            r.max_stroke_m,
-            r.peak_body_accel_g,
-            r.tyre_work_j,
-            time_s,
-        ];
         let tol = self.settings.balance_tol;
-        if residual.abs() <= tol && figures.iter().all(|x| x.is_finite()) {
+        if residual.abs() <= tol && row.figures_finite() {
             return Ok(());
         }
         Err(UnitFailure::CheckFailed(format!(
-            "{}, vehicle {} ({} at {:.3} m/s) at {time_s} s: energy balance residual {residual:.2e} of the cover work (tolerance {tol:e}), energy to the load {} J",
+            "{}, vehicle {} ({} at {:.3} m/s) at {} s: energy balance residual {residual:.2e} of the cover work (tolerance {tol:e}), energy to the load {} J",
             where_(plan, unit),
-            arrival.vehicle_id,
-            arrival.label,
-            arrival.speed_mps,
+            row.vehicle_id,
+            row.vehicle,
+            row.speed_mps,
+            row.time_s,
             r.energy_load_j
         )))
     }
@@ -551,16 +558,7 @@ impl Batch<'_> {
         unit: &Unit,
         plan: &UnitPlan<'_>,
     ) -> std::result::Result<(), UnitFailure> {
-        let figures = [
-            row.energy_load_j,
-            row.energy_gen_j,
-            row.peak_power_load_w,
-            row.max_stroke_m,
-            row.peak_body_accel_g,
-            row.tyre_work_j,
-            row.time_s,
-        ];
-        if figures.iter().all(|x| x.is_finite()) {
+        if row.figures_finite() {
             return Ok(());
         }
         Err(UnitFailure::CheckFailed(format!(

@@ -257,14 +257,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         set.write("report.html", page.as_bytes())?;
     }
     if args.strict && !warnings.is_empty() {
-        // A failed run: its outputs go beside the previous set, which stays as it was.
-        let partial = commit_partial(set, &warnings.join("\n"))?;
-        return Ok(Outcome::CheckFailed(format!(
-            "--strict: {} warning(s), the first: {}; the outputs are in {}",
-            warnings.len(),
-            warnings[0],
-            partial.display()
-        )));
+        return strict_failure(set, &warnings);
     }
     set.commit()?;
     remove_set(&partial_of(&out));
@@ -290,22 +283,10 @@ fn keep_partial(
     units: usize,
     crossings: CrossingsFormat,
 ) -> Result<Outcome> {
-    let mut errors = undone.failures.join("\n");
-    if undone.interrupted {
-        errors.push_str(if errors.is_empty() {
-            "interrupted"
-        } else {
-            "\ninterrupted"
-        });
-    }
-    let partial = commit_partial(set, &errors)?;
-    if undone.interrupted {
-        crate::note!(
-            "bumpyield: interrupted; what was computed is in {}",
-            partial.display()
-        );
-        return Ok(Outcome::Interrupted);
-    }
+    let partial = match commit_undone(set, undone)? {
+        Ok(partial) => partial,
+        Err(interrupted) => return Ok(interrupted),
+    };
     let what = if undone.checks_failed == undone.failures.len() {
         "failed the energy-balance check"
     } else {
@@ -326,8 +307,42 @@ fn keep_partial(
     )))
 }
 
+/// A run with warnings under `--strict` fails: its outputs go beside the previous set (which
+/// stays as it was), as `DIR.partial` with the warnings in errors.txt.
+pub(super) fn strict_failure(set: OutputSet, warnings: &[String]) -> Result<Outcome> {
+    let partial = commit_partial(set, &warnings.join("\n"))?;
+    Ok(Outcome::CheckFailed(format!(
+        "--strict: {} warning(s), the first: {}; the outputs are in {}",
+        warnings.len(),
+        warnings[0],
+        partial.display()
+    )))
+}
+
+/// Swaps `set` in as `DIR.partial` with what `undone` left in errors.txt (a line per failure,
+/// then `interrupted` if it was): that folder, or [`Outcome::Interrupted`] (said) when the run
+/// was interrupted.
+pub(super) fn commit_undone(
+    set: OutputSet,
+    undone: &Undone,
+) -> Result<std::result::Result<PathBuf, Outcome>> {
+    let mut lines = undone.failures.clone();
+    if undone.interrupted {
+        lines.push("interrupted".into());
+    }
+    let partial = commit_partial(set, &lines.join("\n"))?;
+    if undone.interrupted {
+        crate::note!(
+            "bumpyield: interrupted; what was computed is in {}",
+            partial.display()
+        );
+        return Ok(Err(Outcome::Interrupted));
+    }
+    Ok(Ok(partial))
+}
+
 /// Swaps `set` in as `DIR.partial` with `errors` in errors.txt; returns that folder.
-pub(super) fn commit_partial(set: OutputSet, errors: &str) -> Result<PathBuf> {
+fn commit_partial(set: OutputSet, errors: &str) -> Result<PathBuf> {
     let set = set.into_partial()?;
     let partial = set.target().to_path_buf();
     set.write("errors.txt", format!("{errors}\n").as_bytes())?;

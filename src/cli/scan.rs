@@ -3,7 +3,9 @@
 //! traffic (the same SUMO runs for all), batch, year, ranking, outputs (scan.csv,
 //! scan.geojson, summary.json, with `--report` report.html) in one output set.
 
-use super::run::{commit_partial, default_out, say, simulate, timing, Context, Undone};
+use super::run::{
+    commit_undone, default_out, say, simulate, strict_failure, timing, Context, Undone,
+};
 use super::shard::ShardJob;
 use super::{Outcome, ScanArgs};
 use crate::cancel::Cancel;
@@ -181,13 +183,7 @@ impl Scan<'_> {
             )?;
         }
         if ending.strict && !warnings.is_empty() {
-            let partial = commit_partial(set, &warnings.join("\n"))?;
-            return Ok(Outcome::CheckFailed(format!(
-                "--strict: {} warning(s), the first: {}; the outputs are in {}",
-                warnings.len(),
-                warnings[0],
-                partial.display()
-            )));
+            return strict_failure(set, &warnings);
         }
         set.commit()?;
         remove_set(&partial_of(ending.out));
@@ -258,22 +254,10 @@ fn map_of(network: &ScanNetwork, candidates: &[Candidate], rows: &[ScanRow], top
 /// What a scan that did not finish leaves: errors.txt in `DIR.partial` (no ranking of some
 /// candidates only); the previous complete set in `DIR` stays as it was.
 fn keep_partial(set: OutputSet, undone: &Undone) -> Result<Outcome> {
-    let mut errors = undone.failures.join("\n");
-    if undone.interrupted {
-        errors.push_str(if errors.is_empty() {
-            "interrupted"
-        } else {
-            "\ninterrupted"
-        });
-    }
-    let partial = commit_partial(set, &errors)?;
-    if undone.interrupted {
-        crate::note!(
-            "bumpyield: interrupted; the errors are in {}",
-            partial.display()
-        );
-        return Ok(Outcome::Interrupted);
-    }
+    let partial = match commit_undone(set, undone)? {
+        Ok(partial) => partial,
+        Err(interrupted) => return Ok(interrupted),
+    };
     Ok(Outcome::CheckFailed(format!(
         "{} failure(s) (first: {}); no ranking was written, the errors are in {}",
         undone.failures.len(),
