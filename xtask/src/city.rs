@@ -44,32 +44,15 @@ struct Measured {
     summary: serde_json::Value,
 }
 
-/// Runs `bin run` on `sites` sites in `dir` under GNU time.
+/// Runs `bin run` on `sites` sites in `dir` under GNU time, crossings left out.
 fn measure(bin: &Path, dir: &Path, sites: usize, extra: &[&str]) -> Result<Measured> {
-    let _ = std::fs::remove_dir_all(dir);
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), scenario(sites)).context("the scenario")?;
-    let report = dir.join("time.txt");
-    let mut run = Command::new("/usr/bin/time");
-    run.arg("-f")
-        .arg("%M %e")
-        .arg("-o")
-        .arg(&report)
-        .arg(bin)
-        .args(["run", ".", "--out", "out", "--quiet", "--threads", "2"])
-        .args(["--crossings", "none"])
-        .args(extra)
-        .current_dir(dir);
-    crate::run_checked(&mut run)?;
-    let text = std::fs::read_to_string(&report).context("GNU time's report")?;
-    let mut fields = text.split_whitespace().map(str::parse::<f64>);
-    let (Some(Ok(kb)), Some(Ok(seconds))) = (fields.next(), fields.next()) else {
-        bail!("GNU time's report {}: {text:?}", report.display());
-    };
+    let mut args = vec!["--crossings", "none"];
+    args.extend_from_slice(extra);
+    let timed = crate::timed_run(bin, dir, &scenario(sites), &args)?;
     let summary = std::fs::read(dir.join("out/summary.json")).context("summary.json")?;
     Ok(Measured {
-        seconds,
-        mb: kb / 1024.0,
+        seconds: timed.seconds,
+        mb: timed.mb,
         summary: serde_json::from_slice(&summary).context("summary.json")?,
     })
 }

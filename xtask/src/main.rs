@@ -465,3 +465,39 @@ fn need_gnu_time() -> Result<()> {
     }
     apt_install(&["time"])
 }
+
+/// What GNU time measured of one `bumpyield run`.
+struct Timed {
+    /// Peak resident memory (MB).
+    mb: f64,
+    /// Wall time (s).
+    seconds: f64,
+}
+
+/// Writes `scenario` to a fresh `dir/scenario.toml` and runs `bin run . --out out --quiet
+/// --threads 2 EXTRA` there under GNU time.
+fn timed_run(bin: &Path, dir: &Path, scenario: &str, extra: &[&str]) -> Result<Timed> {
+    let _ = std::fs::remove_dir_all(dir);
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::write(dir.join("scenario.toml"), scenario).context("the scenario")?;
+    let report = dir.join("time.txt");
+    let mut run = Command::new("/usr/bin/time");
+    run.arg("-f")
+        .arg("%M %e")
+        .arg("-o")
+        .arg(&report)
+        .arg(bin)
+        .args(["run", ".", "--out", "out", "--quiet", "--threads", "2"])
+        .args(extra)
+        .current_dir(dir);
+    run_checked(&mut run)?;
+    let text = std::fs::read_to_string(&report).context("GNU time's report")?;
+    let mut fields = text.split_whitespace().map(str::parse::<f64>);
+    let (Some(Ok(kb)), Some(Ok(seconds))) = (fields.next(), fields.next()) else {
+        bail!("GNU time's report {}: {text:?}", report.display());
+    };
+    Ok(Timed {
+        mb: kb / 1024.0,
+        seconds,
+    })
+}

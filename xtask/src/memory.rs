@@ -37,36 +37,13 @@ pub fn memory(cargo: Command, target: &Path) -> Result<ExitCode> {
     crate::run_checked(&mut build)?;
     crate::need_gnu_time()?;
     let dir = target.join("xtask/memory");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), scenario()).context("the scenario")?;
     let bin = target.join("release/bumpyield");
-    let report = dir.join("time.txt");
-    let mut run = Command::new("/usr/bin/time");
-    run.arg("-f")
-        .arg("%M %e")
-        .arg("-o")
-        .arg(&report)
-        .arg(&bin)
-        .args(["run", ".", "--out", "out", "--quiet", "--threads", "2"])
-        .current_dir(&dir);
-    crate::run_checked(&mut run)?;
-    let text = std::fs::read_to_string(&report).context("GNU time's report")?;
-    let mut fields = text.split_whitespace();
-    let kb: f64 = fields
-        .next()
-        .and_then(|f| f.parse().ok())
-        .context("peak RSS")?;
-    let seconds: f64 = fields
-        .next()
-        .and_then(|f| f.parse().ok())
-        .context("wall time")?;
+    let crate::Timed { mb, seconds } = crate::timed_run(&bin, &dir, &scenario(), &[])?;
     let crossings = std::fs::read_to_string(dir.join("out/crossings.csv"))
         .context("crossings.csv")?
         .lines()
         .count()
         - 1;
-    let mb = kb / 1024.0;
     println!(
         "{SITES} sites x {VEHICLES_PER_DAY} vehicles/day: {crossings} crossings, peak RSS {mb:.1} MB, {seconds:.1} s on 2 threads (goal: under {GOAL_MB} MB)"
     );
