@@ -321,7 +321,7 @@ fn a_shard_is_k_of_n_or_the_schedulers() {
 
 #[test]
 #[ignore = "needs SUMO (cargo xtask test)"]
-fn a_scan_in_shards_merges_to_the_unsharded_scan_and_tables_that_differ_are_refused() {
+fn a_scan_in_shards_merges_to_the_unsharded_scan_with_its_crossing_tables() {
     need_sumo();
     let dir = tempfile::tempdir().expect("temp dir");
     let scan = |out: &Path, extra: &[&str]| {
@@ -332,23 +332,19 @@ fn a_scan_in_shards_merges_to_the_unsharded_scan_and_tables_that_differ_are_refu
         let ran = bumpyield(here(), &args);
         assert_eq!(ran.code, 0, "{args:?}: {}", ran.stderr);
     };
-    // With tables, each shard decides them from its own SUMO runs: the merge says so.
-    let tabled = dir.path().join("tabled");
-    for k in 0..3 {
-        scan(&tabled, &["--shard", &format!("{k}/3")]);
-    }
-    let merge = bumpyield(here(), &["merge", &tabled.to_string_lossy()]);
-    assert_eq!(merge.code, 2, "{}", merge.stderr);
-    assert!(
-        merge.stderr.contains("built other crossing tables"),
-        "{}",
-        merge.stderr
-    );
+    // Each SUMO run decides the tables of its own site-days, in whichever shard it runs.
     let whole = dir.path().join("whole");
-    scan(&whole, &["--exact"]);
+    scan(&whole, &[]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&whole, "summary.json")).expect("summary.json");
+    let tables = &summary["crossing_tables"];
+    assert!(
+        tables["panels"].as_u64() > Some(0) && tables["crossings_from_table"].as_u64() > Some(0),
+        "the scan serves crossings from tables: {tables}"
+    );
     let out = dir.path().join("sharded");
     for k in 0..3 {
-        scan(&out, &["--exact", "--shard", &format!("{k}/3")]);
+        scan(&out, &["--shard", &format!("{k}/3")]);
     }
     run(&["merge", &out.to_string_lossy()]);
     for name in ["crossings.csv", "scan.csv", "scan.geojson"] {

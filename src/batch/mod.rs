@@ -403,7 +403,8 @@ impl Batch<'_> {
                 _ => stretches.push(vec![arrival]),
             }
         }
-        let tables = self.unit_tables(&design, site, &stretches);
+        let group = tables::group_of(scenario, unit);
+        let tables = self.unit_tables(&group, &design, site, &stretches);
         UnitPlan {
             site,
             lane,
@@ -413,9 +414,10 @@ impl Batch<'_> {
         }
     }
 
-    /// The tables of every vehicle the unit simulates.
+    /// The tables of every vehicle the unit simulates, as its traffic group decided them.
     fn unit_tables(
         &self,
+        group: &tables::TrafficGroup,
         design: &HarvesterDesign,
         site: &Site,
         stretches: &[Vec<RecordedCrossing>],
@@ -435,7 +437,7 @@ impl Batch<'_> {
             if let Some(combo) =
                 Combination::of(design, scaled.as_ref().unwrap_or(vehicle), site.tyre)
             {
-                out.insert(key, self.settings.tables.of(&combo));
+                out.insert(key, self.settings.tables.of(group, &combo));
             }
         }
         out

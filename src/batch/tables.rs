@@ -2,11 +2,18 @@
 //! first crossing and shared by every day type and replication, optionally kept on disk.
 //!
 //! A table is built for a (vehicle, design, tyre, panel of speeds) only where the run crosses it
-//! often enough to pay for it, judged from the traffic alone (the recipes' expected volumes,
-//! the recorded and SUMO crossings as they are), so the choice never depends on timing or the
-//! thread count: from [`REST_TABLE_MIN`] crossings its row from rest (30–100 exact crossings),
-//! from [`SPIN_TABLE_MIN`] crossings that start with the generator still spinning its rows over
-//! the inherited spin too (thousands). Everything else runs the ODE.
+//! often enough to pay for it, judged from the traffic alone, so the choice never depends on
+//! timing, the thread count or the shards: from [`REST_TABLE_MIN`] crossings its row from rest
+//! (30–100 exact crossings), from [`SPIN_TABLE_MIN`] crossings that start with the generator
+//! still spinning its rows over the inherited spin too (thousands). Everything else runs the
+//! ODE.
+//!
+//! Whose traffic decides: the scenario's recipes and recordings are known before anything runs,
+//! so one decision serves the whole run. SUMO's crossings are known only once its run for a day
+//! type and replication is done, and a shard runs only some of them: there each SUMO run
+//! decides the tables of its own site-days ([`TrafficGroup`]), so a site-day is served alike
+//! whichever shard runs it. A panel built for several groups with the same budget is built
+//! once.
 
 use crate::output::write_file;
 use crate::scenario::{Direction, Scenario};
@@ -36,13 +43,21 @@ pub const SPIN_TABLE_MIN: f64 = 40_000.0;
 /// closer its rows may get (scenarios/README.md has what each budget served).
 const SPIN_BUDGET_SHARE: f64 = 0.1;
 const SPIN_BUDGET_MIN: usize = 8_000;
-const SPIN_BUDGET_MAX: usize = 40_000;
+const SPIN_BUDGET_MAX: usize = 32_000;
 
 /// The exact crossings a panel's rows over the spin may spend, for `spinning` expected
-/// crossings with a spinning generator; None below SPIN_TABLE_MIN.
+/// crossings with a spinning generator: SPIN_BUDGET_SHARE of them rounded down to
+/// SPIN_BUDGET_MIN times a power of two, at most SPIN_BUDGET_MAX (few distinct budgets, so
+/// that SUMO runs of similar traffic share their panels); None below SPIN_TABLE_MIN.
 fn spin_budget(spinning: f64) -> Option<usize> {
-    (spinning >= SPIN_TABLE_MIN)
-        .then(|| ((SPIN_BUDGET_SHARE * spinning) as usize).clamp(SPIN_BUDGET_MIN, SPIN_BUDGET_MAX))
+    (spinning >= SPIN_TABLE_MIN).then(|| {
+        let share = SPIN_BUDGET_SHARE * spinning;
+        let mut budget = SPIN_BUDGET_MIN;
+        while budget * 2 <= SPIN_BUDGET_MAX && (budget * 2) as f64 <= share {
+            budget *= 2;
+        }
+        budget
+    })
 }
 
 /// A crossing counts as starting with a spinning generator when the one before it came less
@@ -72,6 +87,21 @@ impl Combination {
     }
 }
 
+/// Whose traffic decides a site-day's tables: None for the scenario's own traffic (the whole
+/// run decides), the SUMO run (day type, replication) for a `[sumo]` scenario's site-days.
+pub type TrafficGroup = Option<(String, u32)>;
+
+/// The traffic group of `unit`.
+pub fn group_of(scenario: &Scenario, unit: &Unit) -> TrafficGroup {
+    scenario
+        .sumo
+        .as_ref()
+        .map(|_| (unit.day_type.clone(), unit.replication))
+}
+
+/// A built panel: its combination, panel number and spin budget.
+type PanelKey = (Combination, usize, Option<usize>);
+
 /// How a run's tables came out: in summary.json.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct TableReport {
@@ -91,12 +121,68 @@ pub struct TableReport {
     /// work and carried state (held to table_tol), and in the peaks (held to 10 × table_tol).
     pub worst_check_error_energy: f64,
     pub worst_check_error_peak: f64,
+    /// The panels behind the figures above, for a shard's manifest (merge puts the shards'
+    /// together, each panel once).
+    #[serde(skip)]
+    pub panel_records: Vec<PanelRecord>,
+}
+
+/// One panel a run used, as its report counts it.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct PanelRecord {
+    /// SHA-256 of the combination, and of the combination with the panel and its budget: the
+    /// same panel has the same key in every shard.
+    pub combination: String,
+    pub key: String,
+    pub spin: bool,
+    pub cached: bool,
+    pub exact_crossings: usize,
+    pub worst_energy_error: f64,
+    pub worst_peak_error: f64,
+}
+
+impl TableReport {
+    /// The report of `model` over `records` (each panel once) and the crossings served.
+    pub fn of(
+        model: &'static str,
+        table_tol: f64,
+        records: Vec<PanelRecord>,
+        served: (u64, u64),
+    ) -> Self {
+        let combinations: std::collections::BTreeSet<&str> =
+            records.iter().map(|r| r.combination.as_str()).collect();
+        let mut report = Self {
+            crossing_model: model,
+            table_tol,
+            combinations: combinations.len(),
+            panels: records.len(),
+            crossings_from_table: served.0,
+            crossings_from_ode: served.1,
+            ..Self::default()
+        };
+        for r in &records {
+            report.panels_with_spin += usize::from(r.spin);
+            if r.cached {
+                report.panels_from_cache += 1;
+            } else {
+                report.exact_crossings_for_tables += r.exact_crossings;
+            }
+            report.worst_check_error_energy =
+                report.worst_check_error_energy.max(r.worst_energy_error);
+            report.worst_check_error_peak = report.worst_check_error_peak.max(r.worst_peak_error);
+        }
+        report.panel_records = records;
+        report
+    }
 }
 
 /// A run's tables, ready to serve.
 pub struct Tables {
-    panels: BTreeMap<(Combination, usize), Arc<Panel>>,
-    report: TableReport,
+    model: &'static str,
+    table_tol: f64,
+    /// The panels each traffic group's crossings are served from.
+    served: BTreeMap<(TrafficGroup, Combination, usize), Arc<Panel>>,
+    records: Vec<PanelRecord>,
     from_table: AtomicU64,
     from_ode: AtomicU64,
 }
@@ -109,11 +195,11 @@ pub struct TableSettings<'a> {
     pub balance_tol: f64,
 }
 
-/// Per (combination, panel): expected crossings and those among them with a spinning
-/// generator; and what each combination is.
+/// Per (traffic group, combination, panel): expected crossings and those among them with a
+/// spinning generator; and what each combination is.
 #[derive(Default)]
 struct Counts {
-    crossings: BTreeMap<(Combination, usize), (f64, f64)>,
+    crossings: BTreeMap<(TrafficGroup, Combination, usize), (f64, f64)>,
     inputs: BTreeMap<Combination, (HarvesterDesign, Vehicle, Tyre)>,
 }
 
@@ -133,10 +219,22 @@ impl Counts {
         Some(combo)
     }
 
-    fn add(&mut self, combo: &Combination, k: usize, n: f64, spinning: f64) {
-        let e = self.crossings.entry((combo.clone(), k)).or_default();
+    fn add(&mut self, group: &TrafficGroup, combo: &Combination, k: usize, n: f64, spinning: f64) {
+        let e = self
+            .crossings
+            .entry((group.clone(), combo.clone(), k))
+            .or_default();
         e.0 += n;
         e.1 += spinning;
+    }
+
+    /// The panel every traffic group wants, with its budget.
+    fn wanted(&self) -> BTreeMap<(TrafficGroup, Combination, usize), Option<usize>> {
+        self.crossings
+            .iter()
+            .filter(|(_, &(all, _))| all >= REST_TABLE_MIN)
+            .map(|(key, &(_, spinning))| (key.clone(), spin_budget(spinning)))
+            .collect()
     }
 }
 
@@ -144,19 +242,18 @@ impl Tables {
     /// No table: every crossing from the ODE (`--exact`).
     pub fn none(model: &'static str, table_tol: f64) -> Self {
         Self {
-            panels: BTreeMap::new(),
-            report: TableReport {
-                crossing_model: model,
-                table_tol,
-                ..TableReport::default()
-            },
+            model,
+            table_tol,
+            served: BTreeMap::new(),
+            records: Vec::new(),
             from_table: AtomicU64::new(0),
             from_ode: AtomicU64::new(0),
         }
     }
 
-    /// The tables that pay off for `units` with each site's design from `design_for`, built
-    /// (in parallel) or read from the cache.
+    /// The tables that pay off for `units` (those the run simulates) with each site's design
+    /// from `design_for`, built (in parallel) or read from the cache. The scenario's own
+    /// traffic is judged over all of its site-days, SUMO's per SUMO run ([`TrafficGroup`]).
     pub fn build(
         scenario: &Scenario,
         plan: &TrafficPlan,
@@ -164,12 +261,13 @@ impl Tables {
         design_for: &(dyn Fn(usize) -> HarvesterDesign + Sync),
         settings: &TableSettings<'_>,
     ) -> Result<Self> {
-        let counts = count(scenario, plan, units, design_for);
-        let wanted: Vec<(Combination, usize, Option<usize>)> = counts
-            .crossings
+        let all = super::units(scenario);
+        let judged = if scenario.sumo.is_some() { units } else { &all };
+        let counts = count(scenario, plan, judged, design_for);
+        let wanted = counts.wanted();
+        let builds: std::collections::BTreeSet<PanelKey> = wanted
             .iter()
-            .filter(|(_, &(all, _))| all >= REST_TABLE_MIN)
-            .map(|((combo, k), &(_, spinning))| (combo.clone(), *k, spin_budget(spinning)))
+            .map(|((_, combo, k), spin)| (combo.clone(), *k, *spin))
             .collect();
         let inputs: BTreeMap<&Combination, TableInputs> = counts
             .inputs
@@ -185,53 +283,41 @@ impl Tables {
                 (combo, inputs)
             })
             .collect();
-        let built: Vec<Result<(Panel, bool)>> = wanted
+        let builds: Vec<PanelKey> = builds.into_iter().collect();
+        let built: Vec<Result<(Panel, bool)>> = builds
             .par_iter()
             .map(|(combo, k, spin)| panel(&inputs[&combo], *k, *spin, settings.cache))
             .collect();
         let mut tables = Self::none("table", settings.table_tol);
-        for ((combo, k, spin), b) in wanted.into_iter().zip(built) {
+        let mut usable: BTreeMap<PanelKey, Arc<Panel>> = BTreeMap::new();
+        for (key, b) in builds.into_iter().zip(built) {
             let (panel, cached) = b?;
             // A table whose exact crossings do not all pass the run's balance check is not
             // used: its crossings run the ODE and are checked one by one.
             if panel.stats.worst_balance > settings.balance_tol {
                 continue;
             }
-            tables.note(&panel, spin.is_some(), cached);
-            tables.panels.insert((combo, k), Arc::new(panel));
+            tables.records.push(record(&key, &panel, cached));
+            usable.insert(key, Arc::new(panel));
         }
-        tables.report.combinations = {
-            let mut combos: Vec<&Combination> = tables.panels.keys().map(|(c, _)| c).collect();
-            combos.dedup();
-            combos.len()
-        };
+        for ((group, combo, k), spin) in wanted {
+            if let Some(panel) = usable.get(&(combo.clone(), k, spin)) {
+                tables.served.insert((group, combo, k), Arc::clone(panel));
+            }
+        }
         Ok(tables)
     }
 
-    fn note(&mut self, panel: &Panel, spin: bool, cached: bool) {
-        let r = &mut self.report;
-        r.panels += 1;
-        r.panels_with_spin += usize::from(spin);
-        if cached {
-            r.panels_from_cache += 1;
-        } else {
-            r.exact_crossings_for_tables += panel.stats.exact_crossings;
-        }
-        r.worst_check_error_energy = r
-            .worst_check_error_energy
-            .max(panel.stats.worst_energy_error);
-        r.worst_check_error_peak = r.worst_check_error_peak.max(panel.stats.worst_peak_error);
-    }
-
-    /// The panels of one combination, in speed order (None where none was built).
-    pub fn of(&self, combo: &Combination) -> Vec<Option<Arc<Panel>>> {
+    /// The panels of one combination for a traffic group's site-days, in speed order (None
+    /// where none was built).
+    pub fn of(&self, group: &TrafficGroup, combo: &Combination) -> Vec<Option<Arc<Panel>>> {
         (0..panels())
-            .map(|k| self.panels.get(&(combo.clone(), k)).cloned())
+            .map(|k| self.served.get(&(group.clone(), combo.clone(), k)).cloned())
             .collect()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.panels.is_empty()
+        self.served.is_empty()
     }
 
     /// Counts a unit's rows by where their figures came from.
@@ -243,11 +329,31 @@ impl Tables {
 
     /// The report, with the crossings served so far.
     pub fn report(&self) -> TableReport {
-        TableReport {
-            crossings_from_table: self.from_table.load(Ordering::Relaxed),
-            crossings_from_ode: self.from_ode.load(Ordering::Relaxed),
-            ..self.report.clone()
-        }
+        TableReport::of(
+            self.model,
+            self.table_tol,
+            self.records.clone(),
+            (
+                self.from_table.load(Ordering::Relaxed),
+                self.from_ode.load(Ordering::Relaxed),
+            ),
+        )
+    }
+}
+
+/// The record of a panel built (or read) for `key`.
+fn record(key: &PanelKey, panel: &Panel, cached: bool) -> PanelRecord {
+    let (combo, k, spin) = key;
+    let combination =
+        sha256(format!("{}|{}|{}", combo.design, combo.vehicle, combo.tyre).as_bytes());
+    PanelRecord {
+        key: sha256(format!("{combination}|{k}|{spin:?}").as_bytes()),
+        combination,
+        spin: spin.is_some(),
+        cached,
+        exact_crossings: panel.stats.exact_crossings,
+        worst_energy_error: panel.stats.worst_energy_error,
+        worst_peak_error: panel.stats.worst_peak_error,
     }
 }
 
@@ -352,6 +458,7 @@ fn count(
 ) -> Counts {
     let mut counts = Counts::default();
     for unit in units {
+        let group = group_of(scenario, unit);
         let site = &scenario.sites[unit.site];
         let lane = &site.lanes[unit.lane];
         let design = match lane.direction {
@@ -379,7 +486,7 @@ fn count(
                     };
                     let n = t.vehicles_per_day * share;
                     for (k, p) in panel_shares(speeds) {
-                        counts.add(&combo, k, n * p, n * p * spinning);
+                        counts.add(&group, &combo, k, n * p, n * p * spinning);
                     }
                 }
             }
@@ -410,7 +517,7 @@ fn count(
                         }
                     };
                     if let Some(combo) = combo {
-                        counts.add(&combo, k, 1.0, f64::from(u8::from(spinning)));
+                        counts.add(&group, &combo, k, 1.0, f64::from(u8::from(spinning)));
                     }
                 }
             }

@@ -4,6 +4,7 @@
 use super::run::{default_out, say, simulate_units, timing, Context};
 use super::scan::{Ending, Made, Scan};
 use super::{MergeArgs, Outcome, ScenarioArgs};
+use crate::batch::tables::TableReport;
 use crate::batch::{self, Unit};
 use crate::cancel::Cancel;
 use crate::output::OutputSet;
@@ -139,7 +140,7 @@ pub(super) fn run_shard(
             .iter()
             .map(|&i| record(scenario, &all[i], i, done.contains(&i)))
             .collect(),
-        crossing_tables: serde_json::to_value(&tables)?,
+        table_panels: tables.panel_records.clone(),
         sumo_runs: plan
             .sumo_runs
             .iter()
@@ -345,7 +346,6 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
         Err(why) => return Ok(Outcome::CheckFailed(why)),
     };
     let first = &shards[0];
-    check_tables(dir, &shards)?;
     let scenario = Scenario::load(Path::new(&first.scenario), Some(first.seed))?;
     if scenario.hash != first.scenario_sha256 {
         bail!(
@@ -436,9 +436,7 @@ fn merge_into(
         "merge_time_s": started.elapsed().as_secs_f64(),
         "shards": shards.iter().map(|m| serde_json::json!({"shard": m.shard, "timing": m.timing})).collect::<Vec<_>>(),
     });
-    let mut tables = first.crossing_tables.clone();
-    tables["crossings_from_table"] = serde_json::json!(from_table);
-    tables["crossings_from_ode"] = serde_json::json!(from_ode);
+    let tables = serde_json::to_value(merged_tables(shards, (from_table, from_ode)))?;
     let runs = plan_runs(scenario, shards);
     // What one run would have said: its tables' counts, the scenario as named, all SUMO runs.
     let adjust = |record: &mut serde_json::Value| {
@@ -481,34 +479,6 @@ fn merge_into(
     Ok(Outcome::Ok)
 }
 
-/// Every shard must have served its crossings from the same tables, as one run would: a
-/// `[sumo]` shard decides them from its own SUMO runs' traffic and may have decided otherwise.
-fn check_tables(dir: &Path, shards: &[Manifest]) -> Result<()> {
-    let built = |m: &Manifest| {
-        let mut t = m.crossing_tables.clone();
-        if let Some(t) = t.as_object_mut() {
-            t.remove("crossings_from_table");
-            t.remove("crossings_from_ode");
-        }
-        t
-    };
-    let reference = built(&shards[0]);
-    let others: Vec<String> = shards
-        .iter()
-        .filter(|m| built(m) != reference)
-        .map(|m| m.shard.to_string())
-        .collect();
-    if !others.is_empty() {
-        bail!(
-            "{}: shard(s) {} of {} built other crossing tables than shard 0 (a [sumo] shard decides them from its own SUMO runs): run every shard with --exact",
-            dir.display(),
-            others.join(", "),
-            shards[0].shards
-        );
-    }
-    Ok(())
-}
-
 fn shard_folder(dir: &Path, m: &Manifest) -> PathBuf {
     dir.join("shards").join(
         Shard {
@@ -517,6 +487,20 @@ fn shard_folder(dir: &Path, m: &Manifest) -> PathBuf {
         }
         .folder(),
     )
+}
+
+/// The tables' report one run would have made: every shard's panels, each once.
+fn merged_tables(shards: &[Manifest], served: (u64, u64)) -> TableReport {
+    let settings = &shards[0].settings;
+    let model = if settings.exact { "exact" } else { "table" };
+    let mut seen = BTreeSet::new();
+    let records = shards
+        .iter()
+        .flat_map(|m| &m.table_panels)
+        .filter(|r| seen.insert(r.key.clone()))
+        .cloned()
+        .collect();
+    TableReport::of(model, settings.table_tol, records, served)
 }
 
 /// What the summary reads of the traffic: SUMO's version (the lane-days are in the rows).

@@ -180,9 +180,9 @@ pub struct Manifest {
     pub status: String,
     pub errors: Vec<String>,
     pub units: Vec<UnitRecord>,
-    /// summary.json's `crossing_tables` of this shard (the tables are those of the whole
-    /// scenario: the served counts are this shard's).
-    pub crossing_tables: serde_json::Value,
+    /// The crossing tables this shard's site-days were served from (merge counts each panel
+    /// once, as one run builds it once).
+    pub table_panels: Vec<crate::batch::tables::PanelRecord>,
     /// The SUMO runs of this shard, as summary.json's `sumo_runs` lists them, and SUMO's
     /// version.
     pub sumo_runs: Vec<serde_json::Value>,
