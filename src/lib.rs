@@ -35,4 +35,5 @@ pub mod shard;
 pub mod sweep;
 pub mod traffic;
 pub mod units;
+pub mod worth;
 pub mod year;

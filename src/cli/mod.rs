@@ -134,6 +134,11 @@ struct RunArgs {
     /// The number of shards, for `--shard auto` (needed with JOB_COMPLETION_INDEX).
     #[arg(long, value_name = "N", requires = "shard")]
     shards: Option<usize>,
+    /// Also run SUMO against a baseline (the scenario's `[sumo] baseline`, else the network
+    /// without its bumps) and report per site the vehicle-hours lost, the extra fuel and CO2,
+    /// the net energy and, with `[economics]`, the money: worth.csv.
+    #[arg(long)]
+    with_baseline: bool,
 }
 
 #[derive(clap::Args, Debug)]

@@ -184,7 +184,10 @@ pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> ser
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let args = &run_args.common;
-    let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let mut scenario = Scenario::load(&args.scenario, args.seed)?;
+    if run_args.with_baseline {
+        scenario.with_baseline()?;
+    }
     let ctx = Context::new(args, &scenario, cancel)?;
     if let Some(shard) = &run_args.shard {
         let job = super::shard::ShardJob {
@@ -214,7 +217,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         "batch",
         &mut |unit, rows| writer.add_unit(unit, rows),
     )?;
-    let (set, year) = writer.finish()?;
+    let (set, mut year) = writer.finish()?;
     if !undone.is_empty() {
         return keep_partial(
             set,
@@ -223,6 +226,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
             run_args.crossings,
         );
     }
+    year.worth = crate::worth::assess(&scenario, &plan.baseline_runs, &mut year.site_years);
     let mut warnings = scenario.warnings.clone();
     warnings.extend(year.warnings.iter().cloned());
     for w in &warnings {
@@ -262,6 +266,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     set.commit()?;
     remove_set(&partial_of(&out));
     say(&crate::report::table::table(&scenario, &year.site_years))?;
+    say(&crate::report::table::worth(&year))?;
     say(&format!("outputs in {}\n", out.display()))?;
     Ok(Outcome::Ok)
 }

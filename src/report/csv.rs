@@ -183,6 +183,89 @@ pub fn sites_yearly(years: &[SiteYear]) -> Result<Vec<u8>> {
     w.into_inner().context("cannot finish sites_yearly.csv")
 }
 
+/// A row of worth.csv: a site's (or the network's) cost to traffic, net energy and money.
+#[derive(Serialize)]
+struct WorthCsv<'a> {
+    site: &'a str,
+    lanes: Option<usize>,
+    vehicles_per_year: Num,
+    kwh_per_year: Option<Num>,
+    energy_from_vehicles_kwh_per_year: Option<Num>,
+    delay_vehicle_hours_per_year: Option<Num>,
+    extra_fuel_l_per_year: Option<Num>,
+    extra_co2_kg_per_year: Option<Num>,
+    extra_fuel_energy_kwh_per_year: Option<Num>,
+    delay_s_per_crossing: Option<Num>,
+    extra_fuel_ml_per_crossing: Option<Num>,
+    extra_co2_g_per_crossing: Option<Num>,
+    energy_value_per_year: Option<Num>,
+    traffic_cost_per_year: Option<Num>,
+    maintenance_per_year: Option<Num>,
+    capital_cost: Option<Num>,
+    npv: Option<Num>,
+    payback_years: Option<Num>,
+}
+
+impl<'a> WorthCsv<'a> {
+    fn traffic(site: &'a str, vehicles: f64, t: Option<&crate::worth::TrafficWorth>) -> Self {
+        Self {
+            site,
+            lanes: None,
+            vehicles_per_year: Num(vehicles),
+            kwh_per_year: None,
+            energy_from_vehicles_kwh_per_year: None,
+            delay_vehicle_hours_per_year: t.map(|t| Num(t.delay_vehicle_hours_per_year)),
+            extra_fuel_l_per_year: t.map(|t| Num(t.extra_fuel_l_per_year)),
+            extra_co2_kg_per_year: t.map(|t| Num(t.extra_co2_kg_per_year)),
+            extra_fuel_energy_kwh_per_year: t.map(|t| Num(t.extra_fuel_energy_kwh_per_year)),
+            delay_s_per_crossing: t.map(|t| Num(t.delay_s_per_crossing)),
+            extra_fuel_ml_per_crossing: t.map(|t| Num(t.extra_fuel_ml_per_crossing)),
+            extra_co2_g_per_crossing: t.map(|t| Num(t.extra_co2_g_per_crossing)),
+            energy_value_per_year: None,
+            traffic_cost_per_year: None,
+            maintenance_per_year: None,
+            capital_cost: None,
+            npv: None,
+            payback_years: None,
+        }
+    }
+}
+
+/// worth.csv: a row per site, then the whole network's (its cost to traffic only; empty
+/// cells where the run has no baseline or no `[economics]`, and `payback_years` empty for
+/// never).
+pub fn worth(year: &Year) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for y in &year.site_years {
+        let worth = y.worth.as_ref();
+        let money = worth.and_then(|w| w.money.as_ref());
+        w.serialize(WorthCsv {
+            lanes: Some(y.lanes),
+            kwh_per_year: Some(Num(y.yearly_kwh_mean)),
+            energy_from_vehicles_kwh_per_year: Some(Num(y.energy_from_vehicles_kwh_per_year)),
+            energy_value_per_year: money.map(|m| Num(m.energy_value_per_year)),
+            traffic_cost_per_year: money.and_then(|m| m.traffic_cost_per_year.map(Num)),
+            maintenance_per_year: money.map(|m| Num(m.maintenance_per_year)),
+            capital_cost: money.map(|m| Num(m.capital_cost)),
+            npv: money.map(|m| Num(m.npv)),
+            payback_years: money.and_then(|m| m.payback_years.map(Num)),
+            ..WorthCsv::traffic(
+                &y.site,
+                y.vehicles_per_year,
+                worth.and_then(|w| w.traffic.as_ref()),
+            )
+        })?;
+    }
+    if let Some(network) = year.worth.as_ref().and_then(|w| w.network.as_ref()) {
+        w.serialize(WorthCsv::traffic(
+            "network",
+            network.vehicles_per_year,
+            Some(network),
+        ))?;
+    }
+    w.into_inner().context("cannot finish worth.csv")
+}
+
 /// A row of a ranking; its second column is named after what is ranked.
 #[derive(Serialize)]
 struct RankingCsv<'a> {

@@ -126,6 +126,9 @@ pub fn write_year(
 ) -> Result<()> {
     set.write("site_days.csv", &csv::site_days(scenario, year)?)?;
     set.write("sites_yearly.csv", &csv::sites_yearly(&year.site_years)?)?;
+    if year.worth.is_some() {
+        set.write("worth.csv", &csv::worth(year)?)?;
+    }
     let text = serde_json::to_string_pretty(summary).context("cannot write summary.json")?;
     set.write("summary.json", text.as_bytes())
 }

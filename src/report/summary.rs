@@ -76,6 +76,9 @@ pub fn summary(
         ],
         "timing": timing,
     });
+    if let Some(worth) = &year.worth {
+        summary["worth"] = json!(worth);
+    }
     if let Some(setup) = &scenario.sumo {
         if let Some(version) = &plan.sumo_version {
             summary["sumo_version"] = json!(version);

@@ -82,3 +82,94 @@ pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String
     }
     out
 }
+
+/// What `run` prints after the energy when the run has a baseline or `[economics]`: per site
+/// the cost to traffic and the money, then each site's net energy in a sentence.
+pub fn worth(year: &crate::year::Year) -> String {
+    use std::fmt::Write;
+    let Some(worth) = &year.worth else {
+        return String::new();
+    };
+    let mut rows: Vec<[String; 6]> = vec![[
+        "site".into(),
+        "veh-h lost/yr".into(),
+        "extra fuel l/yr".into(),
+        "extra CO2 kg/yr".into(),
+        "NPV".into(),
+        "payback".into(),
+    ]];
+    let num =
+        |x: Option<f64>, digits: usize| x.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"));
+    let traffic_cells = |t: Option<&crate::worth::TrafficWorth>| {
+        [
+            num(t.map(|t| t.delay_vehicle_hours_per_year), 1),
+            num(t.map(|t| t.extra_fuel_l_per_year), 1),
+            num(t.map(|t| t.extra_co2_kg_per_year), 1),
+        ]
+    };
+    for y in &year.site_years {
+        let w = y.worth.as_ref();
+        let money = w.and_then(|w| w.money.as_ref());
+        let [delay, fuel, co2] = traffic_cells(w.and_then(|w| w.traffic.as_ref()));
+        let payback = match money {
+            None => "-".into(),
+            Some(m) => m
+                .payback_years
+                .map_or("never".into(), |p| format!("{p:.1} yr")),
+        };
+        rows.push([
+            y.site.clone(),
+            delay,
+            fuel,
+            co2,
+            num(money.map(|m| m.npv), 0),
+            payback,
+        ]);
+    }
+    if let Some(network) = &worth.network {
+        let [delay, fuel, co2] = traffic_cells(Some(network));
+        rows.push(["network".into(), delay, fuel, co2, "-".into(), "-".into()]);
+    }
+    let widths: Vec<usize> = (0..6)
+        .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0) + 2)
+        .collect();
+    let mut out = String::new();
+    if let Some(e) = &worth.economics {
+        let currency = if e.currency.is_empty() {
+            "money units"
+        } else {
+            &e.currency
+        };
+        let _ = writeln!(
+            out,
+            "worth (NPV in {currency} over {} years at {} %):",
+            e.lifetime_years,
+            100.0 * e.discount_rate
+        );
+    } else {
+        let _ = writeln!(out, "cost to traffic against the baseline:");
+    }
+    for r in &rows {
+        let _ = write!(out, "{:<w$}", r[0], w = widths[0]);
+        for (cell, w) in r.iter().zip(&widths).skip(1) {
+            let _ = write!(out, "{cell:>w$}");
+        }
+        out.push('\n');
+    }
+    for y in &year.site_years {
+        if let Some(w) = &y.worth {
+            let _ = writeln!(out, "{}", w.net_energy);
+        }
+    }
+    if worth.baseline.is_some() {
+        let _ = writeln!(out, "{}", crate::worth::WHERE_IT_MAKES_SENSE);
+        if worth.arrived_with_bumps_only + worth.arrived_in_baseline_only > 0 {
+            let _ = writeln!(
+                out,
+                "not paired (arrived in one run only, over all SUMO runs): {} with the bumps, {} in the baseline",
+                worth.arrived_with_bumps_only, worth.arrived_in_baseline_only
+            );
+        }
+    }
+    out
+}

@@ -7,6 +7,7 @@
 //! no file is written (SUMO runs in the traffic stage).
 
 pub mod calendar;
+pub mod economics;
 pub mod inputs;
 pub mod scan;
 pub mod sumo;
@@ -43,6 +44,7 @@ struct RawScenario {
     recorded: Vec<RawRecorded>,
     sumo: Option<RawSumo>,
     scan: Option<scan::RawScan>,
+    economics: Option<economics::RawEconomics>,
 }
 
 #[derive(Deserialize)]
@@ -197,6 +199,9 @@ pub struct Scenario {
     /// The `[scan]` table, checked (its defaults when the scenario has none): what
     /// `bumpyield scan` makes candidates of.
     pub scan: scan::ScanSettings,
+    /// The `[economics]` table, checked (as written, for [`Scenario::with_baseline`]).
+    pub economics: Option<economics::Economics>,
+    raw_economics: Option<economics::RawEconomics>,
 }
 
 /// Default `table_tol`: a crossing table within 1e-4 of the exact energies (issue #14).
@@ -208,6 +213,21 @@ const TABLE_TOLS: std::ops::RangeInclusive<f64> = 1e-6..=1e-2;
 pub const RUN_RTOL: f64 = 1e-6;
 
 impl Scenario {
+    /// `run --with-baseline`: SUMO's runs are compared with a baseline (the scenario's
+    /// `[sumo] baseline`, else the network without bumps), and `[economics]` then needs the
+    /// prices of the cost to traffic.
+    pub fn with_baseline(&mut self) -> Result<()> {
+        let Some(sumo) = self.sumo.as_mut() else {
+            bail!("--with-baseline: needs a [sumo] scenario with `sumo.bumps` (the baseline is SUMO's traffic without them)");
+        };
+        sumo.enable_baseline(&mut self.defaults)?;
+        if let Some(raw) = &self.raw_economics {
+            // Its defaults were recorded at load.
+            self.economics = Some(economics::Economics::checked(raw, true, &mut |_, _| {})?);
+        }
+        Ok(())
+    }
+
     /// Loads `path`: a scenario folder (with `scenario.toml`) or the file itself; `seed`, when
     /// given, replaces the scenario's (it drives synthetic traffic and SUMO's runs alike).
     pub fn load(path: &Path, seed: Option<u64>) -> Result<Self> {
@@ -411,6 +431,12 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
     if sites.is_empty() {
         bail!("key `site`: expected at least one [[site]]");
     }
+    let baseline = sumo.as_ref().is_some_and(|s| s.baseline.is_some());
+    let economics = raw
+        .economics
+        .as_ref()
+        .map(|e| economics::Economics::checked(e, baseline, &mut default))
+        .transpose()?;
     for (i, t) in raw.traffic.iter().enumerate() {
         attach_traffic(
             i,
@@ -485,6 +511,8 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         warnings,
         sumo,
         scan,
+        economics,
+        raw_economics: raw.economics,
     })
 }
 

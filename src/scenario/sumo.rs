@@ -81,6 +81,91 @@ pub struct RawSumo {
     pub(crate) end_s: Option<f64>,
     pub(crate) bumps: Option<RawBumps>,
     pub(crate) join: Option<RawJoin>,
+    /// `true`, or `{ speed, fuel_density_kg_per_l, fuel_heating_value_mj_per_kg }`: see
+    /// [`Baseline`].
+    pub(crate) baseline: Option<toml::Value>,
+}
+
+/// What the bumps are compared with (`[sumo] baseline`, `run --with-baseline`): SUMO runs the
+/// same demand and seeds again without them, or with the bump edge kept at a speed limit (a
+/// gate, a crossing, where vehicles must slow down anyway), both runs with SUMO's tripinfo
+/// output and emissions device, and the vehicles' extra time and fuel are the differences.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baseline {
+    /// The bump edge's speed limit in the baseline (m/s); None: no bump at all.
+    pub speed_limit_mps: Option<f64>,
+    /// What turns SUMO's fuel (mg) into litres and energy: by default petrol's.
+    pub fuel_density_kg_per_l: f64,
+    pub fuel_heating_value_mj_per_kg: f64,
+}
+
+/// Petrol (EN 228 E5) as the JEC Well-to-Wheels report v5 (2020, Appendix 1, fuel
+/// properties) gives it: 745 kg/m³ and a lower heating value of 43.2 MJ/kg. SUMO's default
+/// emission class (HBEFA4, PC petrol Euro 4) burns petrol.
+pub const PETROL_DENSITY_KG_PER_L: f64 = 0.745;
+pub const PETROL_HEATING_VALUE_MJ_PER_KG: f64 = 43.2;
+
+impl Baseline {
+    /// `[sumo] baseline` as written (None: off), checked; defaults go to `defaults`.
+    pub(crate) fn checked(
+        value: &toml::Value,
+        defaults: &mut dyn FnMut(&str, String),
+    ) -> Result<Option<Self>> {
+        let table = match value {
+            toml::Value::Boolean(false) => return Ok(None),
+            toml::Value::Boolean(true) => toml::Table::new(),
+            toml::Value::Table(t) => t.clone(),
+            other => bail!(
+                "key `sumo.baseline`: expected true, false or a table {{ speed = \"8mph\" }}, got {other}"
+            ),
+        };
+        let known = [
+            "speed",
+            "fuel_density_kg_per_l",
+            "fuel_heating_value_mj_per_kg",
+        ];
+        if let Some(k) = table.keys().find(|k| !known.contains(&k.as_str())) {
+            bail!(
+                "key `sumo.baseline.{k}`: unknown: expected {}",
+                known.join(", ")
+            );
+        }
+        let speed_limit_mps = table
+            .get("speed")
+            .map(|v| speed_value("sumo.baseline.speed", v))
+            .transpose()?;
+        if speed_limit_mps.is_some_and(|v| !(v > 0.0 && v.is_finite())) {
+            bail!("key `sumo.baseline.speed`: expected a speed limit above 0");
+        }
+        let mut number =
+            |key: &str, default: f64, range: std::ops::RangeInclusive<f64>| match table.get(key) {
+                None => {
+                    defaults(&format!("sumo.baseline.{key}"), format!("{default}"));
+                    Ok(default)
+                }
+                Some(v) => match v.as_float().or(v.as_integer().map(|i| i as f64)) {
+                    Some(x) if range.contains(&x) => Ok(x),
+                    _ => bail!(
+                        "key `sumo.baseline.{key}`: expected a number from {} to {}, got {v}",
+                        range.start(),
+                        range.end()
+                    ),
+                },
+            };
+        Ok(Some(Self {
+            speed_limit_mps,
+            fuel_density_kg_per_l: number(
+                "fuel_density_kg_per_l",
+                PETROL_DENSITY_KG_PER_L,
+                0.1..=2.0,
+            )?,
+            fuel_heating_value_mj_per_kg: number(
+                "fuel_heating_value_mj_per_kg",
+                PETROL_HEATING_VALUE_MJ_PER_KG,
+                1.0..=150.0,
+            )?,
+        }))
+    }
 }
 
 /// `[sumo] join = { address, order, day_type }`: that day type's traffic comes from a SUMO
@@ -204,6 +289,8 @@ pub struct SumoSetup {
     pub(crate) join: Option<Join>,
     pub(crate) replications: u32,
     pub(crate) seed: u64,
+    /// What the bumps' cost to traffic is measured against, when asked.
+    pub baseline: Option<Baseline>,
 }
 
 /// Places each site on the network: `sites` gives each site's id and `site[i].sumo`.
@@ -594,7 +681,11 @@ pub fn check_sumo(
             ));
         }
     }
-    Ok(SumoSetup {
+    let baseline = match &raw.baseline {
+        Some(v) => Baseline::checked(v, defaults)?,
+        None => None,
+    };
+    let setup = SumoSetup {
         raw: raw.clone(),
         dir,
         demand,
@@ -607,7 +698,52 @@ pub fn check_sumo(
         join,
         replications: inputs.replications,
         seed: inputs.seed,
-    })
+        baseline,
+    };
+    setup.check_baseline("key `sumo.baseline`")?;
+    Ok(setup)
+}
+
+impl SumoSetup {
+    /// The network of the baseline runs, None without a baseline: the scenario's (no bumps),
+    /// or with the bump edges at the baseline's speed limit, written into `folder`.
+    pub(crate) fn baseline_network(&self, folder: &Path) -> Result<Option<PathBuf>> {
+        let (Some(baseline), Some(bump)) = (&self.baseline, self.bump) else {
+            return Ok(None);
+        };
+        let Some(speed_mps) = baseline.speed_limit_mps else {
+            return Ok(Some(self.demand.net.clone()));
+        };
+        let prepared = folder.join("baseline.net.xml");
+        let limited = Bump { speed_mps, ..bump };
+        prepare_network(&self.demand.net, &self.placements, limited, &prepared)
+            .context("key `sumo.baseline.speed`")?;
+        Ok(Some(prepared))
+    }
+
+    /// `run --with-baseline`: the baseline without bumps unless the scenario says otherwise.
+    pub fn enable_baseline(&mut self, defaults: &mut Vec<String>) -> Result<()> {
+        if self.baseline.is_none() {
+            let mut note = |key: &str, value: String| defaults.push(format!("{key} = {value}"));
+            self.baseline = Baseline::checked(&toml::Value::Boolean(true), &mut note)?;
+        }
+        self.check_baseline("--with-baseline")
+    }
+
+    /// A baseline needs bumps to leave out, and SUMO run by bumpyield from its output files
+    /// (its tripinfo output is read once SUMO has ended).
+    fn check_baseline(&self, what: &str) -> Result<()> {
+        if self.baseline.is_none() {
+            return Ok(());
+        }
+        if self.bump.is_none() {
+            bail!("{what}: needs `sumo.bumps` (without bumps SUMO's traffic is the baseline)");
+        }
+        if self.source != Source::SumoOutput || self.join.is_some() {
+            bail!("{what}: needs `sumo.source = \"sumo-output\"` and no `sumo.join` (the trips are read from SUMO's tripinfo output once it has ended)");
+        }
+        Ok(())
+    }
 }
 
 /// A path for the records: relative to the scenario's folder `dir` (absolute) where it is

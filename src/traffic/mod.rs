@@ -5,6 +5,7 @@
 //! grow with the year), recorded crossings are shared as read, and SUMO is run here (and only
 //! here) for every day type and replication of a `[sumo]` scenario.
 
+pub mod baseline;
 pub mod recorded;
 pub mod sumo;
 pub mod synthetic;
@@ -84,6 +85,8 @@ pub struct TrafficPlan {
     pub sumo_runs: Vec<sumo::SumoRunRecord>,
     /// `sumo --version`'s first line, when SUMO ran.
     pub sumo_version: Option<String>,
+    /// Each SUMO run against its baseline run, when the scenario has one.
+    pub baseline_runs: Vec<baseline::BaselineRun>,
 }
 
 impl TrafficPlan {

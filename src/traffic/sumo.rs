@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use sumo_bridge::detectors::{detectors, e1_file_writing, Detector};
 use sumo_bridge::libsumo::LibsumoSource;
-use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob};
+use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob, SumoProcess};
 use sumo_bridge::traci::{Timeouts, TraciClient, TraciSource};
+use sumo_bridge::tripinfo::{read_tripinfo, Trip};
 use sumo_bridge::{Crossing, CrossingSource};
 
 /// What `bumpyield sumo prepare` wrote, for running a scenario's SUMO outside bumpyield (to
@@ -184,20 +185,68 @@ fn sumo_version(sumo: &Path) -> Option<String> {
         .map(|l| l.trim().to_string())
 }
 
-/// One SUMO run's crossings, from the source the scenario chose (or the joined SUMO).
+/// The trips of a SUMO run with the bumps and of its baseline run, by vehicle id.
+type TripPair = (BTreeMap<String, Trip>, BTreeMap<String, Trip>);
+
+/// SUMO's trip file in a run's folder, and the options that make SUMO write it with each
+/// vehicle's fuel and CO2.
+const TRIPINFO_FILE: &str = "bumpyield-tripinfo.xml";
+fn trip_options() -> [OsString; 2] {
+    [
+        format!("--tripinfo-output={TRIPINFO_FILE}").into(),
+        "--device.emissions.probability=1".into(),
+    ]
+}
+
+/// The trips SUMO wrote into `work`.
+fn read_trips(work: &Path) -> Result<BTreeMap<String, Trip>> {
+    let file = work.join(TRIPINFO_FILE);
+    let reader = std::io::BufReader::new(
+        std::fs::File::open(&file).with_context(|| format!("SUMO wrote no {TRIPINFO_FILE}"))?,
+    );
+    Ok(read_tripinfo(reader, &file)?)
+}
+
+/// The baseline run of a day type and replication: the same demand and seed on `net` (the
+/// network without bumps, or with their edges at the baseline's speed limit); its trips.
+fn run_baseline(
+    setup: &SumoSetup,
+    net: &Path,
+    day_type: &str,
+    rep: u32,
+    cancel: &Cancel,
+) -> Result<BTreeMap<String, Trip>> {
+    let work = tempfile::tempdir().context("temporary folder for SUMO")?;
+    crate::cancel::register_temporary(work.path());
+    let mut job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
+    job.options.extend(trip_options());
+    let trips = SumoProcess::start(&job, work.path(), &[], &[], cancel)
+        .and_then(|mut sumo| sumo.wait())
+        .map_err(anyhow::Error::from)
+        .and_then(|()| read_trips(work.path()));
+    crate::cancel::unregister_temporary(work.path());
+    trips.with_context(|| format!("the baseline SUMO run on {day_type} (replication {rep})"))
+}
+
+/// One SUMO run's crossings, from the source the scenario chose (or the joined SUMO); with a
+/// baseline, its trips and those of its baseline run on `baseline_net`.
 fn run_one(
     setup: &SumoSetup,
     net: &Path,
+    baseline_net: Option<&Path>,
     dets: &[Detector],
     day_type: &str,
     rep: u32,
     cancel: &Cancel,
-) -> Result<(Vec<Crossing>, SumoRunRecord)> {
+) -> Result<(Vec<Crossing>, SumoRunRecord, Option<TripPair>)> {
     let work = tempfile::tempdir().context("temporary folder for SUMO")?;
     crate::cancel::register_temporary(work.path());
     // SUMO runs in the run's own temporary folder with its outputs prefixed by it, so no
     // output lands beside the scenario (sumo-bridge's `SumoJob::command_line`).
-    let job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
+    let mut job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
+    if baseline_net.is_some() {
+        job.options.extend(trip_options());
+    }
     let record = SumoRunRecord {
         day_type: day_type.to_string(),
         replication: rep,
@@ -267,6 +316,10 @@ fn run_one(
         }
         .crossings(),
     };
+    let trips = match baseline_net {
+        Some(_) if crossings.is_ok() => Some(read_trips(work.path())),
+        _ => None,
+    };
     crate::cancel::unregister_temporary(work.path());
     let crossings = crossings.with_context(|| match joined {
         Some(j) => format!(
@@ -278,7 +331,14 @@ fn run_one(
             record.routes.join(", ")
         ),
     })?;
-    Ok((crossings, record))
+    let trips = match (trips, baseline_net) {
+        (Some(with), Some(baseline)) => Some((
+            with.with_context(|| format!("SUMO on {day_type} (replication {rep})"))?,
+            run_baseline(setup, baseline, day_type, rep, cancel)?,
+        )),
+        _ => None,
+    };
+    Ok((crossings, record, trips))
 }
 
 /// Runs SUMO for every day type of `[sumo.routes]` and replication, in parallel, and gives
@@ -304,19 +364,28 @@ pub fn run_sumo(
     }
     let folder = tempfile::tempdir().context("temporary folder for the prepared network")?;
     let (net, placements) = setup.network(folder.path())?;
+    let baseline_net = setup.baseline_network(folder.path())?;
     let dets = detectors(&placements);
     let jobs: Vec<(String, u32)> = setup
         .day_types()
         .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
         .filter(|(d, r)| wanted(d, *r))
         .collect();
-    let results: Vec<Result<(Vec<Crossing>, SumoRunRecord)>> = jobs
+    let results: Vec<Result<(Vec<Crossing>, SumoRunRecord, Option<TripPair>)>> = jobs
         .par_iter()
         .map(|(day_type, rep)| {
             if cancel.is_cancelled() {
                 bail!("interrupted before SUMO on {day_type} (replication {rep})");
             }
-            run_one(setup, &net, &dets, day_type, *rep, cancel)
+            run_one(
+                setup,
+                &net,
+                baseline_net.as_deref(),
+                &dets,
+                day_type,
+                *rep,
+                cancel,
+            )
         })
         .collect();
     // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the
@@ -334,8 +403,30 @@ pub fn run_sumo(
     let mut days: BTreeMap<(usize, usize, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
     for ((day_type, rep), result) in jobs.iter().zip(results) {
         let crossings = match result {
-            Ok((crossings, record)) => {
+            Ok((crossings, record, trips)) => {
                 plan.sumo_runs.push(record);
+                if let Some((with, without)) = trips {
+                    let site_of: BTreeMap<&str, usize> = scenario
+                        .sites
+                        .iter()
+                        .enumerate()
+                        .map(|(i, s)| (s.id.as_str(), i))
+                        .collect();
+                    let crossed: Vec<(usize, &str)> = crossings
+                        .iter()
+                        .filter_map(|c| {
+                            Some((*site_of.get(c.site.as_str())?, c.vehicle_id.as_str()))
+                        })
+                        .collect();
+                    plan.baseline_runs.push(super::baseline::compare(
+                        day_type,
+                        *rep,
+                        &with,
+                        &without,
+                        &crossed,
+                        scenario.sites.len(),
+                    ));
+                }
                 crossings
             }
             Err(e) => {

@@ -18,6 +18,8 @@ pub struct DayTotals {
     pub vehicles: usize,
     pub energy_load_j: f64,
     pub energy_gen_j: f64,
+    /// The work the tyres did on the cover: the energy taken from the vehicles.
+    pub tyre_work_j: f64,
     pub over_comfort: usize,
 }
 
@@ -26,6 +28,7 @@ impl DayTotals {
         self.vehicles += 1;
         self.energy_load_j += row.energy_load_j;
         self.energy_gen_j += row.energy_gen_j;
+        self.tyre_work_j += row.tyre_work_j;
         self.over_comfort += usize::from(row.peak_body_accel_g > threshold_g);
     }
 }
@@ -184,6 +187,7 @@ impl<'s> YearAccumulator<'s> {
             rows: self.rows,
             not_simulated: self.not_simulated,
             warnings,
+            worth: None,
         }
     }
 }
@@ -199,6 +203,8 @@ pub struct Year {
     pub rows: usize,
     pub not_simulated: NotSimulatedCounts,
     pub warnings: Vec<String>,
+    /// The worth stage's figures beyond the sites' (None without a baseline or economics).
+    pub worth: Option<crate::worth::Worth>,
 }
 
 impl Year {
@@ -236,11 +242,19 @@ pub struct SiteYear {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub yearly_kwh_p90: Option<f64>,
     pub kwh_per_1000_vehicles: f64,
+    /// The energy the vehicles put into the cover (the tyres' work on it, kWh/yr, mean over
+    /// the replications): what the harvester takes from them, of which `yearly_kwh_mean`
+    /// reaches the load.
+    pub energy_from_vehicles_kwh_per_year: f64,
     /// Share of the year's crossings whose peak body acceleration is above the threshold.
     pub share_over_comfort: f64,
     /// Mean kWh per day, by day type.
     pub kwh_per_day: BTreeMap<String, f64>,
     pub vehicles_per_day: BTreeMap<String, f64>,
+    /// What the site costs traffic and is worth, when the run has a baseline or
+    /// `[economics]` (the worth stage fills it).
+    #[serde(flatten)]
+    pub worth: Option<crate::worth::SiteWorth>,
 }
 
 /// Yearly figures per site: each day type's days (weighted by the monthly factors) times that
@@ -280,6 +294,10 @@ fn site_years(scenario: &Scenario, table: &DayTable) -> Vec<SiteYear> {
                 .map(|(dt, w)| w.weighted_days * mean_over(&|d| d.over_comfort as f64, dt))
                 .sum();
             let yearly_kwh_mean = yearly.iter().sum::<f64>() / f64::from(reps);
+            let energy_from_vehicles_kwh_per_year: f64 = weights
+                .iter()
+                .map(|(dt, w)| w.weighted_days * mean_over(&|d| d.tyre_work_j / J_PER_KWH, dt))
+                .sum();
             SiteYear {
                 site: site.id.clone(),
                 name: site.name.clone(),
@@ -294,11 +312,13 @@ fn site_years(scenario: &Scenario, table: &DayTable) -> Vec<SiteYear> {
                 } else {
                     0.0
                 },
+                energy_from_vehicles_kwh_per_year,
                 share_over_comfort: if vehicles_per_year > 0.0 {
                     over / vehicles_per_year
                 } else {
                     0.0
                 },
+                worth: None,
                 kwh_per_day: weights
                     .keys()
                     .map(|dt| (dt.clone(), mean_over(&|d| d.energy_load_j / J_PER_KWH, dt)))

@@ -8,6 +8,7 @@
 //! - [`traci`]: a TraCI client (codec and a live co-simulation source). SUMO's TraCI server
 //!   listens on all interfaces; the default source, `sumo-output`, opens no port.
 //! - [`sumo`]: finding and running SUMO, in the run's folder.
+//! - [`tripinfo`]: vehicles' trips and their fuel and CO2, from `--tripinfo-output`.
 //! - [`confine`]: what a scenario may not make SUMO do (write outside the run's folder).
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
 //!   its FFI part).
@@ -24,6 +25,7 @@ pub mod prepare;
 pub mod stepping;
 pub mod sumo;
 pub mod traci;
+pub mod tripinfo;
 pub mod vtypes;
 mod xml;
 
