@@ -33,8 +33,9 @@ pub(super) struct ShardJob<'a> {
 }
 
 /// The shard's settings, as its manifest records them.
-fn settings_of(job: &ShardJob<'_>, ctx: &Context<'_>) -> ShardSettings {
+fn settings_of(job: &ShardJob<'_>, ctx: &Context<'_>, scenario: &Scenario) -> ShardSettings {
     ShardSettings {
+        baseline: scenario.sumo.as_ref().is_some_and(|s| s.baseline.is_some()),
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: job.common.balance_tol.is_none(),
         crossings: job.crossings,
@@ -133,7 +134,7 @@ pub(super) fn run_shard(
         seed: scenario.seed,
         shard: shard.index,
         shards: shard.count,
-        settings: settings_of(job, ctx),
+        settings: settings_of(job, ctx, scenario),
         status: status.to_string(),
         errors: undone.failures.clone(),
         units: mine
@@ -147,6 +148,7 @@ pub(super) fn run_shard(
             .map(serde_json::to_value)
             .collect::<Result<_, _>>()?,
         sumo_version: plan.sumo_version.clone(),
+        baseline_runs: plan.baseline_runs.clone(),
         timing: timing(started, ctx.threads),
     };
     set.write(MANIFEST, &serde_json::to_vec_pretty(&manifest)?)?;
@@ -346,7 +348,10 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
         Err(why) => return Ok(Outcome::CheckFailed(why)),
     };
     let first = &shards[0];
-    let scenario = Scenario::load(Path::new(&first.scenario), Some(first.seed))?;
+    let mut scenario = Scenario::load(Path::new(&first.scenario), Some(first.seed))?;
+    if first.settings.baseline {
+        scenario.with_baseline()?;
+    }
     if scenario.hash != first.scenario_sha256 {
         bail!(
             "{}: changed since the shards ran (sha256 {}, theirs {}): run them again",
@@ -424,8 +429,9 @@ fn merge_into(
         }
         writer.add_unit(unit, &rows)?;
     }
-    let (set, year) = writer.finish()?;
-    let plan = merged_plan(shards);
+    let (set, mut year) = writer.finish()?;
+    let plan = merged_plan(scenario, shards);
+    year.worth = crate::worth::assess(scenario, &plan.baseline_runs, &mut year.site_years);
     let run_settings = RunSettings {
         balance_tol: settings.balance_tol,
         balance_tol_defaulted: settings.balance_tol_defaulted,
@@ -504,27 +510,43 @@ fn merged_tables(shards: &[Manifest], served: (u64, u64)) -> TableReport {
 }
 
 /// What the summary reads of the traffic: SUMO's version (the lane-days are in the rows).
-fn merged_plan(shards: &[Manifest]) -> TrafficPlan {
+fn merged_plan(scenario: &Scenario, shards: &[Manifest]) -> TrafficPlan {
+    let order = run_order(scenario);
+    let mut baseline_runs: Vec<_> = shards
+        .iter()
+        .flat_map(|m| m.baseline_runs.clone())
+        .collect();
+    baseline_runs.sort_by_key(|r| order(&r.day_type, r.replication));
     TrafficPlan {
         sumo_version: shards.iter().find_map(|m| m.sumo_version.clone()),
+        baseline_runs,
         ..TrafficPlan::default()
+    }
+}
+
+/// Where a SUMO run (day type, replication) comes in an unsharded run: by day type, then
+/// replication.
+fn run_order(scenario: &Scenario) -> impl Fn(&str, u32) -> (usize, u32) + '_ {
+    let order: Vec<&str> = scenario
+        .sumo
+        .as_ref()
+        .map_or_else(Vec::new, |s| s.day_types().collect());
+    move |day, replication| {
+        (
+            order.iter().position(|d| *d == day).unwrap_or(usize::MAX),
+            replication,
+        )
     }
 }
 
 /// Every shard's SUMO runs in the order an unsharded run lists them: by day type, then
 /// replication.
 fn plan_runs(scenario: &Scenario, shards: &[Manifest]) -> Vec<serde_json::Value> {
-    let order: Vec<&str> = scenario
-        .sumo
-        .as_ref()
-        .map_or_else(Vec::new, |s| s.day_types().collect());
+    let order = run_order(scenario);
     let mut runs: Vec<&serde_json::Value> = shards.iter().flat_map(|m| &m.sumo_runs).collect();
     let place = |r: &serde_json::Value| {
         let day = r["day_type"].as_str().unwrap_or_default();
-        (
-            order.iter().position(|d| *d == day).unwrap_or(usize::MAX),
-            r["replication"].as_u64().unwrap_or_default(),
-        )
+        order(day, r["replication"].as_u64().unwrap_or_default() as u32)
     };
     runs.sort_by_key(|r| place(r));
     runs.into_iter().cloned().collect()

@@ -178,6 +178,8 @@ pub fn scan_scenario(scenario: &Scenario, candidates: &[Candidate]) -> Result<Sc
         .as_mut()
         .ok_or_else(|| anyhow!("a scan needs a [sumo] table"))?;
     setup.bump = None;
+    // Nothing to compare with: the scan writes no bumps in.
+    setup.baseline = None;
     setup.placements = candidates
         .iter()
         .map(|c| SitePlacement {

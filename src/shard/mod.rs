@@ -187,12 +187,16 @@ pub struct Manifest {
     /// version.
     pub sumo_runs: Vec<serde_json::Value>,
     pub sumo_version: Option<String>,
+    /// This shard's SUMO runs against their baseline runs (none without a baseline).
+    pub baseline_runs: Vec<crate::traffic::baseline::BaselineRun>,
     pub timing: serde_json::Value,
 }
 
 /// What a shard was asked for beyond its scenario, as the merged summary reports it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ShardSettings {
+    /// Whether SUMO's runs were compared with a baseline (`--with-baseline` or the scenario's).
+    pub baseline: bool,
     pub balance_tol: f64,
     pub balance_tol_defaulted: bool,
     pub crossings: crate::report::CrossingsFormat,

@@ -188,6 +188,9 @@ fn sumo_version(sumo: &Path) -> Option<String> {
 /// The trips of a SUMO run with the bumps and of its baseline run, by vehicle id.
 type TripPair = (BTreeMap<String, Trip>, BTreeMap<String, Trip>);
 
+/// What one SUMO run gives: its crossings, its record, and its trips against the baseline.
+type RunOutcome = (Vec<Crossing>, SumoRunRecord, Option<TripPair>);
+
 /// SUMO's trip file in a run's folder, and the options that make SUMO write it with each
 /// vehicle's fuel and CO2.
 const TRIPINFO_FILE: &str = "bumpyield-tripinfo.xml";
@@ -238,7 +241,7 @@ fn run_one(
     day_type: &str,
     rep: u32,
     cancel: &Cancel,
-) -> Result<(Vec<Crossing>, SumoRunRecord, Option<TripPair>)> {
+) -> Result<RunOutcome> {
     let work = tempfile::tempdir().context("temporary folder for SUMO")?;
     crate::cancel::register_temporary(work.path());
     // SUMO runs in the run's own temporary folder with its outputs prefixed by it, so no
@@ -371,7 +374,7 @@ pub fn run_sumo(
         .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
         .filter(|(d, r)| wanted(d, *r))
         .collect();
-    let results: Vec<Result<(Vec<Crossing>, SumoRunRecord, Option<TripPair>)>> = jobs
+    let results: Vec<Result<RunOutcome>> = jobs
         .par_iter()
         .map(|(day_type, rep)| {
             if cancel.is_cancelled() {
