@@ -202,14 +202,18 @@ pub fn run_sweep(spec: &SweepSpec, threads: Option<usize>) -> Result<SweepOutcom
 }
 
 /// The study's picture: energy and peak power against the swept speed, or against the swept
-/// parameter when there is one speed; one series per combination of everything else.
+/// parameter when there is one speed; one series per combination of everything else, named by
+/// what varies; the title names what is held fixed.
 pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::report::plots::StudyFigure {
     let swept_param = (spec.speeds.len() == 1)
         .then(|| spec.params.iter().position(|p| p.values.len() > 1))
         .flatten();
     let mut series: Vec<(String, Vec<crate::report::plots::StudyPoint>)> = Vec::new();
     for (report, params) in outcome.reports.iter().zip(&outcome.report_params) {
-        let mut label = vec![report.vehicle.clone()];
+        let mut label = Vec::new();
+        if spec.vehicles.len() > 1 {
+            label.push(report.vehicle.clone());
+        }
         if spec.designs.len() > 1 {
             label.push(report.design.clone());
         }
@@ -225,7 +229,11 @@ pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::report::
             Some(i) => params[i].parse().unwrap_or(f64::NAN),
             None => report.speed_mph,
         };
-        let label = label.join(", ");
+        let label = if label.is_empty() {
+            report.vehicle.clone()
+        } else {
+            label.join(", ")
+        };
         let point = crate::report::plots::StudyPoint {
             x,
             energy_j: report.result.energy_load_j,
@@ -254,15 +262,58 @@ pub fn study_figure(spec: &SweepSpec, outcome: &SweepOutcome) -> crate::report::
         }
         None => ("crossing speed (mph)".to_string(), false),
     };
+    let mut title = format!(
+        "Energy to the load and peak generated power per crossing ({} points)",
+        outcome.reports.len()
+    );
+    let fixed = fixed_inputs(spec, outcome);
+    if !fixed.is_empty() {
+        title = format!("{title}\n{fixed}");
+    }
     crate::report::plots::StudyFigure {
-        title: format!(
-            "Energy and peak power per crossing ({} points)",
-            outcome.reports.len()
-        ),
+        title,
         x_label,
         log_x,
+        log_y: false,
         series,
     }
+}
+
+/// The inputs a study holds fixed, in words: "class-d at 5.0 mph (8.0 km/h) over thesis (mmr),
+/// disc tyre, i_f=0.002".
+fn fixed_inputs(spec: &SweepSpec, outcome: &SweepOutcome) -> String {
+    let mut head = Vec::new();
+    if let [vehicle] = &spec.vehicles[..] {
+        head.push(vehicle.name.clone());
+    }
+    if let [speed] = spec.speeds[..] {
+        head.push(format!(
+            "at {:.1} mph ({:.1} km/h)",
+            speed / crate::units::MPH,
+            speed / crate::units::KMH
+        ));
+    }
+    if let [design] = &spec.designs[..] {
+        let drives: std::collections::BTreeSet<&str> =
+            outcome.reports.iter().map(|r| r.drive).collect();
+        match drives.iter().collect::<Vec<_>>()[..] {
+            [drive] => head.push(format!("over {} ({drive})", design.label)),
+            _ => head.push(format!("over {}", design.label)),
+        }
+    }
+    let mut parts = vec![head.join(" ")];
+    if let [tyre] = spec.tyres[..] {
+        parts.push(format!("{} tyre", tyre.name()));
+    }
+    for p in spec.params.iter().filter(|p| p.values.len() == 1) {
+        let value = match &p.values[0] {
+            Value::Float(f) => num(*f),
+            other => other.to_string(),
+        };
+        parts.push(format!("{}={value}", p.key));
+    }
+    parts.retain(|p| !p.is_empty());
+    parts.join(", ")
 }
 
 /// The unit of a design key (MODEL.md §2), for axis labels.

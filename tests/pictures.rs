@@ -5,6 +5,7 @@ mod common;
 
 use common::{bumpyield, here};
 use quick_xml::events::Event;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Parses an XML/XHTML document and returns its text nodes; panics if it is not well-formed.
@@ -32,10 +33,349 @@ fn texts(xml: &str) -> Vec<String> {
 fn labels(xml: &str) -> Vec<String> {
     let mut out: Vec<String> = texts(xml)
         .into_iter()
-        .filter(|t| t.parse::<f64>().is_err())
+        .filter(|t| t.replace(' ', "").parse::<f64>().is_err())
         .collect();
     out.dedup();
     out
+}
+
+/// An element of a parsed SVG.
+#[derive(Debug, Default)]
+struct Node {
+    name: String,
+    attrs: BTreeMap<String, String>,
+    children: Vec<Node>,
+    text: String,
+}
+
+impl Node {
+    fn attr(&self, key: &str) -> &str {
+        self.attrs.get(key).map_or("", String::as_str)
+    }
+
+    /// This element and all below it, depth first.
+    fn all(&self) -> Vec<&Node> {
+        let mut out = vec![self];
+        for child in &self.children {
+            out.extend(child.all());
+        }
+        out
+    }
+
+    fn with_class(&self, class: &str) -> Vec<&Node> {
+        self.all()
+            .into_iter()
+            .filter(|n| n.attr("class") == class)
+            .collect()
+    }
+
+    /// The numbers of its geometry: a polyline's or polygon's points, a circle's centre and
+    /// corners, a rectangle's corners.
+    fn points(&self) -> Vec<(f64, f64)> {
+        let num = |k: &str| self.attr(k).parse::<f64>().expect("a number");
+        match self.name.as_str() {
+            "polyline" | "polygon" => self
+                .attr("points")
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').expect("x,y");
+                    (x.parse().expect("x"), y.parse().expect("y"))
+                })
+                .collect(),
+            "circle" => {
+                let (x, y, r) = (num("cx"), num("cy"), num("r"));
+                vec![(x - r, y - r), (x + r, y + r)]
+            }
+            "rect" => {
+                let (x, y) = (num("x"), num("y"));
+                vec![(x, y), (x + num("width"), y + num("height"))]
+            }
+            _ => vec![],
+        }
+    }
+}
+
+/// Parses an SVG document into elements; panics if it is not well-formed.
+fn tree(xml: &str) -> Node {
+    let element = |e: &quick_xml::events::BytesStart| Node {
+        name: String::from_utf8_lossy(e.name().as_ref()).into_owned(),
+        attrs: e
+            .attributes()
+            .map(|a| {
+                let a = a.expect("an attribute");
+                (
+                    String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                    a.unescape_value().expect("a value").into_owned(),
+                )
+            })
+            .collect(),
+        ..Node::default()
+    };
+    let mut reader = quick_xml::Reader::from_str(xml);
+    reader.config_mut().check_end_names = true;
+    let mut open = vec![Node::default()];
+    loop {
+        let top = open.len() - 1;
+        match reader.read_event() {
+            Ok(Event::Start(e)) => open.push(element(&e)),
+            Ok(Event::Empty(e)) => open[top].children.push(element(&e)),
+            Ok(Event::End(_)) => {
+                let done = open.pop().expect("an open element");
+                open.last_mut().expect("a parent").children.push(done);
+            }
+            Ok(Event::Text(t)) => open[top]
+                .text
+                .push_str(t.unescape().expect("text unescapes").trim()),
+            Ok(Event::Eof) => break,
+            Ok(_) => {}
+            Err(e) => panic!("not well-formed at byte {}: {e}", reader.buffer_position()),
+        }
+    }
+    open.pop().expect("the document")
+}
+
+/// How a series or a legend entry is drawn, read from its elements: the line's colour, width
+/// and dash pattern, and its marker's elements with their colours and shape (relative to the
+/// marker's corner).
+fn drawn_look(group: &Node) -> String {
+    let dashes = group
+        .children
+        .iter()
+        .find(|c| c.name == "g" && c.attrs.contains_key("stroke-dasharray"))
+        .expect("a line");
+    let line = dashes
+        .children
+        .iter()
+        .find(|c| c.name == "polyline")
+        .expect("a polyline");
+    let marker = group
+        .children
+        .iter()
+        .find(|c| c.attr("class") == "marker")
+        .map_or(String::from("no marker"), |m| {
+            let points: Vec<(f64, f64)> = m.children.iter().flat_map(Node::points).collect();
+            let x0 = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+            let y0 = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            m.children
+                .iter()
+                .map(|c| {
+                    let shape: Vec<String> = c
+                        .points()
+                        .iter()
+                        .map(|(x, y)| format!("{},{}", x - x0, y - y0))
+                        .collect();
+                    format!(
+                        "{} fill={} stroke={} {}",
+                        c.name,
+                        c.attr("fill"),
+                        c.attr("stroke"),
+                        shape.join(" ")
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        });
+    format!(
+        "line {} width {} dashes {} | {marker}",
+        line.attr("stroke"),
+        line.attr("stroke-width"),
+        dashes.attr("stroke-dasharray")
+    )
+}
+
+/// Checks that a figure's legend decodes: every named series has one look wherever it is
+/// drawn, no two series look alike, and each legend entry carries its series' name and is
+/// drawn exactly as it is, right of every curve.
+fn check_legend(figure: &str, svg: &str) {
+    let root = tree(svg);
+    let mut looks: BTreeMap<String, String> = BTreeMap::new();
+    let mut right_of_curves = f64::NEG_INFINITY;
+    for series in root.with_class("series") {
+        for line in series.all().into_iter().filter(|n| n.name == "polyline") {
+            right_of_curves = line
+                .points()
+                .iter()
+                .map(|p| p.0)
+                .fold(right_of_curves, f64::max);
+        }
+        let name = series.attr("data-name");
+        if name.is_empty() {
+            continue;
+        }
+        let look = drawn_look(series);
+        let first = looks
+            .entry(name.to_string())
+            .or_insert_with(|| look.clone());
+        assert_eq!(*first, look, "{figure}: {name} is drawn two ways");
+    }
+    assert!(!looks.is_empty(), "{figure}: no named series");
+    let distinct: std::collections::BTreeSet<&String> = looks.values().collect();
+    assert_eq!(
+        distinct.len(),
+        looks.len(),
+        "{figure}: series look alike: {looks:#?}"
+    );
+    let entries = root.with_class("legend-entry");
+    assert_eq!(
+        entries.len(),
+        looks.len(),
+        "{figure}: one legend entry per series"
+    );
+    for entry in entries {
+        let name = entry.attr("data-name");
+        let text: Vec<&str> = entry
+            .all()
+            .into_iter()
+            .filter(|n| n.name == "text")
+            .map(|n| n.text.as_str())
+            .collect();
+        assert_eq!(
+            text,
+            [name],
+            "{figure}: the legend entry's text is its series' name"
+        );
+        assert_eq!(
+            looks.get(name),
+            Some(&drawn_look(entry)),
+            "{figure}: the legend entry {name} is not drawn as its series"
+        );
+        let left = entry
+            .all()
+            .iter()
+            .flat_map(|n| n.points())
+            .map(|p| p.0)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            left > right_of_curves,
+            "{figure}: the legend entry {name} lies over the data"
+        );
+    }
+}
+
+/// Checks every number a figure prints: no `-0`, no trailing zeros after a decimal point,
+/// thousands separated by spaces.
+fn check_ticks(figure: &str, svg: &str) {
+    let numbers = texts(svg).into_iter().filter(|t| {
+        t.chars().any(|c| c.is_ascii_digit())
+            && t.chars().all(|c| c.is_ascii_digit() || " .-".contains(c))
+    });
+    let mut count = 0;
+    for t in numbers {
+        count += 1;
+        let value: f64 = t.replace(' ', "").parse().expect("a number");
+        if value == 0.0 {
+            assert_eq!(t, "0", "{figure}: zero printed as {t}");
+        }
+        if let Some((_, fraction)) = t.split_once('.') {
+            assert!(
+                !fraction.is_empty() && !fraction.ends_with('0'),
+                "{figure}: {t}"
+            );
+        }
+        let whole = t
+            .trim_start_matches('-')
+            .split('.')
+            .next()
+            .unwrap_or_default();
+        let groups: Vec<&str> = whole.split(' ').collect();
+        assert!(
+            (1..=3).contains(&groups[0].len()) && groups[1..].iter().all(|g| g.len() == 3),
+            "{figure}: {t} is not grouped by thousands"
+        );
+    }
+    assert!(count > 10, "{figure}: only {count} tick labels");
+}
+
+/// The `bumpyield sweep` command lines of the README and scenarios/README.md, without the
+/// program's name and the comments.
+fn readme_sweeps() -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    for file in ["README.md", "scenarios/README.md"] {
+        let text = std::fs::read_to_string(here().join(file)).expect("README");
+        for line in text.lines().map(str::trim) {
+            if let Some(command) = line.strip_prefix("bumpyield sweep ") {
+                let command = command.split('#').next().unwrap_or_default();
+                let mut args = vec!["sweep".to_string()];
+                args.extend(command.split_whitespace().map(String::from));
+                out.push(args);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_readme_sweep_draws_a_legend_that_decodes() {
+    let sweeps = readme_sweeps();
+    assert!(sweeps.len() >= 5, "{sweeps:?}");
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (i, args) in sweeps.iter().enumerate() {
+        let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let figure = format!("sweep{i}.svg");
+        let table = format!("sweep{i}.csv");
+        // A README command that draws already names its file; the others get one.
+        if !args.contains(&"--plot") {
+            args.extend(["--plot", &figure]);
+        }
+        if !args.contains(&"--out") {
+            args.extend(["--out", &table]);
+        }
+        let plot = args[args.iter().position(|a| *a == "--plot").expect("--plot") + 1];
+        let run = bumpyield(dir.path(), &args);
+        assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+        let svg = std::fs::read_to_string(dir.path().join(plot)).expect("svg written");
+        let name = args.join(" ");
+        check_legend(&name, &svg);
+        check_ticks(&name, &svg);
+    }
+}
+
+/// The axle contact labels of a crossing plot as text boxes (left, top, right, bottom),
+/// estimated from their font size and length (0.6 em a character).
+fn axle_label_boxes(svg: &str) -> Vec<(String, [f64; 4])> {
+    tree(svg)
+        .all()
+        .into_iter()
+        .filter(|n| n.name == "text" && n.text.starts_with("axle"))
+        .map(|n| {
+            assert_eq!(n.attr("text-anchor"), "start");
+            assert_eq!(n.attr("dy"), "0.76em", "labels hang from their y");
+            let num = |k: &str| n.attr(k).parse::<f64>().expect("a number");
+            let (x, y, size) = (num("x"), num("y"), num("font-size"));
+            let width = 0.6 * size * n.text.chars().count() as f64;
+            (n.text.clone(), [x, y, x + width, y + size])
+        })
+        .collect()
+}
+
+#[test]
+fn a_trucks_axle_labels_do_not_overprint() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = bumpyield(
+        dir.path(),
+        &[
+            "crossing",
+            "--vehicle",
+            "class-f",
+            "--speed",
+            "8kmh",
+            "--plot",
+            "truck.svg",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let svg = std::fs::read_to_string(dir.path().join("truck.svg")).expect("svg");
+    let boxes = axle_label_boxes(&svg);
+    // Three axles, each hopping on and off the cover within a few pixels.
+    assert!(boxes.len() >= 8, "{boxes:?}");
+    for (i, (a, p)) in boxes.iter().enumerate() {
+        for (b, q) in &boxes[..i] {
+            let overlap = p[0] < q[2] && q[0] < p[2] && p[1] < q[3] && q[1] < p[3];
+            assert!(!overlap, "{a} {p:?} overprints {b} {q:?}");
+        }
+    }
+    check_legend("class-f crossing", &svg);
+    check_ticks("class-f crossing", &svg);
 }
 
 #[test]
@@ -165,7 +505,12 @@ fn study_plots_label_their_axes_and_series() {
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
     let load = labels(&std::fs::read_to_string(dir.path().join("load.svg")).expect("svg"));
-    for label in ["r_o (Ω)", "class-d, mmr=true", "class-d, mmr=false"] {
+    for label in [
+        "r_o (Ω)",
+        "mmr=true",
+        "mmr=false",
+        "class-d at 5.0 mph (8.0 km/h) over thesis, disc tyre",
+    ] {
         assert!(load.iter().any(|t| t == label), "{label} missing: {load:?}");
     }
 }

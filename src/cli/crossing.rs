@@ -179,7 +179,8 @@ pub fn sweep(args: &SweepArgs) -> Result<Outcome> {
     let threads = super::checked_threads(args.threads)?;
     let outcome = run_sweep(&spec, threads)?;
     if let Some(path) = &args.plot {
-        let figure = crate::sweep::study_figure(&spec, &outcome);
+        let mut figure = crate::sweep::study_figure(&spec, &outcome);
+        figure.log_y = args.log_y;
         crate::report::plots::save(&figure, path, "--plot")?;
     }
     let bytes = csv_bytes(&outcome.header, &outcome.rows)?;

@@ -308,6 +308,10 @@ struct SweepArgs {
     /// .svg or .png file.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// With --plot: energy and power on logarithmic axes, for studies that mix a motorcycle
+    /// with a 24 t truck.
+    #[arg(long, requires = "plot")]
+    log_y: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
