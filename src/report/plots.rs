@@ -30,14 +30,15 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(204, 121, 167),
     RGBColor(240, 228, 66),
 ];
-/// Dash patterns in pixels (on, off, on, off...), solid first; each has an even length.
+/// Dash patterns in pixels (on, off, on, off...), solid first and the faint dotted one late;
+/// each has an even length.
 const DASHES: [&[u32]; 8] = [
     &[],
     &[10, 4],
-    &[2, 3],
     &[12, 3, 2, 3],
     &[18, 5],
     &[5, 3],
+    &[2, 3],
     &[12, 3, 2, 3, 2, 3],
     &[18, 4, 5, 4],
 ];
@@ -513,6 +514,7 @@ where
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(1)
         .draw()
         .map_err(err)?;
     let base = area.get_base_pixel();
@@ -761,6 +763,10 @@ impl CrossingFigure<'_> {
     }
 }
 
+/// A panel of the crossing figure: its series, the look of the first, its y and x axis titles
+/// and its vertical marks.
+type CrossingPanel<'a> = (&'a [Series], usize, &'a str, &'a str, &'a [(f64, String)]);
+
 impl Figure for CrossingFigure<'_> {
     fn size(&self) -> (u32, u32) {
         (1100, 1200)
@@ -783,7 +789,7 @@ impl Figure for CrossingFigure<'_> {
         ];
         let accel = [self.series("", |s| s.body_accel_g)];
         // Each named quantity has a look of its own across the figure.
-        let panels: [(&[Series], usize, &str, &str, &[(f64, String)]); 4] = [
+        let panels: [CrossingPanel; 4] = [
             (&stroke, 0, "cover stroke (mm)", "", &marks),
             (&speeds, 0, "speed at the rack (m/s)", "", &unlabelled),
             (
@@ -995,6 +1001,7 @@ impl Figure for BarFigure {
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
+            .max_light_lines(1)
             .draw()
             .map_err(err)?;
         chart
@@ -1072,6 +1079,7 @@ impl Figure for ColumnFigure {
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 15))
             .light_line_style(RGBColor(235, 235, 235))
+            .max_light_lines(1)
             .draw()
             .map_err(err)?;
         chart
