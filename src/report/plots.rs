@@ -1162,6 +1162,32 @@ mod tests {
     }
 
     #[test]
+    fn a_series_lying_on_another_and_points_a_log_axis_cannot_draw_are_told() {
+        let series = |name: &str, ys: [f64; 3]| Series {
+            name: name.to_string(),
+            points: [2.0, 5.0, 8.0].into_iter().zip(ys).collect(),
+        };
+        let peak = [
+            series("mmr=true", [380.0, 930.0, 1400.0]),
+            series("mmr=false", [380.0, 930.0, 1400.0]),
+            series("heavy", [0.0, 20.0, 1400.0]),
+        ];
+        let y = Axis::log(peak.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
+        assert_eq!(
+            panel_notes("peak power", &peak, y),
+            [
+                "peak power: mmr=false lies on mmr=true",
+                "peak power: 1 point(s) at zero or below, not drawn on the logarithmic axis"
+            ]
+        );
+        let linear = Axis::linear(peak.iter().flat_map(|s| s.points.iter().map(|q| q.1)), true);
+        assert_eq!(
+            panel_notes("peak power", &peak[1..], linear),
+            Vec::<String>::new()
+        );
+    }
+
+    #[test]
     fn close_axle_labels_go_to_rows_of_their_own() {
         // Four contacts within 60 px, as a truck's wheel hops on and off the cover.
         let marks: Vec<(f64, String)> = [
