@@ -9,6 +9,7 @@ use crate::output::write_file;
 use anyhow::{anyhow, bail, Result};
 use bumpyield_core::CrossingSample;
 use image::ImageEncoder;
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -477,12 +478,40 @@ struct Panel<'a> {
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Plot {
     match (p.x, p.y) {
         (Axis::Linear(a, b), Axis::Linear(c, d)) => panel_on(area, p, a..b, c..d),
-        (Axis::Linear(a, b), Axis::Log(c, d)) => panel_on(area, p, a..b, (c..d).log_scale()),
-        (Axis::Log(a, b), Axis::Linear(c, d)) => panel_on(area, p, (a..b).log_scale(), c..d),
-        (Axis::Log(a, b), Axis::Log(c, d)) => {
-            panel_on(area, p, (a..b).log_scale(), (c..d).log_scale())
-        }
+        (Axis::Linear(a, b), Axis::Log(c, d)) => panel_on(area, p, a..b, log_range(c, d)),
+        (Axis::Log(a, b), Axis::Linear(c, d)) => panel_on(area, p, log_range(a, b), c..d),
+        (Axis::Log(a, b), Axis::Log(c, d)) => panel_on(area, p, log_range(a, b), log_range(c, d)),
     }
+}
+
+/// A logarithmic range with its ticks at 1, 2 and 5 times the powers of ten when it spans
+/// four decades or fewer (at the powers of ten alone when more), its light grid lines at the
+/// other whole multiples.
+fn log_range(lo: f64, hi: f64) -> WithKeyPoints<LogCoord<f64>> {
+    let dense = (hi / lo).log10() <= 4.0;
+    let (mut ticks, mut grid) = (Vec::new(), Vec::new());
+    let mut power = 10f64.powf(lo.log10().floor());
+    for _ in 0..40 {
+        if power > hi {
+            break;
+        }
+        for m in 1..10 {
+            let v = power * f64::from(m);
+            if v < lo || v > hi {
+                continue;
+            }
+            if m == 1 || (dense && (m == 2 || m == 5)) {
+                ticks.push(v);
+            } else {
+                grid.push(v);
+            }
+        }
+        power *= 10.0;
+    }
+    (lo..hi)
+        .log_scale()
+        .with_key_points(ticks)
+        .with_light_points(grid)
 }
 
 fn panel_on<DB, X, Y>(area: &DrawingArea<DB, Shift>, p: &Panel, x: X, y: Y) -> Plot
