@@ -49,6 +49,61 @@ pub const DAY_S: f64 = 86_400.0;
 pub const MIN_CROSSING_SPEED_MPS: f64 = 0.5;
 pub const MAX_CROSSING_SPEED_MPS: f64 = 40.0;
 
+/// The top of the speeds the model is validated for: the thesis simulates crossings from 2 to
+/// 20 mph (Figs. 6-9 to 6-13: body acceleration under 1 g "as high as 20 MPH") and tests at
+/// 2 mph in the lab and the field. Faster crossings are simulated all the same, with a warning.
+pub const VALIDATED_MAX_SPEED_MPS: f64 = 20.0 * MPH;
+
+/// The unit a scenario writes its speeds in: the unit its outputs speak to people in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpeedUnit {
+    Mph,
+    Kmh,
+    Mps,
+}
+
+impl SpeedUnit {
+    /// The unit of a written speed ("7mph", "12 km/h", a bare number in m/s); None when the
+    /// value is not a speed of a known unit.
+    pub fn of_written(value: &toml::Value) -> Option<Self> {
+        match value {
+            toml::Value::String(s) => match speed_unit(split_unit(s).1)? {
+                f if f == MPH => Some(Self::Mph),
+                f if f == KMH => Some(Self::Kmh),
+                _ => Some(Self::Mps),
+            },
+            toml::Value::Float(_) | toml::Value::Integer(_) => Some(Self::Mps),
+            _ => None,
+        }
+    }
+
+    /// Metres per second in one of this unit.
+    pub fn mps(self) -> f64 {
+        match self {
+            Self::Mph => MPH,
+            Self::Kmh => KMH,
+            Self::Mps => 1.0,
+        }
+    }
+
+    /// The unit as people write it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Mph => "mph",
+            Self::Kmh => "km/h",
+            Self::Mps => "m/s",
+        }
+    }
+
+    /// Width of a histogram bin of crossing speeds, in this unit.
+    pub fn bin(self) -> f64 {
+        match self {
+            Self::Mph | Self::Kmh => 1.0,
+            Self::Mps => 0.5,
+        }
+    }
+}
+
 /// Most points along one axis of a sweep grid.
 pub const MAX_GRID_POINTS: usize = 10_000;
 
@@ -219,6 +274,18 @@ mod tests {
         let toml_speed = |v: toml::Value| speed_value("k", &v).unwrap();
         assert_eq!(toml_speed(toml::Value::Integer(3)), 3.0);
         assert!((toml_speed(toml::Value::String("7mph".into())) - 7.0 * MPH).abs() < 1e-12);
+        let unit = |v: toml::Value| SpeedUnit::of_written(&v);
+        assert_eq!(
+            unit(toml::Value::String("7 mph".into())),
+            Some(SpeedUnit::Mph)
+        );
+        assert_eq!(
+            unit(toml::Value::String("30km/h".into())),
+            Some(SpeedUnit::Kmh)
+        );
+        assert_eq!(unit(toml::Value::Float(2.5)), Some(SpeedUnit::Mps));
+        assert_eq!(unit(toml::Value::String("7 knots".into())), None);
+        assert!((VALIDATED_MAX_SPEED_MPS - 8.9408).abs() < 1e-12);
     }
 
     #[test]

@@ -80,7 +80,7 @@ pub fn crossing(args: &CrossingArgs) -> Result<Outcome> {
         crate::report::plots::save(&figure, path, "--plot")?;
     }
     if args.json {
-        super::run::say(&(serde_json::to_string_pretty(&report)? + "\n"))?;
+        super::run::say(&(crate::output::json_text(&report)? + "\n"))?;
     } else {
         super::run::say(&report.table())?;
     }

@@ -212,9 +212,17 @@ enum CompareBy {
 struct CompareArgs {
     #[command(flatten)]
     run: ScenarioArgs,
-    /// What to rank: the sites as placed, or every design of the scenario on all its sites.
+    /// What to rank: the sites as placed (DIR/compare-sites.csv), or every design of the
+    /// scenario on all its sites (DIR/compare-designs.csv).
     #[arg(long, value_enum, default_value = "design")]
     by: CompareBy,
+    /// Also write DIR/compare-sites.html or DIR/compare-designs.html: the ranking as a table
+    /// and a chart with P50–P90 whiskers.
+    #[arg(long)]
+    report: bool,
+    /// Print the ranking as one JSON object on standard output instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

@@ -261,7 +261,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     }
     set.commit()?;
     remove_set(&partial_of(&out));
-    say(&crate::report::table::table(&scenario, &year.site_years))?;
+    say(&crate::report::table::table(&scenario, &year))?;
     say(&format!("outputs in {}\n", out.display()))?;
     Ok(Outcome::Ok)
 }
@@ -401,9 +401,9 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let run = &args.run;
     let scenario = Scenario::load(&run.scenario, run.seed)?;
     let ctx = Context::new(run, &scenario, cancel)?;
-    let (what, file) = match args.by {
-        CompareBy::Site => ("site", "compare-sites.csv"),
-        CompareBy::Design => ("design", "compare-designs.csv"),
+    let (what, file, page) = match args.by {
+        CompareBy::Site => ("site", "compare-sites.csv", "compare-sites.html"),
+        CompareBy::Design => ("design", "compare-designs.csv", "compare-designs.html"),
     };
     let out = run
         .out
@@ -411,6 +411,9 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
         .unwrap_or_else(|| default_out(&run.scenario, "-compare"));
     crate::output::prepare_folder(&out, "--out")?;
     crate::output::check_file_target(&out.join(file), "--out")?;
+    if args.report {
+        crate::output::check_file_target(&out.join(page), "--out")?;
+    }
     let plan = traffic::materialize(&scenario, cancel)?;
     let ranking = match args.by {
         CompareBy::Site => {
@@ -434,19 +437,68 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
             )))
         }
     };
-    say(&crate::report::table::ranking(&scenario, what, &ranking))?;
     let path = out.join(file);
     write_file(
         &path,
         &crate::report::csv::ranking(what, &ranking)?,
         "--out",
     )?;
-    crate::note!(
-        "{} ({:.1} s)",
-        path.display(),
-        started.elapsed().as_secs_f64()
-    );
+    let mut written = vec![path];
+    if args.report {
+        let html = crate::report::html::render_compare(&scenario, what, &ranking)?;
+        write_file(&out.join(page), html.as_bytes(), "--out")?;
+        written.push(out.join(page));
+    }
+    if args.json {
+        let summary = compare_summary(&scenario, what, &ranking, &written);
+        say(&(crate::output::json_text(&summary)? + "\n"))?;
+    } else {
+        say(&crate::report::table::ranking(&scenario, what, &ranking))?;
+    }
+    for path in &written {
+        crate::note!("{}", path.display());
+    }
+    crate::note!("compare: {:.1} s", started.elapsed().as_secs_f64());
     Ok(Outcome::Ok)
+}
+
+/// `compare --json`: the ranking and the files written, as one JSON object.
+fn compare_summary(
+    scenario: &Scenario,
+    what: &str,
+    ranking: &[Candidate],
+    written: &[PathBuf],
+) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = ranking
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut row = serde_json::json!({
+                "rank": i + 1,
+                what: c.name,
+                "yearly_kwh_mean": c.yearly_kwh,
+                "vehicles_per_year": c.vehicles_per_year,
+                "share_over_comfort": c.share_over_comfort,
+            });
+            // Left out with one replication, as in summary.json.
+            if let (Some(p50), Some(p90)) = (c.yearly_kwh_p50, c.yearly_kwh_p90) {
+                row["yearly_kwh_p50"] = serde_json::json!(p50);
+                row["yearly_kwh_p90"] = serde_json::json!(p90);
+            }
+            row
+        })
+        .collect();
+    serde_json::json!({
+        "schema_version": crate::report::summary::SCHEMA_VERSION,
+        "scenario": scenario.name,
+        "scenario_sha256": scenario.hash,
+        "program": format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
+        "by": what,
+        "replications": scenario.replications,
+        "comfort_threshold_g": scenario.comfort_threshold_g,
+        "ranking": rows,
+        "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+    })
 }
 
 fn site_candidate(y: &crate::year::SiteYear) -> Candidate {
@@ -455,6 +507,8 @@ fn site_candidate(y: &crate::year::SiteYear) -> Candidate {
         yearly_kwh: y.yearly_kwh_mean,
         share_over_comfort: y.share_over_comfort,
         vehicles_per_year: y.vehicles_per_year,
+        yearly_kwh_p50: y.yearly_kwh_p50,
+        yearly_kwh_p90: y.yearly_kwh_p90,
     }
 }
 

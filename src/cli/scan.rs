@@ -173,7 +173,7 @@ impl Scan<'_> {
         let projected = self.network.projected;
         let shapes = geojson(scenario, &self.candidates, &rows, projected)?;
         set.write("scan.geojson", &shapes)?;
-        let text = serde_json::to_string_pretty(&record)?;
+        let text = crate::output::json_text(&record)?;
         set.write("summary.json", text.as_bytes())?;
         if ending.report {
             let map = map_of(&self.network, &self.candidates, &rows, self.top);

@@ -472,7 +472,7 @@ fn merge_into(
     adjust(&mut record);
     report::write_year(&set, scenario, &year, &record)?;
     set.commit()?;
-    say(&crate::report::table::table(scenario, &year.site_years))?;
+    say(&crate::report::table::table(scenario, &year))?;
     say(&format!(
         "merged {} shards into {}\n",
         shards.len(),

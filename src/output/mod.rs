@@ -358,9 +358,23 @@ pub fn partial_of(target: &Path) -> PathBuf {
     target.with_file_name(name)
 }
 
-/// A float in the shortest form that reads back to the same value (stable across platforms).
+/// Significant digits of every float an output writes. A sum of many terms carries rounding
+/// noise in its last digits (85 510.19 vehicles a year, summed over the day types, comes out
+/// as 85510.18999999999); 12 digits keep every digit the model resolves and drop that noise.
+const DIGITS: usize = 12;
+
+/// `x` rounded to [`DIGITS`] significant digits.
+pub fn clean(x: f64) -> f64 {
+    if !x.is_finite() || x == 0.0 {
+        return x;
+    }
+    format!("{:.*e}", DIGITS - 1, x).parse().unwrap_or(x)
+}
+
+/// A float to 12 significant digits, in the shortest form that reads back to that value
+/// (stable across platforms): `85510.19`, `0.1`, `1e-7` as `0.0000001`.
 pub fn num(x: f64) -> String {
-    format!("{x}")
+    format!("{}", clean(x))
 }
 
 /// A float written as [`num`] writes it, for serde rows (CSV).
@@ -369,7 +383,31 @@ pub struct Num(pub f64);
 
 impl serde::Serialize for Num {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.collect_str(&self.0)
+        s.collect_str(&clean(self.0))
+    }
+}
+
+/// `value` as pretty JSON, every float in it to 12 significant digits (see [`clean`]).
+pub fn json_text(value: &impl serde::Serialize) -> Result<String> {
+    let mut value = serde_json::to_value(value)?;
+    clean_json(&mut value);
+    Ok(serde_json::to_string_pretty(&value)?)
+}
+
+fn clean_json(value: &mut serde_json::Value) {
+    use serde_json::Value;
+    match value {
+        Value::Number(n) if n.is_f64() => {
+            if let Some(x) = n
+                .as_f64()
+                .and_then(|x| serde_json::Number::from_f64(clean(x)))
+            {
+                *n = x;
+            }
+        }
+        Value::Array(items) => items.iter_mut().for_each(clean_json),
+        Value::Object(map) => map.values_mut().for_each(clean_json),
+        _ => {}
     }
 }
 
@@ -420,5 +458,11 @@ mod tests {
         w.serialize((Num(100.0), Num(0.1), Num(1e-7))).expect("row");
         let text = String::from_utf8(w.into_inner().expect("bytes")).expect("utf-8");
         assert_eq!(text, "100,0.1,0.0000001\n");
+        assert_eq!(num(85510.18999999999), "85510.19");
+        assert_eq!(num(49.550000000000004), "49.55");
+        assert_eq!(num(588.2134567890123), "588.213456789");
+        let noisy = serde_json::json!({"a": [237.39999999999995, 3], "b": "x"});
+        let text = json_text(&noisy).expect("json");
+        assert!(text.contains("237.4,") && text.contains("3\n"), "{text}");
     }
 }

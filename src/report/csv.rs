@@ -189,6 +189,8 @@ struct RankingCsv<'a> {
     rank: usize,
     name: &'a str,
     yearly_kwh_mean: Num,
+    yearly_kwh_p50: Option<Num>,
+    yearly_kwh_p90: Option<Num>,
     vehicles_per_year: Num,
     share_over_comfort: Num,
 }
@@ -202,6 +204,8 @@ pub fn ranking(what: &str, ranking: &[crate::year::Candidate]) -> Result<Vec<u8>
         "rank",
         what,
         "yearly_kwh_mean",
+        "yearly_kwh_p50",
+        "yearly_kwh_p90",
         "vehicles_per_year",
         "share_over_comfort",
     ])?;
@@ -210,6 +214,8 @@ pub fn ranking(what: &str, ranking: &[crate::year::Candidate]) -> Result<Vec<u8>
             rank: i + 1,
             name: &c.name,
             yearly_kwh_mean: Num(c.yearly_kwh),
+            yearly_kwh_p50: c.yearly_kwh_p50.map(Num),
+            yearly_kwh_p90: c.yearly_kwh_p90.map(Num),
             vehicles_per_year: Num(c.vehicles_per_year),
             share_over_comfort: Num(c.share_over_comfort),
         })?;

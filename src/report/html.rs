@@ -1,15 +1,19 @@
 //! `bumpyield run --report`: one self-contained HTML file (inline SVG, no network) with the
 //! scenario's year in pictures, rendered from a template.
 
+use crate::report::figures::{self, Ranked};
+use crate::report::map::{network_map, MapLane};
 use crate::report::plots::{svg_string, BarFigure, ColumnFigure};
+use crate::report::DailyEnergy;
 use crate::scenario::Scenario;
-use crate::year::{Candidate, Year, SPEED_BIN_KMH};
+use crate::year::{Candidate, SiteYear, Year};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
 const TEMPLATE: &str = include_str!("templates/report.html");
 const SCAN_TEMPLATE: &str = include_str!("templates/scan.html");
+const COMPARE_TEMPLATE: &str = include_str!("templates/compare.html");
 
 #[derive(Serialize)]
 struct ClassRow {
@@ -23,162 +27,55 @@ fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
 
-/// Renders the report of a run from its year.
+/// A yearly figure of the tables, "-" where there is none (one replication has no P50/P90).
+fn kwh(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into())
+}
+
+/// Renders the report of a run from its year; `ranking` is the design ranking (empty with one
+/// design).
 pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result<String> {
-    let weights = scenario.calendar.weights();
-    let classes = &year.classes;
-    let hourly = &year.hourly;
-    let speeds = &year.speeds;
     let years = &year.site_years;
-    let class_rows: Vec<ClassRow> = classes
+    let mut charts = BTreeMap::new();
+    let site_rows: Vec<Ranked<'_>> = years
         .iter()
-        .map(|(name, t)| ClassRow {
-            name: name.clone(),
-            crossings: format!("{:.0}", t.crossings),
-            energy: format!("{:.1}", t.energy_j / t.crossings.max(1e-12)),
-            comfort: pct(t.over_comfort / t.crossings.max(1e-12)),
+        .map(|y| Ranked {
+            name: &y.site,
+            kwh: y.yearly_kwh_mean,
+            p50: y.yearly_kwh_p50,
+            p90: y.yearly_kwh_p90,
         })
         .collect();
-    let bars = |title: &str, y: &str, bars: Vec<(String, f64)>| {
-        svg_string(&BarFigure {
-            title: title.into(),
-            y_label: y.into(),
-            bars,
-            marks: vec![],
-        })
-    };
-    let mut charts = BTreeMap::new();
+    let mut site_rows = site_rows;
+    site_rows.sort_by(|a, b| b.kwh.total_cmp(&a.kwh).then_with(|| a.name.cmp(b.name)));
     charts.insert(
-        "energy_by_class",
-        bars(
-            "Mean energy to the load per crossing",
-            "J per crossing",
-            classes
-                .iter()
-                .map(|(n, t)| (n.clone(), t.energy_j / t.crossings.max(1e-12)))
-                .collect(),
-        )?,
-    );
-    charts.insert(
-        "comfort",
-        bars(
-            &format!("Crossings over {} g", scenario.comfort_threshold_g),
-            "share of crossings (%)",
-            classes
-                .iter()
-                .map(|(n, t)| (n.clone(), 100.0 * t.over_comfort / t.crossings.max(1e-12)))
-                .collect(),
-        )?,
-    );
-    let columns = |title: &str, x: &str, y: &str, columns: Vec<(f64, f64, f64)>| {
-        svg_string(&ColumnFigure {
-            title: title.into(),
-            x_label: x.into(),
-            y_label: y.into(),
-            columns,
-        })
-    };
-    charts.insert(
-        "speeds",
-        columns(
-            "Crossing speeds over the year",
-            "speed at the bump (km/h)",
-            "crossings per year",
-            speeds
-                .iter()
-                .map(|(&b, &n)| (b as f64 * SPEED_BIN_KMH, (b + 1) as f64 * SPEED_BIN_KMH, n))
-                .collect(),
-        )?,
-    );
-    charts.insert(
-        "crossings_by_hour",
-        columns(
-            "Crossings per hour, mean day of the year (all sites)",
-            "hour of the day",
-            "crossings per hour",
-            hourly
-                .iter()
-                .enumerate()
-                .map(|(h, v)| (h as f64, h as f64 + 1.0, v.0))
-                .collect(),
-        )?,
-    );
-    charts.insert(
-        "energy_by_hour",
-        columns(
-            "Energy to the load per hour, mean day of the year (all sites)",
-            "hour of the day",
-            "Wh per hour",
-            hourly
-                .iter()
-                .enumerate()
-                .map(|(h, v)| (h as f64, h as f64 + 1.0, v.1 / 3600.0))
-                .collect(),
-        )?,
+        "site_ranking",
+        figures::ranking(
+            "site-ranking",
+            "Yearly energy to the load per site",
+            &site_rows,
+        ),
     );
     if !ranking.is_empty() {
-        charts.insert(
-            "ranking",
-            bars(
-                "Yearly energy per design candidate",
-                "kWh per year",
-                ranking
-                    .iter()
-                    .map(|c| (c.name.clone(), c.yearly_kwh))
-                    .collect(),
-            )?,
-        );
+        charts.insert("design_ranking", design_ranking(ranking));
     }
-    let mut sites = Vec::new();
-    for y in years {
-        let mut marks = vec![];
-        if let (Some(p50), Some(p90)) = (y.yearly_kwh_p50, y.yearly_kwh_p90) {
-            marks.push((format!("P50 {p50:.1} kWh"), p50));
-            marks.push((format!("P90 {p90:.1} kWh"), p90));
-        }
-        let mut bars: Vec<(String, f64)> = y
-            .kwh_per_day
-            .iter()
-            .map(|(d, v)| {
-                (
-                    d.clone(),
-                    v * weights.get(d).map_or(0.0, |w| w.weighted_days),
-                )
-            })
-            .collect();
-        bars.push(("year".into(), y.yearly_kwh_mean));
-        let chart = svg_string(&BarFigure {
-            title: format!("{}: kWh per year by day type, and the year's total", y.site),
-            y_label: "kWh per year".into(),
-            bars,
-            marks,
-        })?;
-        let days: Vec<_> = y
-            .kwh_per_day
-            .iter()
-            .map(|(d, kwh)| {
-                minijinja::context! {
-                    day_type => d,
-                    days => weights.get(d).map_or(0, |w| w.days),
-                    vehicles => format!("{:.1}", y.vehicles_per_day.get(d).copied().unwrap_or(0.0)),
-                    kwh_per_day => format!("{kwh:.3}"),
-                }
-            })
-            .collect();
-        sites.push(minijinja::context! {
-            site => y.site, name => y.name, chart => chart, days => days,
-            kwh => format!("{:.1}", y.yearly_kwh_mean),
-            p50 => y.yearly_kwh_p50.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
-            p90 => y.yearly_kwh_p90.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into()),
-            vehicles => format!("{:.0}", y.vehicles_per_year),
-            per_1000 => format!("{:.3}", y.kwh_per_1000_vehicles),
-            comfort => pct(y.share_over_comfort),
-        });
+    if let Some(map) = site_map(scenario, year)? {
+        charts.insert("map", map);
     }
+    charts.insert("monthly", month_by_month(scenario, year));
+    charts.insert("calendar", figures::calendar_strip(&scenario.calendar));
+    plotted_charts(scenario, year, &mut charts)?;
+    let sites: Vec<minijinja::Value> = years.iter().map(|y| site_context(scenario, y)).collect();
     let ranking_rows: Vec<_> = ranking
         .iter()
         .enumerate()
-        .map(|(i, c)| minijinja::context! { rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh), comfort => pct(c.share_over_comfort) })
+        .map(|(i, c)| {
+            minijinja::context! {
+                rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
+                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
+                comfort => pct(c.share_over_comfort),
+            }
+        })
         .collect();
     render_page(
         "report.html",
@@ -188,11 +85,269 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
             sites => sites,
             totals => minijinja::context! {
                 kwh => format!("{:.1}", years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>()),
+                p50 => kwh(year.all_sites_kwh_p50),
+                p90 => kwh(year.all_sites_kwh_p90),
                 vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
             },
-            classes => class_rows,
+            classes => class_rows(year),
             charts => charts,
             ranking => ranking_rows,
+            speed_unit => scenario.speed_unit.label(),
+            defaults => scenario.defaults,
+        },
+    )
+}
+
+/// The table of the vehicle classes: crossings per year, mean energy, share over the threshold.
+fn class_rows(year: &Year) -> Vec<ClassRow> {
+    year.classes
+        .iter()
+        .map(|(name, t)| ClassRow {
+            name: name.clone(),
+            crossings: format!("{:.0}", t.crossings),
+            energy: format!("{:.1}", t.energy_j / t.crossings.max(1e-12)),
+            comfort: pct(t.over_comfort / t.crossings.max(1e-12)),
+        })
+        .collect()
+}
+
+/// The designs on the same traffic, best first, with their P50–P90 whiskers.
+fn design_ranking(ranking: &[Candidate]) -> String {
+    let rows: Vec<Ranked<'_>> = ranking
+        .iter()
+        .map(|c| Ranked {
+            name: &c.name,
+            kwh: c.yearly_kwh,
+            p50: c.yearly_kwh_p50,
+            p90: c.yearly_kwh_p90,
+        })
+        .collect();
+    figures::ranking(
+        "design-ranking",
+        "Yearly energy to the load per design, all sites, same traffic",
+        &rows,
+    )
+}
+
+/// One site in the report: its figures of the summary, its day types (energy per day in Wh
+/// when it makes less than 0.1 kWh a day) and its year by day type.
+fn site_context(scenario: &Scenario, y: &SiteYear) -> minijinja::Value {
+    let weights = scenario.calendar.weights();
+    let unit = DailyEnergy::of(y.kwh_per_day.values());
+    let by_day_type: Vec<(String, f64)> = y
+        .kwh_per_day
+        .iter()
+        .map(|(d, v)| {
+            (
+                d.clone(),
+                v * weights.get(d).map_or(0.0, |w| w.weighted_days),
+            )
+        })
+        .collect();
+    let chart = figures::day_types(
+        &format!("day-types-{}", y.site),
+        &format!("{}: kWh per year by day type, and the year", y.site),
+        &by_day_type,
+        &Ranked {
+            name: &y.site,
+            kwh: y.yearly_kwh_mean,
+            p50: y.yearly_kwh_p50,
+            p90: y.yearly_kwh_p90,
+        },
+    );
+    let days: Vec<_> = y
+        .kwh_per_day
+        .iter()
+        .map(|(d, kwh)| {
+            minijinja::context! {
+                day_type => d,
+                days => weights.get(d).map_or(0, |w| w.days),
+                vehicles => format!("{:.1}", y.vehicles_per_day.get(d).copied().unwrap_or(0.0)),
+                energy_per_day => unit.show(*kwh),
+            }
+        })
+        .collect();
+    minijinja::context! {
+        site => y.site, name => y.name, chart => chart, days => days,
+        kwh => format!("{:.1}", y.yearly_kwh_mean),
+        p50 => kwh(y.yearly_kwh_p50), p90 => kwh(y.yearly_kwh_p90),
+        vehicles => format!("{:.0}", y.vehicles_per_year),
+        per_1000 => format!("{:.3}", y.kwh_per_1000_vehicles),
+        comfort => pct(y.share_over_comfort),
+    }
+}
+
+/// The year month by month (all sites), each month's factor under it.
+fn month_by_month(scenario: &Scenario, year: &Year) -> String {
+    let calendar = &scenario.calendar;
+    let per_day = |day_type: &str| {
+        year.site_years
+            .iter()
+            .map(|y| y.kwh_per_day.get(day_type).copied().unwrap_or(0.0))
+            .sum()
+    };
+    figures::monthly(
+        &figures::kwh_by_month(calendar, &per_day),
+        &calendar.monthly_factors,
+    )
+}
+
+/// The map of a scenario whose sites are on a SUMO network: every lane in grey, each site's
+/// lanes coloured by its kWh/yr and labelled; None without a network.
+fn site_map(scenario: &Scenario, year: &Year) -> Result<Option<String>> {
+    let Some(setup) = &scenario.sumo else {
+        return Ok(None);
+    };
+    let net = sumo_bridge::net::read_network(&setup.demand.net).context("the map's network")?;
+    let lanes: Vec<Vec<(f64, f64)>> = net.lanes.values().map(|l| l.shape.clone()).collect();
+    let mut on_map = Vec::new();
+    for (placement, y) in setup.placements.iter().zip(&year.site_years) {
+        for (i, lane) in placement.lanes.iter().enumerate() {
+            let Some(info) = net.lanes.get(lane) else {
+                continue;
+            };
+            on_map.push(MapLane {
+                shape: &info.shape,
+                kwh_per_year: y.yearly_kwh_mean,
+                label: (i == 0).then(|| format!("{} ({:.1} kWh/yr)", y.site, y.yearly_kwh_mean)),
+            });
+        }
+    }
+    Ok(Some(network_map(&lanes, &on_map)))
+}
+
+/// The charts drawn by [`crate::report::plots`]: energy per crossing by class, speeds, the
+/// hourly profiles and comfort, each given its id.
+fn plotted_charts(
+    scenario: &Scenario,
+    year: &Year,
+    charts: &mut BTreeMap<&'static str, String>,
+) -> Result<()> {
+    let classes = &year.classes;
+    let bars = |id: &str, title: &str, y: &str, bars: Vec<(String, f64)>| {
+        let svg = svg_string(&BarFigure {
+            title: title.into(),
+            y_label: y.into(),
+            bars,
+            marks: vec![],
+        })?;
+        Ok::<_, anyhow::Error>(figures::with_id(&svg, id))
+    };
+    let share = |t: &crate::year::Tally| t.crossings.max(1e-12);
+    charts.insert(
+        "per_class",
+        bars(
+            "per-class",
+            "Mean energy to the load per crossing",
+            "J per crossing",
+            classes
+                .iter()
+                .map(|(n, t)| (n.clone(), t.energy_j / share(t)))
+                .collect(),
+        )?,
+    );
+    charts.insert(
+        "comfort",
+        bars(
+            "comfort",
+            &format!("Crossings over {} g", scenario.comfort_threshold_g),
+            "share of crossings (%)",
+            classes
+                .iter()
+                .map(|(n, t)| (n.clone(), 100.0 * t.over_comfort / share(t)))
+                .collect(),
+        )?,
+    );
+    let columns = |id: &str, title: &str, x: &str, y: &str, columns: Vec<(f64, f64, f64)>| {
+        let svg = svg_string(&ColumnFigure {
+            title: title.into(),
+            x_label: x.into(),
+            y_label: y.into(),
+            columns,
+        })?;
+        Ok::<_, anyhow::Error>(figures::with_id(&svg, id))
+    };
+    let unit = scenario.speed_unit;
+    charts.insert(
+        "speeds",
+        columns(
+            "speeds",
+            "Crossing speeds over the year",
+            &format!("speed at the bump ({})", unit.label()),
+            "crossings per year",
+            year.speeds
+                .iter()
+                .map(|(&b, &n)| (b as f64 * unit.bin(), (b + 1) as f64 * unit.bin(), n))
+                .collect(),
+        )?,
+    );
+    let hours = |f: &dyn Fn(&(f64, f64)) -> f64| -> Vec<(f64, f64, f64)> {
+        year.hourly
+            .iter()
+            .enumerate()
+            .map(|(h, v)| (h as f64, h as f64 + 1.0, f(v)))
+            .collect()
+    };
+    charts.insert(
+        "hourly",
+        columns(
+            "hourly",
+            "Crossings per hour, mean day of the year (all sites)",
+            "hour of the day",
+            "crossings per hour",
+            hours(&|v| v.0),
+        )?,
+    );
+    charts.insert(
+        "hourly_energy",
+        columns(
+            "hourly-energy",
+            "Energy to the load per hour, mean day of the year (all sites)",
+            "hour of the day",
+            "Wh per hour",
+            hours(&|v| v.1 / 3600.0),
+        )?,
+    );
+    Ok(())
+}
+
+/// `bumpyield compare --report`: the ranking of the sites (`what` = "site") or the designs on
+/// the same traffic, as a table and as bars with their P50–P90 whiskers.
+pub fn render_compare(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> Result<String> {
+    let rows: Vec<Ranked<'_>> = ranking
+        .iter()
+        .map(|c| Ranked {
+            name: &c.name,
+            kwh: c.yearly_kwh,
+            p50: c.yearly_kwh_p50,
+            p90: c.yearly_kwh_p90,
+        })
+        .collect();
+    let chart = if what == "site" {
+        figures::ranking("site-ranking", "Yearly energy to the load per site", &rows)
+    } else {
+        design_ranking(ranking)
+    };
+    let table: Vec<_> = ranking
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            minijinja::context! {
+                rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
+                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
+                vehicles => format!("{:.0}", c.vehicles_per_year),
+                comfort => pct(c.share_over_comfort),
+            }
+        })
+        .collect();
+    render_page(
+        "compare.html",
+        COMPARE_TEMPLATE,
+        minijinja::context! {
+            scenario => scenario_context(scenario),
+            what => what,
+            ranking => table,
+            chart => chart,
             defaults => scenario.defaults,
         },
     )

@@ -3,6 +3,7 @@
 
 pub mod crossing;
 pub mod csv;
+pub mod figures;
 pub mod html;
 pub mod map;
 pub mod parquet;
@@ -17,6 +18,39 @@ use crate::year::{Year, YearAccumulator};
 use anyhow::{Context, Result};
 use std::fs::File;
 use std::io::BufWriter;
+
+/// Below this a site's energy per day reads in Wh: 0.003 kWh/day would read as zero.
+const WH_BELOW_KWH_PER_DAY: f64 = 0.1;
+
+/// The unit of a site's energy per day: Wh when it makes less than 0.1 kWh on every day type,
+/// else kWh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DailyEnergy {
+    Wh,
+    Kwh,
+}
+
+impl DailyEnergy {
+    /// The unit for a site making `kwh_per_day` on its day types.
+    pub fn of<'a>(kwh_per_day: impl IntoIterator<Item = &'a f64>) -> Self {
+        if kwh_per_day
+            .into_iter()
+            .all(|kwh| *kwh < WH_BELOW_KWH_PER_DAY)
+        {
+            Self::Wh
+        } else {
+            Self::Kwh
+        }
+    }
+
+    /// `kwh` in this unit, with it: `3.2 Wh`, `1.234 kWh`.
+    pub fn show(self, kwh: f64) -> String {
+        match self {
+            Self::Wh => format!("{:.1} Wh", 1000.0 * kwh),
+            Self::Kwh => format!("{kwh:.3} kWh"),
+        }
+    }
+}
 
 /// Where a run's crossings go (`--crossings`): a file of the output set, or none.
 #[derive(
@@ -126,6 +160,6 @@ pub fn write_year(
 ) -> Result<()> {
     set.write("site_days.csv", &csv::site_days(scenario, year)?)?;
     set.write("sites_yearly.csv", &csv::sites_yearly(&year.site_years)?)?;
-    let text = serde_json::to_string_pretty(summary).context("cannot write summary.json")?;
+    let text = crate::output::json_text(summary).context("cannot write summary.json")?;
     set.write("summary.json", text.as_bytes())
 }

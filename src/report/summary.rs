@@ -6,6 +6,10 @@ use crate::traffic::TrafficPlan;
 use crate::year::Year;
 use serde_json::{json, Map, Value};
 
+/// The version of summary.json's layout: raised when a key is renamed, moved or removed (a key
+/// added leaves it), so that scripts reading the file can tell.
+pub const SCHEMA_VERSION: u32 = 1;
+
 /// What a run was asked for beyond its scenario.
 pub struct RunSettings {
     pub balance_tol: f64,
@@ -46,6 +50,7 @@ pub fn summary(
         ));
     }
     let mut summary = json!({
+        "schema_version": SCHEMA_VERSION,
         "scenario": scenario.name,
         "file": scenario.file.display().to_string(),
         "scenario_sha256": scenario.hash,
@@ -76,6 +81,11 @@ pub fn summary(
         ],
         "timing": timing,
     });
+    // As a site's: left out with one replication, so that a null never stands for a number.
+    if let (Some(p50), Some(p90)) = (year.all_sites_kwh_p50, year.all_sites_kwh_p90) {
+        summary["totals"]["yearly_kwh_p50"] = json!(p50);
+        summary["totals"]["yearly_kwh_p90"] = json!(p90);
+    }
     if let Some(setup) = &scenario.sumo {
         if let Some(version) = &plan.sumo_version {
             summary["sumo_version"] = json!(version);

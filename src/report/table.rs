@@ -1,84 +1,159 @@
-//! The tables printed on the terminal: `run`'s kWh per day type and per year, `compare`'s
-//! ranking.
+//! The tables printed on the terminal: `run`'s energy per day type and per year, `compare`'s
+//! ranking. Each column is as wide as its widest cell, so a long site id never runs into the
+//! next column.
 
+use crate::report::DailyEnergy;
 use crate::scenario::Scenario;
-use crate::year::{Candidate, SiteYear};
+use crate::year::{Candidate, Year};
 
-/// The short table printed by `run`: kWh per day type and per year, per site.
-pub fn table(scenario: &Scenario, years: &[SiteYear]) -> String {
-    use std::fmt::Write;
+/// Columns between two cells.
+const GAP: usize = 2;
+
+/// `rows` (the header first) as text columns, each as wide as its widest cell: the first
+/// `left` columns aligned left, the others (numbers) right.
+fn columns(rows: &[Vec<String>], left: usize) -> String {
+    let n = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..n)
+        .map(|c| {
+            rows.iter()
+                .filter_map(|r| r.get(c))
+                .map(|cell| cell.chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{} ({}, {} replication(s) per day type)",
+    for row in rows {
+        let mut line = String::new();
+        for (c, cell) in row.iter().enumerate() {
+            if c > 0 {
+                line.push_str(&" ".repeat(GAP));
+            }
+            let pad = " ".repeat(widths[c] - cell.chars().count());
+            if c < left {
+                line.push_str(cell);
+                line.push_str(&pad);
+            } else {
+                line.push_str(&pad);
+                line.push_str(cell);
+            }
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+fn cells<const N: usize>(texts: [&str; N]) -> Vec<String> {
+    texts.iter().map(|t| (*t).to_string()).collect()
+}
+
+/// A yearly energy, "-" where there is none (one replication has no P50 or P90).
+fn kwh(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into())
+}
+
+/// The short table printed by `run`: energy per day type (in Wh for a site that makes less
+/// than 0.1 kWh a day) and per year, per site and for all sites.
+pub fn table(scenario: &Scenario, year: &Year) -> String {
+    let years = &year.site_years;
+    let mut out = format!(
+        "{} ({}, {} replication(s) per day type)\n",
         scenario.name, scenario.calendar.year, scenario.replications
     );
     let day_types: Vec<String> = scenario.calendar.weights().keys().cloned().collect();
-    let _ = writeln!(
-        out,
-        "{:<12}{:<12}{:>14}{:>12}",
-        "site", "day type", "vehicles/day", "kWh/day"
-    );
+    let mut days = vec![cells(["site", "day type", "vehicles/day", "energy/day"])];
     for y in years {
+        let unit = DailyEnergy::of(y.kwh_per_day.values());
         for dt in &day_types {
-            let _ = writeln!(
-                out,
-                "{:<12}{:<12}{:>14.1}{:>12.3}",
-                y.site, dt, y.vehicles_per_day[dt], y.kwh_per_day[dt]
-            );
+            days.push(vec![
+                y.site.clone(),
+                dt.clone(),
+                format!("{:.1}", y.vehicles_per_day[dt]),
+                unit.show(y.kwh_per_day[dt]),
+            ]);
         }
     }
-    let _ = writeln!(
-        out,
-        "{:<12}{:>12}{:>10}{:>10}{:>14}{:>14}{:>12}",
+    out.push_str(&columns(&days, 2));
+    let comfort = format!("> {} g", scenario.comfort_threshold_g);
+    let mut sites = vec![cells([
         "site",
         "kWh/year",
         "P50",
         "P90",
         "vehicles/year",
         "kWh/1000 veh",
-        &format!("> {} g", scenario.comfort_threshold_g)
-    );
-    let fmt_opt = |x: Option<f64>| x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into());
+        &comfort,
+    ])];
     for y in years {
-        let _ = writeln!(
-            out,
-            "{:<12}{:>12.1}{:>10}{:>10}{:>14.0}{:>14.3}{:>11.1}%",
-            y.site,
-            y.yearly_kwh_mean,
-            fmt_opt(y.yearly_kwh_p50),
-            fmt_opt(y.yearly_kwh_p90),
-            y.vehicles_per_year,
-            y.kwh_per_1000_vehicles,
-            100.0 * y.share_over_comfort
-        );
+        sites.push(vec![
+            y.site.clone(),
+            format!("{:.1}", y.yearly_kwh_mean),
+            kwh(y.yearly_kwh_p50),
+            kwh(y.yearly_kwh_p90),
+            format!("{:.0}", y.vehicles_per_year),
+            format!("{:.3}", y.kwh_per_1000_vehicles),
+            format!("{:.1} %", 100.0 * y.share_over_comfort),
+        ]);
     }
+    if years.len() > 1 {
+        let all = year.as_candidate("all sites");
+        sites.push(vec![
+            all.name,
+            format!("{:.1}", all.yearly_kwh),
+            kwh(all.yearly_kwh_p50),
+            kwh(all.yearly_kwh_p90),
+            format!("{:.0}", all.vehicles_per_year),
+            String::new(),
+            format!("{:.1} %", 100.0 * all.share_over_comfort),
+        ]);
+    }
+    out.push_str(&columns(&sites, 1));
     out
 }
 
-/// The ranking printed by `compare`.
+/// The ranking printed by `compare`; `what` names what is ranked (`site`, `design`).
 pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String {
-    use std::fmt::Write;
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{:<6}{:<20}{:>12}{:>16}{:>14}",
+    let comfort = format!("> {} g", scenario.comfort_threshold_g);
+    let mut rows = vec![cells([
         "rank",
         what,
         "kWh/year",
+        "P50",
+        "P90",
         "vehicles/year",
-        &format!("> {} g", scenario.comfort_threshold_g)
-    );
+        &comfort,
+    ])];
     for (i, c) in ranking.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "{:<6}{:<20}{:>12.1}{:>16.0}{:>13.1}%",
-            i + 1,
-            c.name,
-            c.yearly_kwh,
-            c.vehicles_per_year,
-            100.0 * c.share_over_comfort
-        );
+        rows.push(vec![
+            (i + 1).to_string(),
+            c.name.clone(),
+            format!("{:.1}", c.yearly_kwh),
+            kwh(c.yearly_kwh_p50),
+            kwh(c.yearly_kwh_p90),
+            format!("{:.0}", c.vehicles_per_year),
+            format!("{:.1} %", 100.0 * c.share_over_comfort),
+        ]);
     }
-    out
+    columns(&rows, 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_site_id_widens_its_column() {
+        let rows = vec![
+            cells(["site", "kWh/year"]),
+            cells(["entry", "14.6"]),
+            cells(["a_very_long_lane_id_from_osm_0", "123456.7"]),
+        ];
+        let text = columns(&rows, 1);
+        insta::assert_snapshot!(text, @r"
+        site                            kWh/year
+        entry                               14.6
+        a_very_long_lane_id_from_osm_0  123456.7
+        ");
+    }
 }

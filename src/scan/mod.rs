@@ -376,8 +376,7 @@ pub fn geojson(
         },
         "features": features,
     });
-    let mut text =
-        serde_json::to_string_pretty(&collection).context("cannot write scan.geojson")?;
+    let mut text = crate::output::json_text(&collection).context("cannot write scan.geojson")?;
     text.push('\n');
     Ok(text.into_bytes())
 }

@@ -15,7 +15,7 @@ use crate::traffic::synthetic::{
     named_profile, normalised, DailyTraffic, SpeedDistribution, PROFILES,
 };
 use crate::traffic::LaneTraffic;
-use crate::units::speed_value;
+use crate::units::{speed_value, SpeedUnit};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
 use calendar::{Calendar, BUILT_IN_DAY_TYPES};
@@ -197,6 +197,9 @@ pub struct Scenario {
     /// The `[scan]` table, checked (its defaults when the scenario has none): what
     /// `bumpyield scan` makes candidates of.
     pub scan: scan::ScanSettings,
+    /// The unit the outputs give speeds in: that of the scenario's first `[[traffic]]` speed,
+    /// km/h when it writes none (SUMO and recorded traffic).
+    pub speed_unit: SpeedUnit,
 }
 
 /// Default `table_tol`: a crossing table within 1e-4 of the exact energies (issue #14).
@@ -273,6 +276,11 @@ const MAX_MONTHLY_FACTOR: f64 = 10.0;
 pub const ALL_VEHICLES: &str = "all";
 
 fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
+    let speed_unit = raw
+        .traffic
+        .iter()
+        .find_map(|t| SpeedUnit::of_written(&t.speed.mean))
+        .unwrap_or(SpeedUnit::Kmh);
     if let Some(sumo) = &raw.sumo {
         // `[sumo] sites_from`: one site per induction loop of that file, after the [[site]]s.
         for (id, placement) in sumo::sites_from(sumo, dir)? {
@@ -485,6 +493,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         warnings,
         sumo,
         scan,
+        speed_unit,
     })
 }
 

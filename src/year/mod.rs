@@ -9,8 +9,6 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 pub const J_PER_KWH: f64 = 3.6e6;
-/// Width of the report's speed bins (km/h).
-pub const SPEED_BIN_KMH: f64 = 1.0;
 
 /// Totals of one site on one day type and replication, for one vehicle class or all ("all").
 #[derive(Debug, Clone, Default)]
@@ -53,6 +51,15 @@ pub struct NotSimulatedCounts {
     pub too_fast: usize,
 }
 
+/// Simulated crossings faster than the model's validated range
+/// ([`crate::units::VALIDATED_MAX_SPEED_MPS`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BeyondValidated {
+    pub crossings: usize,
+    /// The fastest of them (m/s).
+    pub fastest_mps: f64,
+}
+
 impl NotSimulatedCounts {
     pub fn total(&self) -> usize {
         self.too_light + self.stopped_on_the_bump + self.too_fast
@@ -67,9 +74,11 @@ pub struct YearAccumulator<'s> {
     classes: BTreeMap<String, Tally>,
     /// Per hour of the mean day: (crossings, energy to the load in J).
     hourly: [(f64, f64); 24],
+    /// Crossings per year by speed bin, in the scenario's speed unit.
     speeds: BTreeMap<i64, f64>,
     rows: usize,
     not_simulated: NotSimulatedCounts,
+    beyond_validated: BeyondValidated,
     /// Vehicles per (site, lane, day type), over the replications.
     lane_vehicles: BTreeMap<(usize, usize, String), usize>,
     /// Vehicles past midnight per (site, lane, day type).
@@ -87,6 +96,7 @@ impl<'s> YearAccumulator<'s> {
             speeds: BTreeMap::new(),
             rows: 0,
             not_simulated: NotSimulatedCounts::default(),
+            beyond_validated: BeyondValidated::default(),
             lane_vehicles: BTreeMap::new(),
             spilled: BTreeMap::new(),
         }
@@ -125,6 +135,11 @@ impl<'s> YearAccumulator<'s> {
                 Some(NotSimulated::TooLight) => self.not_simulated.too_light += 1,
                 Some(NotSimulated::Stopped) => self.not_simulated.stopped_on_the_bump += 1,
                 Some(NotSimulated::TooFast) => self.not_simulated.too_fast += 1,
+                None if r.speed_mps > crate::units::VALIDATED_MAX_SPEED_MPS => {
+                    let b = &mut self.beyond_validated;
+                    b.crossings += 1;
+                    b.fastest_mps = b.fastest_mps.max(r.speed_mps);
+                }
                 None => {}
             }
             let c = self.classes.entry(r.vehicle.clone()).or_default();
@@ -134,9 +149,10 @@ impl<'s> YearAccumulator<'s> {
             let hour = ((r.time_s / 3600.0).floor() as usize).min(23);
             self.hourly[hour].0 += w / 365.0;
             self.hourly[hour].1 += w * r.energy_load_j / 365.0;
+            let unit = self.scenario.speed_unit;
             *self
                 .speeds
-                .entry((r.speed_mps * 3.6 / SPEED_BIN_KMH).floor() as i64)
+                .entry((r.speed_mps / unit.mps() / unit.bin()).floor() as i64)
                 .or_default() += w;
         }
     }
@@ -144,6 +160,7 @@ impl<'s> YearAccumulator<'s> {
     /// The year, and the warnings the traffic earned.
     pub fn finish(self) -> Year {
         let site_years = site_years(self.scenario, &self.days);
+        let all_sites = all_sites_by_replication(self.scenario, &self.days);
         let mut warnings = Vec::new();
         for ((s, l, day_type), n) in &self.lane_vehicles {
             let lane = &self.scenario.sites[*s].lanes[*l];
@@ -175,8 +192,14 @@ impl<'s> YearAccumulator<'s> {
                 crate::units::MAX_CROSSING_SPEED_MPS
             ));
         }
+        if let Some(w) = beyond_validated_warning(self.scenario, self.beyond_validated) {
+            warnings.push(w);
+        }
+        let reps = self.scenario.replications;
         Year {
             site_years,
+            all_sites_kwh_p50: (reps > 1).then(|| percentile(&all_sites, 0.5)),
+            all_sites_kwh_p90: (reps > 1).then(|| percentile(&all_sites, 0.1)),
             days: self.days,
             classes: self.classes,
             hourly: self.hourly,
@@ -188,9 +211,36 @@ impl<'s> YearAccumulator<'s> {
     }
 }
 
+/// The one warning of a run whose simulated crossings go faster than the model's validated
+/// range: how many, and the fastest, in the scenario's unit.
+fn beyond_validated_warning(scenario: &Scenario, beyond: BeyondValidated) -> Option<String> {
+    if beyond.crossings == 0 {
+        return None;
+    }
+    let unit = scenario.speed_unit;
+    Some(format!(
+        "{} simulated crossing(s) faster than {} {} (the fastest {:.1} {}), beyond the speeds the model is validated for (the thesis studies 2 to 20 mph: docs/model.md, Validity); their figures are extrapolated",
+        beyond.crossings,
+        crate::output::num(round_to(crate::units::VALIDATED_MAX_SPEED_MPS / unit.mps(), 2)),
+        unit.label(),
+        beyond.fastest_mps / unit.mps(),
+        unit.label(),
+    ))
+}
+
+/// `x` to `digits` decimals.
+fn round_to(x: f64, digits: i32) -> f64 {
+    let f = 10f64.powi(digits);
+    (x * f).round() / f
+}
+
 /// A scenario's year, as every writer reads it.
 pub struct Year {
     pub site_years: Vec<SiteYear>,
+    /// All sites together: the median yearly energy over the replications and the one exceeded
+    /// in 90 % of them (kWh; with more than one replication).
+    pub all_sites_kwh_p50: Option<f64>,
+    pub all_sites_kwh_p90: Option<f64>,
     pub days: BTreeMap<(usize, String, u32), BTreeMap<String, DayTotals>>,
     pub classes: BTreeMap<String, Tally>,
     pub hourly: [(f64, f64); 24],
@@ -215,6 +265,8 @@ impl Year {
             yearly_kwh: years.iter().map(|y| y.yearly_kwh_mean).sum(),
             share_over_comfort: if vehicles > 0.0 { over / vehicles } else { 0.0 },
             vehicles_per_year: vehicles,
+            yearly_kwh_p50: self.all_sites_kwh_p50,
+            yearly_kwh_p90: self.all_sites_kwh_p90,
         }
     }
 }
@@ -253,21 +305,8 @@ fn site_years(scenario: &Scenario, table: &DayTable) -> Vec<SiteYear> {
         .iter()
         .enumerate()
         .map(|(s, site)| {
-            let all = |dt: &str, r: u32| {
-                table
-                    .get(&(s, dt.to_string(), r))
-                    .and_then(|d| d.get(ALL_VEHICLES))
-                    .cloned()
-                    .unwrap_or_default()
-            };
-            let yearly: Vec<f64> = (0..reps)
-                .map(|r| {
-                    weights
-                        .iter()
-                        .map(|(dt, w)| w.weighted_days * all(dt, r).energy_load_j / J_PER_KWH)
-                        .sum()
-                })
-                .collect();
+            let all = |dt: &str, r: u32| all_vehicles(table, s, dt, r);
+            let yearly = yearly_by_replication(scenario, table, s);
             let mean_over = |f: &dyn Fn(&DayTotals) -> f64, dt: &str| {
                 (0..reps).map(|r| f(&all(dt, r))).sum::<f64>() / f64::from(reps)
             };
@@ -312,6 +351,46 @@ fn site_years(scenario: &Scenario, table: &DayTable) -> Vec<SiteYear> {
         .collect()
 }
 
+/// The totals of all vehicles of site `s` on day type `dt` in replication `r`.
+fn all_vehicles(table: &DayTable, s: usize, dt: &str, r: u32) -> DayTotals {
+    table
+        .get(&(s, dt.to_string(), r))
+        .and_then(|d| d.get(ALL_VEHICLES))
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// Site `s`'s yearly energy to the load (kWh) in each replication: every day type's weighted
+/// days times its energy in that replication.
+fn yearly_by_replication(scenario: &Scenario, table: &DayTable, s: usize) -> Vec<f64> {
+    let weights = scenario.calendar.weights();
+    (0..scenario.replications)
+        .map(|r| {
+            weights
+                .iter()
+                .map(|(dt, w)| {
+                    w.weighted_days * all_vehicles(table, s, dt, r).energy_load_j / J_PER_KWH
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// All sites' yearly energy (kWh) in each replication: replication r of every site summed
+/// (one draw of the whole scenario's year; with SUMO the sites of a replication share its run).
+fn all_sites_by_replication(scenario: &Scenario, table: &DayTable) -> Vec<f64> {
+    let mut total = vec![0.0; scenario.replications as usize];
+    for s in 0..scenario.sites.len() {
+        for (t, y) in total
+            .iter_mut()
+            .zip(yearly_by_replication(scenario, table, s))
+        {
+            *t += y;
+        }
+    }
+    total
+}
+
 /// The q-quantile with linear interpolation between order statistics.
 pub fn percentile(values: &[f64], q: f64) -> f64 {
     let mut v = values.to_vec();
@@ -331,6 +410,10 @@ pub struct Candidate {
     pub yearly_kwh: f64,
     pub share_over_comfort: f64,
     pub vehicles_per_year: f64,
+    /// The median yearly energy over the replications and the one exceeded in 90 % of them
+    /// (with more than one replication).
+    pub yearly_kwh_p50: Option<f64>,
+    pub yearly_kwh_p90: Option<f64>,
 }
 
 /// Best first; ties by name.
