@@ -170,7 +170,8 @@ fn study_plots_label_their_axes_and_series() {
     }
 }
 
-fn report(dir: &Path) -> String {
+/// campus-lot's report, and what the run printed.
+fn report_and_table(dir: &Path) -> (String, String) {
     let scenario = here().join("scenarios/campus-lot");
     let run = bumpyield(
         dir,
@@ -184,13 +185,27 @@ fn report(dir: &Path) -> String {
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(run.stdout.contains("kWh/year"), "{}", run.stdout);
-    std::fs::read_to_string(dir.join("out/report.html")).expect("report written")
+    let html = std::fs::read_to_string(dir.join("out/report.html")).expect("report written");
+    (html, run.stdout)
+}
+
+fn report(dir: &Path) -> String {
+    report_and_table(dir).0
+}
+
+/// The `<svg id="ID" ...>...</svg>` figure of a page.
+fn figure<'a>(html: &'a str, id: &str) -> &'a str {
+    let start = html
+        .find(&format!("<svg id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no <svg id=\"{id}\"> in the report"));
+    let end = html[start..].find("</svg>").expect("closed") + start + 6;
+    &html[start..end]
 }
 
 #[test]
 fn report_is_one_self_contained_well_formed_page() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let html = report(dir.path());
+    let (html, table) = report_and_table(dir.path());
     assert!(
         !html.contains("src=\"http") && !html.contains("href=\"http"),
         "no network resources"
@@ -199,8 +214,79 @@ fn report_is_one_self_contained_well_formed_page() {
         !html.contains("<script") && !html.contains("<link"),
         "no external resources"
     );
-    // Two sites, energy by class, speeds, two hourly profiles, comfort, the design ranking.
-    assert_eq!(html.matches("<svg").count(), 8);
+    // Every figure found by its id: the rankings, the month by month view and the calendar,
+    // the two sites' day types, energy by class, speeds, two hourly profiles, comfort.
+    let ids = [
+        "site-ranking",
+        "design-ranking",
+        "monthly",
+        "calendar",
+        "day-types-entry",
+        "day-types-exit",
+        "per-class",
+        "speeds",
+        "hourly",
+        "hourly-energy",
+        "comfort",
+    ];
+    for id in ids {
+        texts(figure(&html, id));
+    }
+    assert_eq!(
+        html.matches("<svg").count(),
+        ids.len(),
+        "every figure has an id"
+    );
+    assert!(
+        !html.contains("id=\"map\""),
+        "campus-lot's sites have no positions"
+    );
+    assert!(!html.contains("NaN") && !html.contains(">inf"));
+    // P50 and P90 are the year's: a whisker on the year's column alone, none across the day
+    // types; both sites and the three designs have their whiskers in the rankings.
+    assert_eq!(
+        figure(&html, "day-types-entry")
+            .matches("<title>P90")
+            .count(),
+        1
+    );
+    assert_eq!(
+        figure(&html, "site-ranking").matches("<title>P90").count(),
+        2
+    );
+    assert_eq!(
+        figure(&html, "design-ranking")
+            .matches("<title>P90")
+            .count(),
+        3
+    );
+    // Twelve months, each with its factor; the calendar has every day of 2027.
+    let monthly = texts(figure(&html, "monthly"));
+    assert!(monthly.iter().any(|t| t == "× 0.85"), "{monthly:?}");
+    assert_eq!(
+        figure(&html, "calendar").matches("<title>2027-").count(),
+        365
+    );
+    // Units people read: campus-lot's sites make under 0.1 kWh a day, so Wh; speeds in mph.
+    let t = texts(&html);
+    assert!(t.iter().any(|s| s == "59.3 Wh"), "entry's weekday in Wh");
+    assert!(texts(figure(&html, "speeds"))
+        .iter()
+        .any(|s| s == "speed at the bump (mph)"));
+    // The all-sites row has its P50 and P90 (numbers, not "-").
+    let all = t
+        .iter()
+        .position(|s| s == "all sites")
+        .expect("all sites row");
+    assert!(
+        t[all + 2].parse::<f64>().is_ok() && t[all + 3].parse::<f64>().is_ok(),
+        "{:?}",
+        &t[all..all + 4]
+    );
+    insta::assert_snapshot!(
+        "campus_lot_run_table",
+        table.replace(&dir.path().display().to_string(), "DIR")
+    );
     let t = texts(&html);
     let headings: Vec<&String> = t
         .iter()
@@ -213,10 +299,11 @@ fn report_is_one_self_contained_well_formed_page() {
         "Crossing speeds",
         "The day, hour by hour",
         "Comfort",
+        "Month by month",
         "Design candidates on the same traffic",
         "Defaults applied",
         "kWh per year",
-        "speed at the bump (km/h)",
+        "speed at the bump (mph)",
         "hour of the day",
         "share of crossings (%)",
     ] {

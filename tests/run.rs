@@ -114,10 +114,37 @@ fn compare_ranks_the_mmr_above_direct_drive_on_the_same_traffic() {
             "o",
             "--threads",
             "2",
+            "--report",
+            "--json",
         ],
     );
     assert_eq!(run.code, 0, "{}", run.stderr);
     let ranking = records(&read(&dir.path().join("o"), "compare-designs.csv"));
+    // --json: the same ranking on standard output, with P50 and P90; --report: its page.
+    let json: serde_json::Value = serde_json::from_str(&run.stdout).expect("one JSON object");
+    assert_eq!(json["schema_version"], 1);
+    assert_eq!(json["by"], "design");
+    let listed = json["ranking"].as_array().expect("ranking");
+    assert_eq!(listed.len(), ranking.len());
+    for (row, csv_row) in listed.iter().zip(&ranking) {
+        assert_eq!(row["design"].as_str(), Some(csv_row["design"].as_str()));
+        assert_eq!(
+            row["yearly_kwh_mean"].as_f64(),
+            Some(f(csv_row, "yearly_kwh_mean"))
+        );
+        assert!(row["yearly_kwh_p90"].as_f64() <= row["yearly_kwh_p50"].as_f64());
+    }
+    let page = read(&dir.path().join("o"), "compare-designs.html");
+    assert!(
+        page.contains("<svg id=\"design-ranking\""),
+        "the ranking's chart"
+    );
+    assert_eq!(
+        page.matches("<title>P90").count(),
+        3,
+        "a whisker per design"
+    );
+    assert!(!dir.path().join("o/compare-sites.csv").exists());
     let rank = |name: &str| {
         ranking
             .iter()
@@ -128,6 +155,48 @@ fn compare_ranks_the_mmr_above_direct_drive_on_the_same_traffic() {
     // The same traffic for every candidate.
     let vehicles: Vec<f64> = ranking.iter().map(|r| f(r, "vehicles_per_year")).collect();
     assert!(vehicles.windows(2).all(|w| w[0] == w[1]), "{vehicles:?}");
+}
+
+#[test]
+fn crossings_beyond_the_validated_speeds_get_one_warning_with_their_count() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let fast = GOOD.replace(
+        r#"speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }"#,
+        r#"speed = { mean = "24mph", sd = "1mph", min = "22mph", max = "26mph" }"#,
+    );
+    std::fs::write(d.join("scenario.toml"), fast).expect("write");
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--quiet"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&d.join("out"), "summary.json")).expect("json");
+    assert_eq!(summary["schema_version"], 1);
+    let warnings: Vec<&str> = summary["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains("validated"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    // Every crossing is from 22 to 26 mph: all of them are counted.
+    let every = summary["totals"]["crossings_simulated"]
+        .as_u64()
+        .expect("count");
+    assert!(every > 0);
+    assert!(
+        warnings[0].starts_with(&format!(
+            "{every} simulated crossing(s) faster than 20 mph (the fastest 2"
+        )),
+        "{}",
+        warnings[0]
+    );
+    assert_eq!(run.stderr.matches("validated").count(), 1, "{}", run.stderr);
+    // Within the thesis' range: no such warning.
+    std::fs::write(d.join("scenario.toml"), GOOD).expect("write");
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--quiet"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(!run.stderr.contains("validated"), "{}", run.stderr);
 }
 
 const GOOD: &str = r#"

@@ -237,10 +237,39 @@ fn street_grid_compare_ranks_the_placements() {
     // vTypes map by id, by guiShape (passenger/van → class-e) and by vClass (delivery → pickup).
     let r = bumpyield(
         dir.path(),
-        &["run", &scenario.to_string_lossy(), "--out", "run"],
+        &[
+            "run",
+            &scenario.to_string_lossy(),
+            "--out",
+            "run",
+            "--report",
+        ],
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let run_dir = dir.path().join("run");
+    // The report ranks the four placements and maps them on the network, each labelled;
+    // speeds in the scenario's mph (its bumps' speed).
+    let page = std::fs::read_to_string(run_dir.join("report.html")).expect("report.html");
+    for id in [
+        "site-ranking",
+        "map",
+        "monthly",
+        "speeds",
+        "hourly",
+        "comfort",
+    ] {
+        assert!(page.contains(&format!("<svg id=\"{id}\"")), "no {id}");
+    }
+    let map = &page[page.find("<svg id=\"map\"").expect("map")..];
+    let map = &map[..map.find("</svg>").expect("closed")];
+    for (site, _) in &rows {
+        assert!(
+            map.contains(&format!(">{site} (")),
+            "{site} not labelled on the map"
+        );
+    }
+    assert!(map.matches("<polyline").count() > 4, "the network is drawn");
+    assert!(page.contains("speed at the bump (mph)"));
     let rows = records(&std::fs::read_to_string(run_dir.join("crossings.csv")).expect("crossings"));
     let mut speeds: Vec<f64> = rows.iter().map(|r| f(r, "speed_mps")).collect();
     speeds.sort_by(f64::total_cmp);

@@ -31,7 +31,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// One vehicle over one harvester (MODEL.md §5–6).
+    /// One vehicle over one harvester (docs/model.md §5–6).
     Crossing(CrossingArgs),
     /// A grid of crossings (speeds × vehicles × designs × parameters), in parallel, to CSV.
     Sweep(SweepArgs),
@@ -275,7 +275,7 @@ struct CrossingArgs {
     /// Library design (thesis, thesis-direct) or a design TOML file.
     #[arg(long, default_value = "thesis")]
     design: String,
-    /// Tyre model (MODEL.md §4).
+    /// Tyre model (docs/model.md §4).
     #[arg(long, value_enum, default_value = "disc")]
     tyre: TyreArg,
     /// Print one JSON object instead of the table.

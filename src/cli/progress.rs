@@ -1,5 +1,6 @@
 //! Progress of a stage: a named bar with elapsed time, ETA and rate on a terminal, a plain line
-//! every tenth of the way otherwise, nothing with `--quiet`.
+//! every tenth of the way otherwise (with the time elapsed and the ETA), nothing with
+//! `--quiet`.
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -11,6 +12,7 @@ pub struct Progress {
     unit: &'static str,
     total: usize,
     said: AtomicUsize,
+    started: std::time::Instant,
 }
 
 impl Progress {
@@ -34,6 +36,7 @@ impl Progress {
             unit,
             total,
             said: AtomicUsize::new(0),
+            started: std::time::Instant::now(),
         }
     }
 
@@ -45,7 +48,21 @@ impl Progress {
         }
         let tenth = done * 10 / self.total.max(1);
         if self.plain && self.said.fetch_max(tenth + 1, Ordering::Relaxed) < tenth + 1 {
-            crate::note!("{}: {done}/{} {}", self.stage, self.total, self.unit);
+            let elapsed = self.started.elapsed().as_secs_f64();
+            let eta = if done > 0 && done < self.total {
+                format!(
+                    ", ETA {:.0} s",
+                    elapsed * (self.total - done) as f64 / done as f64
+                )
+            } else {
+                String::new()
+            };
+            crate::note!(
+                "{}: {done}/{} {} ({elapsed:.1} s elapsed{eta})",
+                self.stage,
+                self.total,
+                self.unit
+            );
         }
     }
 

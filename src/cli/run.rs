@@ -174,6 +174,27 @@ pub(super) fn simulate_units(
     Ok((undone, tables.report()))
 }
 
+/// The traffic of `scenario` (of the SUMO runs `wanted` picks), with a progress bar over the
+/// SUMO runs when it has any.
+pub(super) fn traffic_of(
+    scenario: &Scenario,
+    ctx: &Context<'_>,
+    cancel: &Cancel,
+    wanted: &(dyn Fn(&str, u32) -> bool + Sync),
+) -> Result<TrafficPlan> {
+    let runs = scenario.sumo.as_ref().map_or(0, |setup| {
+        setup
+            .day_types()
+            .flat_map(|d| (0..setup.replications).map(move |r| (d, r)))
+            .filter(|(d, r)| wanted(d, *r))
+            .count()
+    });
+    let progress = Progress::new("SUMO", "SUMO runs", runs, ctx.quiet || runs == 0);
+    let plan = traffic::materialize_runs(scenario, cancel, wanted, &|done| progress.set(done))?;
+    progress.finish();
+    Ok(plan)
+}
+
 pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
     serde_json::json!({
         "run_time_s": started.elapsed().as_secs_f64(),
@@ -203,7 +224,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         .clone()
         .unwrap_or_else(|| default_out(&args.scenario, ""));
     let set = OutputSet::begin(&out, "--out")?;
-    let plan = traffic::materialize(&scenario, cancel)?;
+    let plan = traffic_of(&scenario, &ctx, cancel, &|_, _| true)?;
     let design_of = |site: usize| scenario.site_design(site);
     let mut writer = RunWriter::new(&scenario, set, run_args.crossings)?;
     let (undone, table_report) = simulate(
@@ -414,7 +435,7 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     if args.report {
         crate::output::check_file_target(&out.join(page), "--out")?;
     }
-    let plan = traffic::materialize(&scenario, cancel)?;
+    let plan = traffic_of(&scenario, &ctx, cancel, &|_, _| true)?;
     let ranking = match args.by {
         CompareBy::Site => {
             let design_of = |site: usize| scenario.site_design(site);

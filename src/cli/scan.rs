@@ -17,7 +17,7 @@ use crate::report::RunWriter;
 use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
 use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
-use crate::traffic::{self, TrafficPlan};
+use crate::traffic::TrafficPlan;
 use crate::year::Year;
 use anyhow::{bail, Result};
 
@@ -84,7 +84,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
         .unwrap_or_else(|| default_out(&common.scenario, "-scan"));
     let scanned = &scan.scanned;
     let set = OutputSet::begin(&out, "--out")?;
-    let plan = traffic::materialize(scanned, cancel)?;
+    let plan = super::run::traffic_of(scanned, &ctx, cancel, &|_, _| true)?;
     let mut writer = RunWriter::new(scanned, set, args.crossings)?;
     let mut speeds = SpeedTally::new(scanned);
     let design_of = |site: usize| scanned.site_design(site);

@@ -13,7 +13,7 @@ use crate::scan::SpeedTally;
 use crate::scenario::Scenario;
 use crate::shard::units_file::{UnitsReader, UnitsWriter};
 use crate::shard::{self, Manifest, Shard, ShardSettings, UnitRecord, MANIFEST, UNITS_FILE};
-use crate::traffic::{self, TrafficPlan};
+use crate::traffic::TrafficPlan;
 use anyhow::{anyhow, bail, Context as _, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -81,7 +81,7 @@ pub(super) fn run_shard(
         .iter()
         .map(|u| (u.day_type.clone(), u.replication))
         .collect();
-    let plan = traffic::materialize_runs(scenario, cancel, &|d, r| {
+    let plan = super::run::traffic_of(scenario, ctx, cancel, &|d, r| {
         let run = (d.to_string(), r);
         runs.contains(&run) || (shard.index == 0 && !read.contains(&run))
     })?;

@@ -198,7 +198,7 @@ pub struct Scenario {
     /// `bumpyield scan` makes candidates of.
     pub scan: scan::ScanSettings,
     /// The unit the outputs give speeds in: that of the scenario's first `[[traffic]]` speed,
-    /// km/h when it writes none (SUMO and recorded traffic).
+    /// else of `[sumo] bumps.speed`, km/h when it writes none (SUMO and recorded traffic).
     pub speed_unit: SpeedUnit,
 }
 
@@ -276,10 +276,17 @@ const MAX_MONTHLY_FACTOR: f64 = 10.0;
 pub const ALL_VEHICLES: &str = "all";
 
 fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
+    let bump_speed = raw
+        .sumo
+        .as_ref()
+        .and_then(|s| s.bumps.as_ref())
+        .map(|b| &b.speed);
     let speed_unit = raw
         .traffic
         .iter()
-        .find_map(|t| SpeedUnit::of_written(&t.speed.mean))
+        .map(|t| &t.speed.mean)
+        .chain(bump_speed)
+        .find_map(SpeedUnit::of_written)
         .unwrap_or(SpeedUnit::Kmh);
     if let Some(sumo) = &raw.sumo {
         // `[sumo] sites_from`: one site per induction loop of that file, after the [[site]]s.

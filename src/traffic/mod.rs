@@ -95,15 +95,17 @@ impl TrafficPlan {
 /// Every lane-day's traffic: the scenario's synthetic and recorded sources as they are, and
 /// SUMO's crossings from its runs (which stop at `cancel`).
 pub fn materialize(scenario: &Scenario, cancel: &Cancel) -> Result<TrafficPlan> {
-    materialize_runs(scenario, cancel, &|_, _| true)
+    materialize_runs(scenario, cancel, &|_, _| true, &|_| {})
 }
 
 /// As [`materialize`], with only the SUMO runs (day type, replication) that `wanted` picks: a
-/// shard's. The lane-days of the others have no traffic.
+/// shard's. The lane-days of the others have no traffic. `progress` hears how many SUMO runs
+/// are done, as each ends.
 pub fn materialize_runs(
     scenario: &Scenario,
     cancel: &Cancel,
     wanted: &(dyn Fn(&str, u32) -> bool + Sync),
+    progress: &(dyn Fn(usize) + Sync),
 ) -> Result<TrafficPlan> {
     let mut plan = TrafficPlan::default();
     for (s, site) in scenario.sites.iter().enumerate() {
@@ -114,7 +116,7 @@ pub fn materialize_runs(
         }
     }
     if let Some(setup) = &scenario.sumo {
-        sumo::run_sumo(scenario, setup, cancel, wanted, &mut plan)?;
+        sumo::run_sumo(scenario, setup, cancel, wanted, progress, &mut plan)?;
     }
     Ok(plan)
 }

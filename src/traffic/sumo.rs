@@ -283,12 +283,14 @@ fn run_one(
 
 /// Runs SUMO for every day type of `[sumo.routes]` and replication, in parallel, and gives
 /// each site lane its crossings per day type in `plan`. A run that fails leaves its days
-/// without vehicles and says why in `plan.failures`. Only the runs `wanted` picks run.
+/// without vehicles and says why in `plan.failures`. Only the runs `wanted` picks run;
+/// `progress` hears how many are done as each ends.
 pub fn run_sumo(
     scenario: &Scenario,
     setup: &SumoSetup,
     cancel: &Cancel,
     wanted: &(dyn Fn(&str, u32) -> bool + Sync),
+    progress: &(dyn Fn(usize) + Sync),
     plan: &mut TrafficPlan,
 ) -> Result<()> {
     // Without SUMO nothing can run: said once, before any run (exit 2), not once per day.
@@ -310,13 +312,16 @@ pub fn run_sumo(
         .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
         .filter(|(d, r)| wanted(d, *r))
         .collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<Result<(Vec<Crossing>, SumoRunRecord)>> = jobs
         .par_iter()
         .map(|(day_type, rep)| {
             if cancel.is_cancelled() {
                 bail!("interrupted before SUMO on {day_type} (replication {rep})");
             }
-            run_one(setup, &net, &dets, day_type, *rep, cancel)
+            let result = run_one(setup, &net, &dets, day_type, *rep, cancel);
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            result
         })
         .collect();
     // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the

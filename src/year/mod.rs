@@ -219,7 +219,7 @@ fn beyond_validated_warning(scenario: &Scenario, beyond: BeyondValidated) -> Opt
     }
     let unit = scenario.speed_unit;
     Some(format!(
-        "{} simulated crossing(s) faster than {} {} (the fastest {:.1} {}), beyond the speeds the model is validated for (the thesis studies 2 to 20 mph: docs/model.md, Validity); their figures are extrapolated",
+        "{} simulated crossing(s) faster than {} {} (the fastest {:.1} {}), beyond the speeds the model is validated for (the thesis studies 2 to 20 mph: docs/model.md §9); their figures are extrapolated",
         beyond.crossings,
         crate::output::num(round_to(crate::units::VALIDATED_MAX_SPEED_MPS / unit.mps(), 2)),
         unit.label(),
