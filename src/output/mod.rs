@@ -387,6 +387,17 @@ impl serde::Serialize for Num {
     }
 }
 
+/// A float in the shortest form that reads back to the very same bits: crossings.csv's
+/// figures, which crossings.parquet holds as computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exact(pub f64);
+
+impl serde::Serialize for Exact {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(&self.0)
+    }
+}
+
 /// `value` as pretty JSON, every float in it to 12 significant digits (see [`clean`]).
 pub fn json_text(value: &impl serde::Serialize) -> Result<String> {
     let mut value = serde_json::to_value(value)?;

@@ -1,8 +1,9 @@
 //! The CSV outputs, one serde row struct each, so a header and its rows cannot drift apart.
-//! Numbers are written as [`Num`] writes them (the shortest form that reads back the same).
+//! Numbers are written as [`Num`] writes them (12 significant digits, shortest form), a
+//! crossing's figures in crossings.csv as [`Exact`] does (every bit, as crossings.parquet).
 
 use crate::batch::{CrossingRow, Unit};
-use crate::output::Num;
+use crate::output::{Exact, Num};
 use crate::scenario::{Scenario, ALL_VEHICLES};
 use crate::year::{DayTotals, SiteYear, Year, J_PER_KWH};
 use anyhow::{Context, Result};
@@ -14,20 +15,20 @@ use std::io::Write;
 pub struct CrossingCsv<'a> {
     day_type: &'a str,
     replication: u32,
-    time_s: Num,
+    time_s: Exact,
     site: &'a str,
     lane: &'a str,
     vehicle_id: &'a str,
     vehicle: &'a str,
-    speed_mps: Num,
-    waited_s: Num,
-    energy_load_j: Num,
-    energy_gen_j: Num,
-    peak_power_load_w: Num,
-    max_stroke_m: Num,
+    speed_mps: Exact,
+    waited_s: Exact,
+    energy_load_j: Exact,
+    energy_gen_j: Exact,
+    peak_power_load_w: Exact,
+    max_stroke_m: Exact,
     bottomed_out: bool,
-    peak_body_accel_g: Num,
-    tyre_work_j: Num,
+    peak_body_accel_g: Exact,
+    tyre_work_j: Exact,
 }
 
 /// crossings.csv's header, as [`CrossingCsv`] serialises it (pinned by a test): written by
@@ -57,20 +58,20 @@ impl<'a> CrossingCsv<'a> {
         Self {
             day_type: &unit.day_type,
             replication: unit.replication,
-            time_s: Num(r.time_s),
+            time_s: Exact(r.time_s),
             site: &site.id,
             lane: &site.lanes[unit.lane].id,
             vehicle_id: &r.vehicle_id,
             vehicle: &r.vehicle,
-            speed_mps: Num(r.speed_mps),
-            waited_s: Num(r.waited_s),
-            energy_load_j: Num(r.energy_load_j),
-            energy_gen_j: Num(r.energy_gen_j),
-            peak_power_load_w: Num(r.peak_power_load_w),
-            max_stroke_m: Num(r.max_stroke_m),
+            speed_mps: Exact(r.speed_mps),
+            waited_s: Exact(r.waited_s),
+            energy_load_j: Exact(r.energy_load_j),
+            energy_gen_j: Exact(r.energy_gen_j),
+            peak_power_load_w: Exact(r.peak_power_load_w),
+            max_stroke_m: Exact(r.max_stroke_m),
             bottomed_out: r.bottomed_out,
-            peak_body_accel_g: Num(r.peak_body_accel_g),
-            tyre_work_j: Num(r.tyre_work_j),
+            peak_body_accel_g: Exact(r.peak_body_accel_g),
+            tyre_work_j: Exact(r.tyre_work_j),
         }
     }
 }
@@ -264,20 +265,20 @@ mod tests {
         let row = CrossingCsv {
             day_type: "weekday",
             replication: 0,
-            time_s: Num(1.0),
+            time_s: Exact(1.0),
             site: "s",
             lane: "l",
             vehicle_id: "v",
             vehicle: "class-d",
-            speed_mps: Num(2.0),
-            waited_s: Num(0.0),
-            energy_load_j: Num(1.0),
-            energy_gen_j: Num(1.0),
-            peak_power_load_w: Num(1.0),
-            max_stroke_m: Num(0.01),
+            speed_mps: Exact(2.0),
+            waited_s: Exact(0.0),
+            energy_load_j: Exact(1.0),
+            energy_gen_j: Exact(1.0),
+            peak_power_load_w: Exact(1.0),
+            max_stroke_m: Exact(0.01),
             bottomed_out: false,
-            peak_body_accel_g: Num(0.1),
-            tyre_work_j: Num(2.0),
+            peak_body_accel_g: Exact(0.1),
+            tyre_work_j: Exact(2.0),
         };
         let mut w = csv::Writer::from_writer(Vec::new());
         w.serialize(row).expect("row");

@@ -120,7 +120,7 @@ pub fn ranking(id: &str, title: &str, rows: &[Ranked<'_>]) -> String {
         .fold(0.0, f64::max);
     let scale = if top > 0.0 { BAR_W / top } else { 0.0 };
     let whiskers = rows.iter().any(|r| r.p50.is_some());
-    let height = 40.0 + ROW_H * rows.len() as f64 + if whiskers { 34.0 } else { 14.0 };
+    let height = 40.0 + ROW_H * rows.len() as f64 + 22.0;
     let width = name_w + BAR_W + 110.0;
     let mut svg = header(id, width, height);
     let _ = writeln!(
@@ -161,13 +161,13 @@ pub fn ranking(id: &str, title: &str, rows: &[Ranked<'_>]) -> String {
         );
     }
     let note = if whiskers {
-        "kWh per year: bar the mean of the replications; whisker from P90 (exceeded in 90 % of them) to P50 (the median)"
+        "kWh per year. Bar: the mean of the replications; whisker: from P90 (exceeded in 90 % of them) to P50 (the median)."
     } else {
-        "kWh per year (one replication: no P50 or P90)"
+        "kWh per year (one replication: no P50 or P90)."
     };
     let _ = writeln!(
         svg,
-        "<text x=\"{name_w:.1}\" y=\"{:.1}\" fill=\"#444\">{note}</text>",
+        "<text x=\"0\" y=\"{:.1}\" fill=\"#444\">{note}</text>",
         height - 8.0
     );
     svg.push_str("</svg>");
@@ -351,7 +351,7 @@ pub fn calendar_strip(calendar: &Calendar) -> String {
     const CELL_W: f64 = 24.0;
     const CELL_H: f64 = 16.0;
     const LEFT: f64 = 40.0;
-    const TOP: f64 = 30.0;
+    const TOP: f64 = 42.0;
     let weights = calendar.weights();
     let builtin = crate::scenario::calendar::BUILT_IN_DAY_TYPES;
     let own: Vec<&String> = weights
@@ -373,6 +373,14 @@ pub fn calendar_strip(calendar: &Calendar) -> String {
         "<text x=\"0\" y=\"18\" font-size=\"15\" font-weight=\"bold\">The calendar {}: day types</text>",
         calendar.year
     );
+    for day in [1u32, 5, 10, 15, 20, 25, 31] {
+        let _ = writeln!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" fill=\"#555\" font-size=\"10\">{day}</text>",
+            LEFT + CELL_W * (f64::from(day) - 0.5),
+            TOP - 4.0
+        );
+    }
     for (m, name) in MONTHS.iter().enumerate() {
         let _ = writeln!(
             svg,

@@ -398,13 +398,14 @@ pub fn render_scan(
 ) -> Result<String> {
     let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "-".into());
     let best = &rows[..page.top.min(rows.len())];
+    let unit = scenario.speed_unit;
     let ranking: Vec<_> = best
         .iter()
         .map(|r| minijinja::context! {
             rank => r.rank, lane => r.lane, kwh => format!("{:.2}", r.kwh_per_year),
             p50 => opt(r.kwh_p50, &|v| format!("{v:.2}")), p90 => opt(r.kwh_p90, &|v| format!("{v:.2}")),
             vehicles => format!("{:.0}", r.vehicles_per_year), per_1000 => format!("{:.3}", r.kwh_per_1000_vehicles),
-            comfort => pct(r.share_over_comfort), speed => opt(r.mean_speed_mps, &|v| format!("{:.1}", v * 3.6)),
+            comfort => pct(r.share_over_comfort), speed => opt(r.mean_speed_mps, &|v| format!("{:.1}", v / unit.mps())),
         })
         .collect();
     let bars: Vec<(String, f64)> = best
@@ -419,6 +420,7 @@ pub fn render_scan(
             scan => minijinja::context! {
                 design => page.design, candidates => rows.len(), filters => page.filters,
                 position => page.position, without_vehicles => page.without_vehicles, top => best.len(),
+                speed_unit => unit.label(),
                 kwh => format!("{:.1}", rows.iter().map(|r| r.kwh_per_year).sum::<f64>()),
             },
             map => map,
