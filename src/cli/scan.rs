@@ -278,17 +278,22 @@ fn table(scenario: &Scenario, rows: &[ScanRow], top: usize) -> String {
         if rows.len() == 1 { "" } else { "s" },
         top.min(rows.len())
     );
-    let _ = writeln!(
-        out,
-        "{:>5}  {:<24}{:>12}{:>15}{:>14}",
-        "rank", "lane", "kWh/year", "vehicles/year", "kWh/1000 veh"
-    );
+    let mut cells: Vec<Vec<String>> =
+        vec![
+            ["rank", "lane", "kWh/year", "vehicles/year", "kWh/1000 veh"]
+                .map(String::from)
+                .to_vec(),
+        ];
     for r in rows.iter().take(top) {
-        let _ = writeln!(
-            out,
-            "{:>5}  {:<24}{:>12.2}{:>15.0}{:>14.3}",
-            r.rank, r.lane, r.kwh_per_year, r.vehicles_per_year, r.kwh_per_1000_vehicles
-        );
+        cells.push(vec![
+            r.rank.to_string(),
+            r.lane.clone(),
+            format!("{:.2}", r.kwh_per_year),
+            format!("{:.0}", r.vehicles_per_year),
+            format!("{:.3}", r.kwh_per_1000_vehicles),
+        ]);
     }
+    // The lane left-aligned, as wide as the longest lane id.
+    out.push_str(&crate::report::table::columns(&cells, &[1]));
     out
 }

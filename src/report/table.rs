@@ -9,9 +9,9 @@ use crate::year::{Candidate, Year};
 /// Columns between two cells.
 const GAP: usize = 2;
 
-/// `rows` (the header first) as text columns, each as wide as its widest cell: the first
-/// `left` columns aligned left, the others (numbers) right.
-fn columns(rows: &[Vec<String>], left: usize) -> String {
+/// `rows` (the header first) as text columns, each as wide as its widest cell: the columns
+/// numbered in `left` (names) aligned left, the others (numbers) right.
+pub fn columns(rows: &[Vec<String>], left: &[usize]) -> String {
     let n = rows.iter().map(Vec::len).max().unwrap_or(0);
     let widths: Vec<usize> = (0..n)
         .map(|c| {
@@ -30,7 +30,7 @@ fn columns(rows: &[Vec<String>], left: usize) -> String {
                 line.push_str(&" ".repeat(GAP));
             }
             let pad = " ".repeat(widths[c] - cell.chars().count());
-            if c < left {
+            if left.contains(&c) {
                 line.push_str(cell);
                 line.push_str(&pad);
             } else {
@@ -74,7 +74,7 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
             ]);
         }
     }
-    out.push_str(&columns(&days, 2));
+    out.push_str(&columns(&days, &[0, 1]));
     let comfort = format!("> {} g", scenario.comfort_threshold_g);
     let mut sites = vec![cells([
         "site",
@@ -108,7 +108,7 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
             format!("{:.1} %", 100.0 * all.share_over_comfort),
         ]);
     }
-    out.push_str(&columns(&sites, 1));
+    out.push_str(&columns(&sites, &[0]));
     out
 }
 
@@ -135,7 +135,7 @@ pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String
             format!("{:.1} %", 100.0 * c.share_over_comfort),
         ]);
     }
-    columns(&rows, 2)
+    columns(&rows, &[0, 1])
 }
 
 #[cfg(test)]
@@ -149,7 +149,7 @@ mod tests {
             cells(["entry", "14.6"]),
             cells(["a_very_long_lane_id_from_osm_0", "123456.7"]),
         ];
-        let text = columns(&rows, 1);
+        let text = columns(&rows, &[0]);
         insta::assert_snapshot!(text, @r"
         site                            kWh/year
         entry                               14.6
