@@ -31,7 +31,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// One vehicle over one harvester (MODEL.md §5–6).
+    /// One vehicle over one harvester (docs/model.md §5–6).
     Crossing(CrossingArgs),
     /// A grid of crossings (speeds × vehicles × designs × parameters), in parallel, to CSV.
     Sweep(SweepArgs),
@@ -217,9 +217,17 @@ enum CompareBy {
 struct CompareArgs {
     #[command(flatten)]
     run: ScenarioArgs,
-    /// What to rank: the sites as placed, or every design of the scenario on all its sites.
+    /// What to rank: the sites as placed (DIR/compare-sites.csv), or every design of the
+    /// scenario on all its sites (DIR/compare-designs.csv).
     #[arg(long, value_enum, default_value = "design")]
     by: CompareBy,
+    /// Also write DIR/compare-sites.html or DIR/compare-designs.html: the ranking as a table
+    /// and a chart with P50–P90 whiskers.
+    #[arg(long)]
+    report: bool,
+    /// Print the ranking as one JSON object on standard output instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -272,7 +280,7 @@ struct CrossingArgs {
     /// Library design (thesis, thesis-direct) or a design TOML file.
     #[arg(long, default_value = "thesis")]
     design: String,
-    /// Tyre model (MODEL.md §4).
+    /// Tyre model (docs/model.md §4).
     #[arg(long, value_enum, default_value = "disc")]
     tyre: TyreArg,
     /// Print one JSON object instead of the table.

@@ -17,7 +17,7 @@ use crate::report::RunWriter;
 use crate::scan::{geojson, rank, scan_scenario, Candidate, ScanNetwork, ScanRow, SpeedTally};
 use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
-use crate::traffic::{self, TrafficPlan};
+use crate::traffic::TrafficPlan;
 use crate::year::Year;
 use anyhow::{bail, Result};
 
@@ -84,7 +84,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
         .unwrap_or_else(|| default_out(&common.scenario, "-scan"));
     let scanned = &scan.scanned;
     let set = OutputSet::begin(&out, "--out")?;
-    let plan = traffic::materialize(scanned, cancel)?;
+    let plan = super::run::traffic_of(scanned, &ctx, cancel, &|_, _| true)?;
     let mut writer = RunWriter::new(scanned, set, args.crossings)?;
     let mut speeds = SpeedTally::new(scanned);
     let design_of = |site: usize| scanned.site_design(site);
@@ -173,7 +173,7 @@ impl Scan<'_> {
         let projected = self.network.projected;
         let shapes = geojson(scenario, &self.candidates, &rows, projected)?;
         set.write("scan.geojson", &shapes)?;
-        let text = serde_json::to_string_pretty(&record)?;
+        let text = crate::output::json_text(&record)?;
         set.write("summary.json", text.as_bytes())?;
         if ending.report {
             let map = map_of(&self.network, &self.candidates, &rows, self.top);
@@ -278,17 +278,22 @@ fn table(scenario: &Scenario, rows: &[ScanRow], top: usize) -> String {
         if rows.len() == 1 { "" } else { "s" },
         top.min(rows.len())
     );
-    let _ = writeln!(
-        out,
-        "{:>5}  {:<24}{:>12}{:>15}{:>14}",
-        "rank", "lane", "kWh/year", "vehicles/year", "kWh/1000 veh"
-    );
+    let mut cells: Vec<Vec<String>> =
+        vec![
+            ["rank", "lane", "kWh/year", "vehicles/year", "kWh/1000 veh"]
+                .map(String::from)
+                .to_vec(),
+        ];
     for r in rows.iter().take(top) {
-        let _ = writeln!(
-            out,
-            "{:>5}  {:<24}{:>12.2}{:>15.0}{:>14.3}",
-            r.rank, r.lane, r.kwh_per_year, r.vehicles_per_year, r.kwh_per_1000_vehicles
-        );
+        cells.push(vec![
+            r.rank.to_string(),
+            r.lane.clone(),
+            format!("{:.2}", r.kwh_per_year),
+            format!("{:.0}", r.vehicles_per_year),
+            format!("{:.3}", r.kwh_per_1000_vehicles),
+        ]);
     }
+    // The lane left-aligned, as wide as the longest lane id.
+    out.push_str(&crate::report::table::columns(&cells, &[1]));
     out
 }

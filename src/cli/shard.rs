@@ -14,7 +14,7 @@ use crate::scan::SpeedTally;
 use crate::scenario::Scenario;
 use crate::shard::units_file::{UnitsReader, UnitsWriter};
 use crate::shard::{self, Manifest, Shard, ShardSettings, UnitRecord, MANIFEST, UNITS_FILE};
-use crate::traffic::{self, TrafficPlan};
+use crate::traffic::TrafficPlan;
 use anyhow::{anyhow, bail, Context as _, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -83,7 +83,7 @@ pub(super) fn run_shard(
         .iter()
         .map(|u| (u.day_type.clone(), u.replication))
         .collect();
-    let plan = traffic::materialize_runs(scenario, cancel, &|d, r| {
+    let plan = super::run::traffic_of(scenario, ctx, cancel, &|d, r| {
         let run = (d.to_string(), r);
         runs.contains(&run) || (shard.index == 0 && !read.contains(&run))
     })?;
@@ -476,7 +476,7 @@ fn merge_into(
     adjust(&mut record);
     report::write_year(&set, scenario, &year, &record)?;
     set.commit()?;
-    say(&crate::report::table::table(scenario, &year.site_years))?;
+    say(&crate::report::table::table(scenario, &year))?;
     say(&format!(
         "merged {} shards into {}\n",
         shards.len(),

@@ -16,7 +16,7 @@ use crate::traffic::synthetic::{
     named_profile, normalised, DailyTraffic, SpeedDistribution, PROFILES,
 };
 use crate::traffic::LaneTraffic;
-use crate::units::speed_value;
+use crate::units::{speed_value, SpeedUnit};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
 use calendar::{Calendar, BUILT_IN_DAY_TYPES};
@@ -202,6 +202,9 @@ pub struct Scenario {
     /// The `[economics]` table, checked (as written, for [`Scenario::with_baseline`]).
     pub economics: Option<economics::Economics>,
     raw_economics: Option<economics::RawEconomics>,
+    /// The unit the outputs give speeds in: that of the scenario's first `[[traffic]]` speed,
+    /// else of `[sumo] bumps.speed`, km/h when it writes none (SUMO and recorded traffic).
+    pub speed_unit: SpeedUnit,
 }
 
 /// Default `table_tol`: a crossing table within 1e-4 of the exact energies (issue #14).
@@ -293,6 +296,18 @@ const MAX_MONTHLY_FACTOR: f64 = 10.0;
 pub const ALL_VEHICLES: &str = "all";
 
 fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Result<Scenario> {
+    let bump_speed = raw
+        .sumo
+        .as_ref()
+        .and_then(|s| s.bumps.as_ref())
+        .map(|b| &b.speed);
+    let speed_unit = raw
+        .traffic
+        .iter()
+        .map(|t| &t.speed.mean)
+        .chain(bump_speed)
+        .find_map(SpeedUnit::of_written)
+        .unwrap_or(SpeedUnit::Kmh);
     if let Some(sumo) = &raw.sumo {
         // `[sumo] sites_from`: one site per induction loop of that file, after the [[site]]s.
         for (id, placement) in sumo::sites_from(sumo, dir)? {
@@ -513,6 +528,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         scan,
         economics,
         raw_economics: raw.economics,
+        speed_unit,
     })
 }
 
