@@ -94,8 +94,66 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
             ranking => ranking_rows,
             speed_unit => scenario.speed_unit.label(),
             defaults => scenario.defaults,
+            worth => worth_context(year),
         },
     )
+}
+
+/// The "Is it worth it" section: per site the cost to traffic, the energies and the money, the
+/// net-energy sentences; None without a baseline or `[economics]`.
+fn worth_context(year: &Year) -> Option<minijinja::Value> {
+    let worth = year.worth.as_ref()?;
+    let cell = |x: Option<f64>, digits: usize| x.map_or_else(|| "–".into(), |v| format!("{v:.digits$}"));
+    let traffic_cells = |t: Option<&crate::worth::TrafficWorth>| {
+        minijinja::context! {
+            delay => cell(t.map(|t| t.delay_vehicle_hours_per_year), 1),
+            fuel => cell(t.map(|t| t.extra_fuel_l_per_year), 1),
+            co2 => cell(t.map(|t| t.extra_co2_kg_per_year), 1),
+            fuel_kwh => cell(t.map(|t| t.extra_fuel_energy_kwh_per_year), 1),
+        }
+    };
+    let mut rows: Vec<minijinja::Value> = year
+        .site_years
+        .iter()
+        .map(|y| {
+            let w = y.worth.as_ref();
+            let money = w.and_then(|w| w.money.as_ref());
+            minijinja::context! {
+                site => y.site,
+                kwh => format!("{:.2}", y.yearly_kwh_mean),
+                from_vehicles => format!("{:.2}", y.energy_from_vehicles_kwh_per_year),
+                traffic => traffic_cells(w.and_then(|w| w.traffic.as_ref())),
+                value => cell(money.map(|m| m.energy_value_per_year), 2),
+                traffic_cost => cell(money.and_then(|m| m.traffic_cost_per_year), 0),
+                npv => cell(money.map(|m| m.npv), 0),
+                payback => money.map_or("–".into(), |m| m.payback_years.map_or("never".into(), |p| format!("{p:.1} years"))),
+            }
+        })
+        .collect();
+    if let Some(network) = &worth.network {
+        rows.push(minijinja::context! {
+            site => "network", kwh => "–", from_vehicles => "–",
+            traffic => traffic_cells(Some(network)),
+            value => "–", traffic_cost => "–", npv => "–", payback => "–",
+        });
+    }
+    let sentences: Vec<&str> = year
+        .site_years
+        .iter()
+        .filter_map(|y| y.worth.as_ref().map(|w| w.net_energy.as_str()))
+        .collect();
+    Some(minijinja::context! {
+        rows => rows,
+        sentences => sentences,
+        baseline => worth.baseline.as_ref().map(|b| b.street.clone()),
+        anyway => crate::worth::WHERE_IT_MAKES_SENSE,
+        unpaired => worth.arrived_with_bumps_only + worth.arrived_in_baseline_only,
+        with_bumps_only => worth.arrived_with_bumps_only,
+        baseline_only => worth.arrived_in_baseline_only,
+        economics => worth.economics.as_ref().map(|e| minijinja::context! {
+            currency => e.currency, lifetime => e.lifetime_years, rate => format!("{}", 100.0 * e.discount_rate),
+        }),
+    })
 }
 
 /// The table of the vehicle classes: crossings per year, mean energy, share over the threshold.
