@@ -10,7 +10,8 @@
 //! ```
 //!
 //! `scan` makes every lane of a SUMO network a candidate site and ranks them, through the same
-//! stages.
+//! stages; `optimize` searches one site's design keys for the best yearly energy on that site's
+//! own traffic, a batch and a year per candidate.
 //!
 //! `cli` drives the stages; `output` writes safely; `units` parses what users type.
 
@@ -27,6 +28,7 @@ macro_rules! note {
 pub mod batch;
 pub mod cancel;
 pub mod cli;
+pub mod optimize;
 pub mod output;
 pub mod report;
 pub mod scan;

@@ -4,6 +4,7 @@
 //! full disk); 130 interrupted (Ctrl-C or SIGTERM).
 
 mod crossing;
+mod optimize;
 mod progress;
 mod run;
 mod scan;
@@ -42,6 +43,9 @@ enum Command {
     /// Every lane of a `[sumo]` scenario's network that passes its `[scan]` filters a
     /// candidate site, all on the same SUMO runs, ranked by yearly energy.
     Scan(ScanArgs),
+    /// The design keys (--vary KEY=LO..HI) that give one site the most energy a year on its own
+    /// traffic, within comfort and bottoming limits: optimize.csv, optimize.json.
+    Optimize(OptimizeArgs),
     /// Merge the shards of `run --shard K/N --out DIR` into DIR: the output set an unsharded
     /// run writes, byte for byte (summary.json's `timing` aside).
     Merge(MergeArgs),
@@ -84,7 +88,8 @@ struct ScenarioArgs {
     /// Scenario folder (with scenario.toml) or file.
     scenario: PathBuf,
     /// Output folder (default: bumpyield-out/<scenario folder name>, for compare
-    /// bumpyield-out/<scenario folder name>-compare, for scan ...-scan). A run replaces it as
+    /// bumpyield-out/<scenario folder name>-compare, for scan ...-scan, for optimize
+    /// ...-optimize). A run replaces it as
     /// a whole, or leaves it as it was and puts what it computed in DIR.partial.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -200,6 +205,44 @@ struct ScanArgs {
     /// The number of shards, for `--shard auto` (needed with JOB_COMPLETION_INDEX).
     #[arg(long, value_name = "N", requires = "shard")]
     shards: Option<usize>,
+}
+
+/// What `optimize` maximises.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum ObjectiveArg {
+    /// The site's yearly energy to the load (kWh/yr).
+    Kwh,
+    /// The net present value: needs the scenario's [economics] table.
+    Npv,
+}
+
+#[derive(clap::Args, Debug)]
+struct OptimizeArgs {
+    #[command(flatten)]
+    common: ScenarioArgs,
+    /// The site whose design is searched (its [[site]] id), on its own traffic.
+    #[arg(long)]
+    site: String,
+    /// A design key and its range, e.g. r_o=10..500 or i_g=4e-5..6.4e-4 (a range over a decade
+    /// is searched on a log scale). Repeat for more keys: Nelder–Mead for up to 3, a particle
+    /// swarm beyond.
+    #[arg(long, required = true, allow_hyphen_values = true)]
+    vary: Vec<String>,
+    /// What the search maximises.
+    #[arg(long, value_enum, default_value = "kwh")]
+    objective: ObjectiveArg,
+    /// Largest share of the year's crossings over the scenario's comfort threshold (default:
+    /// the start design's share: no less comfortable than the site's own design).
+    #[arg(long, allow_hyphen_values = true)]
+    max_comfort_share: Option<f64>,
+    /// Largest share of the year's crossings that drive the cover onto its bottom stop
+    /// (default: the start design's share).
+    #[arg(long, allow_hyphen_values = true)]
+    max_bottoming_share: Option<f64>,
+    /// Most designs evaluated by the search, the start design included (the sensitivity's 2 per
+    /// key come on top).
+    #[arg(long, default_value_t = 100)]
+    max_evaluations: usize,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -362,6 +405,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args, &cancel),
         Command::Compare(args) => run::compare(&args, &cancel),
         Command::Scan(args) => scan::scan(&args, &cancel),
+        Command::Optimize(args) => optimize::optimize(&args, &cancel),
         Command::Merge(args) => shard::merge(&args),
         Command::Slurm(args) => slurm::slurm(&args),
         Command::Sumo(SumoCommand::Prepare(args)) => run::sumo_prepare(&args),

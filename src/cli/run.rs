@@ -37,7 +37,7 @@ pub(super) struct Context<'a> {
     /// Every crossing from the ODE (`--exact` or `crossing_model = "exact"`).
     pub(super) exact: bool,
     pub(super) table_tol: f64,
-    table_cache: Option<PathBuf>,
+    pub(super) table_cache: Option<PathBuf>,
 }
 
 impl<'a> Context<'a> {

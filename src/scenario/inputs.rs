@@ -264,17 +264,39 @@ pub fn set_design_key(
     key: &str,
     value: Value,
 ) -> Result<HarvesterDesign> {
+    set_design_key_for(design, key, value, &format!("--param {key}"))
+}
+
+/// As [`set_design_key`], errors starting with `origin` (the flag and key the value came from).
+pub fn set_design_key_for(
+    design: &HarvesterDesign,
+    key: &str,
+    value: Value,
+    origin: &str,
+) -> Result<HarvesterDesign> {
     let nested = key.rsplit('.').fold(value, |inner, part| {
         let mut t = Table::new();
         t.insert(part.to_string(), inner);
         Value::Table(t)
     });
     let Value::Table(table) = nested else {
-        bail!("--param {key}: not a key");
+        bail!("{origin}: not a key");
     };
-    let design = overlay(design, &table, "design", &format!("--param {key}"))?;
-    design
-        .validate()
-        .with_context(|| format!("--param {key}"))?;
+    let design = overlay(design, &table, "design", origin)?;
+    design.validate().with_context(|| origin.to_string())?;
     Ok(design)
+}
+
+/// The number `key` (as [`set_design_key`] names it) holds in a design, None when the design
+/// has no such key or it holds something else than a number.
+pub fn design_key_number(design: &HarvesterDesign, key: &str) -> Option<f64> {
+    let mut value = Value::try_from(design).ok()?;
+    for part in key.split('.') {
+        value = value.as_table()?.get(part)?.clone();
+    }
+    match value {
+        Value::Float(f) => Some(f),
+        Value::Integer(i) => Some(i as f64),
+        _ => None,
+    }
 }

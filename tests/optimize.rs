@@ -1,0 +1,212 @@
+//! `bumpyield optimize` end to end: the known best load, determinism for any thread count, the
+//! terminal table and the error catalogue (snapshots).
+
+mod common;
+
+use common::{bumpyield, here, records};
+use std::path::Path;
+
+/// class-d at 7 mph, arrivals 10 minutes apart, on the thesis design with r_o = 20 Ω.
+const KNOWN: &str = "tests/fixtures/known-load";
+
+fn optimize(out: &Path, extra: &[&str]) -> common::Run {
+    let out = out.to_string_lossy().into_owned();
+    let mut args = vec![
+        "optimize", KNOWN, "--site", "gate", "--quiet", "--out", &out,
+    ];
+    args.extend_from_slice(extra);
+    bumpyield(here(), &args)
+}
+
+fn json(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("optimize.json")).expect("optimize.json");
+    serde_json::from_str(&text).expect("JSON")
+}
+
+/// The most energy to the load of one class-d crossing at 7 mph over a sweep of the load, and
+/// the load that gives it.
+fn swept_best_load() -> (f64, f64) {
+    let run = bumpyield(
+        here(),
+        &[
+            "sweep",
+            "--vehicle",
+            "class-d",
+            "--speeds",
+            "7mph",
+            "--param",
+            "r_o=100..160:lin61",
+            "--rtol",
+            "1e-6",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    records(&run.stdout)
+        .iter()
+        .map(|r| {
+            let number = |k: &str| r[k].parse::<f64>().expect("a number");
+            (number("r_o"), number("energy_load_j"))
+        })
+        .fold((f64::NAN, f64::NEG_INFINITY), |best, (r_o, e)| {
+            if e > best.1 {
+                (r_o, e)
+            } else {
+                best
+            }
+        })
+}
+
+#[test]
+fn the_best_load_is_found_from_20_ohm() {
+    let (best_r_o, best_j) = swept_best_load();
+    // The sweep's broad optimum, as issue #11 describes it (about 127 Ω).
+    assert!((120.0..=140.0).contains(&best_r_o), "{best_r_o} Ω");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let run = optimize(&out, &["--vary", "r_o=10..500"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let j = json(&out);
+    assert_eq!(j["method"], "nelder-mead");
+    assert_eq!(j["start"]["r_o"], 20.0);
+    let r_o = j["optimum"]["r_o"].as_f64().expect("r_o");
+    assert!((110.0..=150.0).contains(&r_o), "optimum at {r_o} Ω");
+    // Per crossing: the year's energy over the year's crossings.
+    let per_crossing = |kwh: &serde_json::Value| {
+        kwh.as_f64().expect("kWh") * 3.6e6 / j["vehicles_per_year"].as_f64().expect("vehicles")
+    };
+    let found = per_crossing(&j["objective_value"]);
+    assert!(
+        found >= best_j * (1.0 - 1e-4),
+        "{found} J at {r_o} Ω vs the sweep's {best_j} J at {best_r_o} Ω"
+    );
+    let start = per_crossing(&j["start_value"]);
+    assert!(start < 0.8 * found, "20 Ω is far from the best: {start} J");
+    let evaluations = j["evaluations"].as_u64().expect("evaluations");
+    let rows = records(&std::fs::read_to_string(out.join("optimize.csv")).expect("csv"));
+    assert_eq!(rows.len() as u64, evaluations + 2, "the search and ±10 %");
+    assert!(rows.iter().all(|r| r["feasible"] == "true"));
+    let sensitivity = &j["sensitivity"][0];
+    assert_eq!(sensitivity["key"], "r_o");
+    for side in ["minus_10_percent", "plus_10_percent"] {
+        let change = sensitivity[side]["change"].as_f64().expect("change");
+        // A broad optimum: 10 % either way loses less than 0.3 %, and does not gain.
+        assert!((-3e-3..=1e-5).contains(&change), "{side}: {change}");
+    }
+}
+
+#[test]
+fn the_outputs_are_the_same_for_any_thread_count() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // Four keys: the particle swarm, with its seeded stream.
+    let vary = [
+        "--vary",
+        "r_o=10..500",
+        "--vary",
+        "i_g=4e-5..6.4e-4",
+        "--vary",
+        "k_e=0.08..0.14",
+        "--vary",
+        "n=30..70",
+        "--max-evaluations",
+        "45",
+        "--max-comfort-share",
+        "1",
+        "--max-bottoming-share",
+        "1",
+    ];
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(threads);
+        let mut args = vary.to_vec();
+        args.extend(["--threads", threads]);
+        let run = optimize(&out, &args);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let read = |f: &str| std::fs::read(out.join(f)).expect("output");
+        outputs.push((read("optimize.csv"), read("optimize.json")));
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    let j = json(&dir.path().join("1"));
+    assert_eq!(j["method"], "particle-swarm");
+    assert!(j["evaluations"].as_u64().expect("evaluations") <= 45);
+    assert!(j["objective_value"].as_f64() >= j["start_value"].as_f64());
+}
+
+#[test]
+fn the_terminal_shows_the_optimum_against_the_start_and_the_sensitivity() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let run = optimize(&out, &["--vary", "r_o=10..500", "--vary", "k_e=0.08..0.14"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let shown: Vec<&str> = run
+        .stdout
+        .lines()
+        .filter(|l| !l.starts_with("outputs in "))
+        .collect();
+    insta::assert_snapshot!(shown.join("\n"));
+}
+
+#[test]
+fn bad_optimize_input_is_refused_naming_what_was_expected() {
+    let cases: &[&[&str]] = &[
+        &["--site", "nowhere", "--vary", "r_o=10..500"],
+        &["--site", "gate", "--vary", "r_o"],
+        &["--site", "gate", "--vary", "r_o=ten..500"],
+        &["--site", "gate", "--vary", "r_o=500..10"],
+        &["--site", "gate", "--vary", "r_o=-5..500"],
+        &["--site", "gate", "--vary", "e=0..2"],
+        &["--site", "gate", "--vary", "x_o=1..10"],
+        &["--site", "gate", "--vary", "mmr=0..1"],
+        &["--site", "gate", "--vary", "s_max=0.01..0.2"],
+        &[
+            "--site",
+            "gate",
+            "--vary",
+            "r_o=10..500",
+            "--vary",
+            "r_o=20..30",
+        ],
+        &[
+            "--site",
+            "gate",
+            "--vary",
+            "r_o=10..500",
+            "--objective",
+            "npv",
+        ],
+        &[
+            "--site",
+            "gate",
+            "--vary",
+            "r_o=10..500",
+            "--max-comfort-share",
+            "1.5",
+        ],
+        &[
+            "--site",
+            "gate",
+            "--vary",
+            "r_o=10..500",
+            "--max-bottoming-share",
+            "-0.1",
+        ],
+        &[
+            "--site",
+            "gate",
+            "--vary",
+            "r_o=10..500",
+            "--max-evaluations",
+            "2",
+        ],
+        &["--site", "gate"],
+    ];
+    let mut report = String::new();
+    for args in cases {
+        let mut all = vec!["optimize", KNOWN, "--out", "/nonexistent/never-written"];
+        all.extend_from_slice(args);
+        let run = bumpyield(here(), &all);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        let first = run.stderr.lines().next().unwrap_or("");
+        report.push_str(&format!("{}\n  {first}\n", args.join(" ")));
+    }
+    insta::assert_snapshot!(report);
+}
