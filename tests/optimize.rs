@@ -65,6 +65,9 @@ fn the_best_load_is_found_from_20_ohm() {
     let out = dir.path().join("out");
     let run = optimize(&out, &["--vary", "r_o=10..500"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
+    // The folder is an output set: a second search replaces it whole.
+    let again = optimize(&out, &["--vary", "r_o=10..500"]);
+    assert_eq!(again.code, 0, "{}", again.stderr);
     let j = json(&out);
     assert_eq!(j["method"], "nelder-mead");
     assert_eq!(j["start"]["r_o"], 20.0);

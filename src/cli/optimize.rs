@@ -365,20 +365,17 @@ impl Written<'_> {
             return Vec::new();
         };
         let best = o.evaluations[at].objective.unwrap_or(0.0);
-        let side = |i: usize, k: Option<usize>, factor: f64| match k {
-            Some(k) => {
-                let e = &o.evaluations[k];
-                json!({
+        let side = |i: usize, k: usize| {
+            let e = &o.evaluations[k];
+            match e.objective {
+                Some(objective) => json!({
                     "value": e.values[i],
-                    "objective": e.objective,
-                    "change": e.objective.map(|v| change(v, best)),
+                    "objective": objective,
+                    "change": change(objective, best),
                     "feasible": e.feasible,
-                })
+                }),
+                None => json!({ "value": e.values[i], "feasible": false, "note": e.note }),
             }
-            None => json!({
-                "value": o.evaluations[at].values[i] * factor,
-                "note": "not a valid design",
-            }),
         };
         self.request
             .varied
@@ -389,8 +386,8 @@ impl Written<'_> {
                 json!({
                     "key": v.key,
                     "value": o.evaluations[at].values[i],
-                    "minus_10_percent": side(i, *minus, 1.0 - SENSITIVITY_STEP),
-                    "plus_10_percent": side(i, *plus, 1.0 + SENSITIVITY_STEP),
+                    "minus_10_percent": side(i, *minus),
+                    "plus_10_percent": side(i, *plus),
                 })
             })
             .collect()
@@ -496,24 +493,20 @@ impl Written<'_> {
             "{:<12} {:>12} {:>12} {:>10} {:>12} {:>12} {:>10}",
             "key", "-10 %", label, "change", "+10 %", label, "change"
         );
-        let side = |i: usize, k: Option<usize>| match k {
-            Some(k) => {
-                let e = &o.evaluations[k];
-                let value = e.objective.map_or("-".into(), four_digits);
-                let delta = e.objective.map_or("-".into(), |v| {
-                    let mark = if e.feasible { "" } else { "*" };
-                    format!("{:+.2} %{mark}", 100.0 * change(v, best))
-                });
-                format!("{:>12} {value:>12} {delta:>10}", num(e.values[i]))
-            }
-            None => format!("{:>12} {:>12} {:>10}", "-", "invalid", "-"),
+        let side = |i: usize, k: usize| {
+            let e = &o.evaluations[k];
+            let value = e.objective.map_or("invalid".into(), four_digits);
+            let delta = e.objective.map_or("-".into(), |v| {
+                let mark = if e.feasible { "" } else { "*" };
+                format!("{:+.2} %{mark}", 100.0 * change(v, best))
+            });
+            format!("{:>12} {value:>12} {delta:>10}", num(e.values[i]))
         };
         for (i, (v, [minus, plus])) in self.request.varied.iter().zip(&o.sensitivity).enumerate() {
             let _ = writeln!(t, "{:<12} {} {}", v.key, side(i, *minus), side(i, *plus));
         }
         if o.sensitivity
             .iter()
-            .flatten()
             .flatten()
             .any(|&k| !o.evaluations[k].feasible)
         {

@@ -37,6 +37,9 @@ const SIMPLEX_STEP: f64 = 0.1;
 /// objective scaled so that the start design scores 1: a point 1 % over a limit loses as much as
 /// a tenth of the start design's energy.
 const PENALTY: f64 = 10.0;
+/// The cost of a design that cannot be built or crossed: worse than any that can, however far
+/// over both limits (two shares of at most 1 each).
+const INVALID_COST: f64 = 3.0 * PENALTY;
 /// Significant digits of a candidate's values: the outputs read as a designer writes them, and
 /// a search that keeps stepping below them meets its own points again (from memory).
 const DIGITS: usize = 5;
@@ -55,7 +58,7 @@ pub struct Vary {
 
 impl Vary {
     /// `x` as a point of 0..1 (outside it when `x` is out of range).
-    fn to_unit(&self, x: f64) -> f64 {
+    fn point_of(&self, x: f64) -> f64 {
         if self.log {
             (x.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
         } else {
@@ -64,7 +67,7 @@ impl Vary {
     }
 
     /// The value at `u` of 0..1, to [`DIGITS`] significant digits, within LO..HI.
-    fn from_unit(&self, u: f64) -> f64 {
+    fn value_at(&self, u: f64) -> f64 {
         let x = if self.log {
             (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
         } else {
@@ -256,9 +259,8 @@ pub struct SearchOutcome {
     /// Evaluations of the start and the search (the sensitivity's apart).
     pub search_evaluations: usize,
     pub method: &'static str,
-    /// Per key, at the optimum: the evaluations at −10 % and +10 %, None where the design is
-    /// not valid there.
-    pub sensitivity: Vec<[Option<usize>; 2]>,
+    /// Per key, at the optimum: the evaluations at −10 % and +10 %.
+    pub sensitivity: Vec<[usize; 2]>,
     pub interrupted: bool,
 }
 
@@ -349,7 +351,7 @@ impl<'a> Search<'a> {
             .iter()
             .map(|v| {
                 let x = design_key_number(&self.start_design, &v.key).unwrap_or(v.lo);
-                v.to_unit(x).clamp(0.0, 1.0)
+                v.point_of(x).clamp(0.0, 1.0)
             })
             .collect();
         let method = if self.varied.len() <= MAX_NELDER_MEAD_KEYS {
@@ -435,7 +437,7 @@ impl<'a> Search<'a> {
             .varied
             .iter()
             .zip(&inside)
-            .map(|(v, &u)| v.from_unit(u))
+            .map(|(v, &u)| v.value_at(u))
             .collect();
         match self.evaluation(&values) {
             Some(e) => self.cost(&e) + PENALTY * outside,
@@ -448,8 +450,7 @@ impl<'a> Search<'a> {
             (Some(f), Some(objective)) => {
                 -objective / self.scale + PENALTY * self.limits.violation(f)
             }
-            // A design that cannot be built or crossed: worse than any that can.
-            _ => PENALTY,
+            _ => INVALID_COST,
         }
     }
 
@@ -626,7 +627,7 @@ impl Sensitivity<'_> {
     fn run(&self, outcome: &mut SearchOutcome, at: usize) -> Result<()> {
         let optimum = outcome.evaluations[at].values.clone();
         for i in 0..self.varied.len() {
-            let mut pair = [None, None];
+            let mut pair = [0, 0];
             for (slot, factor) in pair
                 .iter_mut()
                 .zip([1.0 - SENSITIVITY_STEP, 1.0 + SENSITIVITY_STEP])
@@ -645,9 +646,7 @@ impl Sensitivity<'_> {
                     outcome.interrupted = true;
                     return Ok(());
                 };
-                if e.figures.is_some() {
-                    *slot = Some(outcome.evaluations.len());
-                }
+                *slot = outcome.evaluations.len();
                 outcome.evaluations.push(e);
                 (self.progress)(
                     outcome.evaluations.len(),
@@ -672,13 +671,13 @@ mod tests {
     fn a_range_over_a_decade_is_searched_on_a_log_scale() {
         let r_o = vary("r_o=10..500").expect("r_o");
         assert!(r_o.log);
-        assert!((r_o.to_unit(r_o.from_unit(0.5)) - 0.5).abs() < 1e-4);
+        assert!((r_o.point_of(r_o.value_at(0.5)) - 0.5).abs() < 1e-4);
         // The middle of 10..500 on a log scale is √5000 ≈ 70.711 Ω, to 5 digits.
-        assert_eq!(r_o.from_unit(0.5), 70.711);
+        assert_eq!(r_o.value_at(0.5), 70.711);
         let e = vary("e=0.1..0.9").expect("e");
         assert!(!e.log);
-        assert_eq!(e.from_unit(0.5), 0.5);
-        assert_eq!(e.from_unit(1.0), 0.9);
+        assert_eq!(e.value_at(0.5), 0.5);
+        assert_eq!(e.value_at(1.0), 0.9);
     }
 
     #[test]

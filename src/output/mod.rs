@@ -34,6 +34,8 @@ const KNOWN_OUTPUTS: &[&str] = &[
     "compare-sites.csv",
     "scan.csv",
     "scan.geojson",
+    "optimize.csv",
+    "optimize.json",
     "manifest.json",
     "units.bin",
 ];
