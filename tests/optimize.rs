@@ -70,6 +70,7 @@ fn the_best_load_is_found_from_20_ohm() {
     assert_eq!(again.code, 0, "{}", again.stderr);
     let j = json(&out);
     assert_eq!(j["method"], "nelder-mead");
+    assert_eq!(j["stopped"], "converged");
     assert_eq!(j["start"]["r_o"], 20.0);
     let r_o = j["optimum"]["r_o"].as_f64().expect("r_o");
     assert!((110.0..=150.0).contains(&r_o), "optimum at {r_o} Ω");
@@ -94,6 +95,44 @@ fn the_best_load_is_found_from_20_ohm() {
         let change = sensitivity[side]["change"].as_f64().expect("change");
         // A broad optimum: 10 % either way loses less than 0.3 %, and does not gain.
         assert!((-3e-3..=1e-5).contains(&change), "{side}: {change}");
+    }
+}
+
+#[test]
+fn the_comfort_limit_holds_at_the_optimum() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let search = |out: &Path, extra: &[&str]| {
+        let out = out.to_string_lossy().into_owned();
+        let mut args = vec![
+            "optimize",
+            "tests/fixtures/known-load-comfort",
+            "--site",
+            "gate",
+            "--vary",
+            "i_g=4e-5..1e-3",
+            "--quiet",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        let run = bumpyield(here(), &args);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        json(Path::new(&out))
+    };
+    // By default no less comfortable than the start design: no crossing over 0.36 g.
+    let held = search(&dir.path().join("held"), &[]);
+    assert_eq!(held["limits"]["max_comfort_share"], 0.0);
+    assert_eq!(held["optimum_figures"]["comfort_share"], 0.0);
+    let free = search(&dir.path().join("free"), &["--max-comfort-share", "1"]);
+    let energy = |j: &serde_json::Value| j["objective_value"].as_f64().expect("kWh");
+    // Without the limit the search finds more energy, every crossing over the threshold.
+    assert!(energy(&free) > 1.02 * energy(&held), "{free} vs {held}");
+    assert_eq!(free["optimum_figures"]["comfort_share"], 1.0);
+    let rows =
+        records(&std::fs::read_to_string(dir.path().join("held/optimize.csv")).expect("csv"));
+    for row in rows {
+        let over = row["comfort_share"].parse::<f64>().expect("share") > 0.0;
+        assert_eq!(row["feasible"] == "true", !over, "{row:?}");
     }
 }
 
@@ -130,6 +169,7 @@ fn the_outputs_are_the_same_for_any_thread_count() {
     assert_eq!(outputs[0], outputs[1]);
     let j = json(&dir.path().join("1"));
     assert_eq!(j["method"], "particle-swarm");
+    assert_eq!(j["stopped"], "max-evaluations");
     assert!(j["evaluations"].as_u64().expect("evaluations") <= 45);
     assert!(j["objective_value"].as_f64() >= j["start_value"].as_f64());
 }

@@ -350,6 +350,7 @@ impl Written<'_> {
             "evaluations": o.search_evaluations,
             "sensitivity_evaluations": o.evaluations.len() - o.search_evaluations,
             "max_evaluations": self.args.max_evaluations,
+            "stopped": stopped(o),
             "vehicles_per_year": self.start.vehicles_per_year,
             "seed": scenario.seed,
             "crossing_model": if from_table > 0 { "table" } else { "exact" },
@@ -408,11 +409,15 @@ impl Written<'_> {
         );
         let _ = writeln!(
             t,
-            "{} over {} key(s): {} evaluations (the start included), {} for the sensitivity",
+            "{} over {} key(s): {} evaluations (the start included), {} for the sensitivity; {}",
             o.method,
             request.varied.len(),
             o.search_evaluations,
-            o.evaluations.len() - o.search_evaluations
+            o.evaluations.len() - o.search_evaluations,
+            match stopped(o) {
+                "converged" => "the search converged",
+                _ => "stopped at --max-evaluations",
+            }
         );
         let _ = writeln!(t, "limits: {}", limits_text(&self.limits, scenario));
         let start = &o.evaluations[0];
@@ -527,6 +532,15 @@ fn change(value: f64, reference: f64) -> f64 {
         value / reference - 1.0
     } else {
         0.0
+    }
+}
+
+/// Why the search stopped: `converged` or `max-evaluations`.
+fn stopped(o: &SearchOutcome) -> &'static str {
+    if o.hit_budget {
+        "max-evaluations"
+    } else {
+        "converged"
     }
 }
 

@@ -259,6 +259,8 @@ pub struct SearchOutcome {
     /// Evaluations of the start and the search (the sensitivity's apart).
     pub search_evaluations: usize,
     pub method: &'static str,
+    /// The search stopped at `--max-evaluations`, not because it converged.
+    pub hit_budget: bool,
     /// Per key, at the optimum: the evaluations at −10 % and +10 %.
     pub sensitivity: Vec<[usize; 2]>,
     pub interrupted: bool,
@@ -375,6 +377,7 @@ impl<'a> Search<'a> {
             optimum,
             search_evaluations,
             method,
+            hit_budget: log.stop == Some(Stop::Budget),
             sensitivity: Vec::new(),
             interrupted: log.stop == Some(Stop::Interrupted),
         };
