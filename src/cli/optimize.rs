@@ -11,7 +11,7 @@ use crate::optimize::{
     MAX_NELDER_MEAD_KEYS, SENSITIVITY_STEP,
 };
 use crate::output::{num, partial_of, remove_set, OutputSet};
-use crate::scenario::Scenario;
+use crate::scenario::{CrossingModel, Scenario};
 use anyhow::{anyhow, bail, Result};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
@@ -353,11 +353,21 @@ impl Written<'_> {
             "stopped": stopped(o),
             "vehicles_per_year": self.start.vehicles_per_year,
             "seed": scenario.seed,
-            "crossing_model": if from_table > 0 { "table" } else { "exact" },
+            "crossing_model": self.crossing_model(),
             "crossings_from_table": from_table,
             "crossings_from_ode": from_ode,
             "sensitivity": self.sensitivity_json(),
         })
+    }
+
+    /// As `run` names it: `exact` with `--exact` or the scenario's `crossing_model = "exact"`.
+    fn crossing_model(&self) -> &'static str {
+        let scenario = &self.request.scenario;
+        if self.args.common.exact || scenario.crossing_model == CrossingModel::Exact {
+            "exact"
+        } else {
+            "table"
+        }
     }
 
     fn sensitivity_json(&self) -> Vec<Value> {
