@@ -1,11 +1,13 @@
 //! One vehicle crossing one harvester (MODEL.md §5–6): the coupled vehicle/harvester system,
 //! its guards and events, and the per-crossing results.
 
+use crate::comfort::ComfortFigures;
 use crate::design::{HarvesterDesign, G};
 use crate::error::{CoreError, Result};
 use crate::flat_road::{self, hermite_peak, FlatRoad, VehicleState, VEHICLE_DIM};
 use crate::harvester::{HarvesterMode, HarvesterState};
 use crate::profile::CoverShape;
+use crate::seat::SeatRecorder;
 use crate::solver::{integrate, Guards, HybridSystem, SolverSettings, SolverStats, Step, Stop};
 use crate::tyre::{ContactEdge, Feature, GroundInput, Tyre, TyreContact};
 use crate::vehicle::{Vehicle, MAX_AXLES};
@@ -105,6 +107,13 @@ pub struct CrossingResult {
     /// Work of gravity on the cover mass, m_b·g·Δs (J).
     pub gravity_work_j: f64,
     pub peak_body_accel_g: f64,
+    /// ISO 2631-1 comfort at the driver's seat (module `comfort`; the seat watched until 2 s
+    /// after the last axle has left the cover): the largest Wk-weighted acceleration (m/s²),
+    /// the maximum transient vibration value (largest 1 s running RMS, m/s²) and the
+    /// vibration dose value (m/s^1.75).
+    pub wk_peak_ms2: f64,
+    pub mtvv_ms2: f64,
+    pub vdv_ms175: f64,
     /// Largest tyre force per axle, front first (N).
     pub peak_tyre_force_n: Vec<f64>,
     pub liftoff: bool,
@@ -209,7 +218,13 @@ fn run(
     let settle_by = sys.t_gone + WATCH_AFTER + SETTLE_LIMIT;
     let end = integrate(&mut sys, &settings, 0.0, y, settle_by, &mut stats)?;
     match end.stop {
-        Stop::Finished => Ok(sys.result(start, end.t, &end.y, stats)),
+        Stop::Finished => {
+            let vehicle_end = end.y.fixed_rows::<VEHICLE_DIM>(VEHICLE).into_owned();
+            let comfort = sys
+                .seat
+                .finish(end.t, &vehicle_end, &sys.flat_road, FLAT_SAMPLE_STEP);
+            Ok(sys.result(start, end.t, &end.y, stats, comfort))
+        }
         Stop::EndTime => Err(CoreError::CoverNeverSettles {
             limit_s: SETTLE_LIMIT,
         }),
@@ -433,6 +448,11 @@ struct CrossingSystem<'o> {
     t_gone: f64,
     rest_since: Option<f64>,
     observer: Option<&'o mut dyn CrossingObserver>,
+    /// The driver's seat: its acceleration as a read-out of the state, its recorder, and the
+    /// nodes (t, (a, ȧ)) of a flat-road stretch until the stretch is accepted.
+    seat_read_out: State,
+    seat: SeatRecorder,
+    seat_nodes: Vec<(f64, (f64, f64))>,
     // What the crossing did so far.
     peak_p_gen: f64,
     peak_accel: f64,
@@ -467,10 +487,15 @@ impl<'o> CrossingSystem<'o> {
         }
         breakpoints.retain(|&t| t > 0.0);
         breakpoints.sort_by(f64::total_cmp);
+        let flat_road = FlatRoad::new(vehicle);
+        let mut seat_read_out = State::zeros();
+        seat_read_out
+            .fixed_rows_mut::<VEHICLE_DIM>(VEHICLE)
+            .copy_from(&flat_road.seat_accel_row().transpose());
         let mut sys = Self {
             rack: Rack::new(design),
             body,
-            flat_road: FlatRoad::new(vehicle),
+            flat_road,
             exact_flat_road: options.exact_flat_road,
             flat_road_refused_until: f64::NEG_INFINITY,
             speed,
@@ -484,6 +509,9 @@ impl<'o> CrossingSystem<'o> {
             t_gone,
             rest_since: None,
             observer,
+            seat_read_out,
+            seat: SeatRecorder::new(t_gone),
+            seat_nodes: Vec::new(),
             peak_p_gen: 0.0,
             peak_accel: 0.0,
             peak_tyre: [0.0; MAX_AXLES],
@@ -807,12 +835,20 @@ impl<'o> CrossingSystem<'o> {
         let (mut peak_accel, mut peak_tyre) = (self.peak_accel, self.peak_tyre);
         let mut x = start;
         let mut sampled = Vec::new();
+        self.seat_nodes.clear();
         if start != VehicleState::zeros() {
             let road = &self.flat_road;
             let step = road.transition(dt);
             let (mut accel, mut jerk) = (road.heave_accel(&x), road.heave_jerk(&x));
+            self.seat_nodes.push((t, road.seat_motion(&x)));
             for k in 1..=samples as usize {
                 x = step * x;
+                let node_t = if k == samples as usize {
+                    end
+                } else {
+                    t + k as f64 * dt
+                };
+                self.seat_nodes.push((node_t, road.seat_motion(&x)));
                 let (accel_next, jerk_next) = (road.heave_accel(&x), road.heave_jerk(&x));
                 peak_accel = peak_accel.max(hermite_peak(accel, jerk, accel_next, jerk_next, dt));
                 (accel, jerk) = (accel_next, jerk_next);
@@ -839,6 +875,8 @@ impl<'o> CrossingSystem<'o> {
                 observer.on_sample(&sample);
             }
         }
+        self.record_seat_stretch(end);
+        let r = &self.rack;
         y.fixed_rows_mut::<VEHICLE_DIM>(VEHICLE).copy_from(&x);
         y[U] = r.spun_down(u0, span);
         // ∫(C_e + c_g)·u² dt of the decay = ½·M_e·(u₀² − u²).
@@ -848,12 +886,25 @@ impl<'o> CrossingSystem<'o> {
         Some(end)
     }
 
+    /// Hands an accepted flat-road stretch ending at `end` to the seat's recorder: Hermite
+    /// between its nodes, or a vehicle at rest throughout.
+    fn record_seat_stretch(&mut self, end: f64) {
+        if self.seat_nodes.is_empty() {
+            self.seat.record_until(end, |_| 0.0);
+        }
+        for pair in self.seat_nodes.windows(2) {
+            let ((t0, start), (t1, stop)) = (pair[0], pair[1]);
+            self.seat.record_hermite(t0, start, t1, stop);
+        }
+    }
+
     fn result(
         &self,
         start: &HarvesterState,
         t_end: f64,
         y: &State,
         solver: SolverStats,
+        comfort: ComfortFigures,
     ) -> CrossingResult {
         let r = &self.rack;
         let mut end_state = HarvesterState {
@@ -894,6 +945,9 @@ impl<'o> CrossingSystem<'o> {
             tyre_work_j: y[Q_TYRE],
             gravity_work_j: gravity_work,
             peak_body_accel_g: self.peak_accel / G,
+            wk_peak_ms2: comfort.peak_ms2,
+            mtvv_ms2: comfort.mtvv_ms2,
+            vdv_ms175: comfort.vdv_ms175,
             peak_tyre_force_n: self.peak_tyre[..self.body.n].to_vec(),
             liftoff: self.liftoff,
             duration_s: t_end,
@@ -1085,6 +1139,8 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
             }
         }
         let t1 = step.t1();
+        let seat = step.read_out(&self.seat_read_out);
+        self.seat.record_until(t1, |t| seat.at(t));
         if !self.rack.preload_holds {
             let y1 = step.state_at(t1);
             if t1 >= self.t_gone && self.cover_at_rest(&y1) {

@@ -11,7 +11,7 @@ use nalgebra::{SMatrix, SVector};
 pub(crate) const VEHICLE_DIM: usize = 4 + 2 * MAX_AXLES;
 pub(crate) type VehicleState = SVector<f64, VEHICLE_DIM>;
 type Matrix = SMatrix<f64, VEHICLE_DIM, VEHICLE_DIM>;
-type Row = SMatrix<f64, 1, VEHICLE_DIM>;
+pub(crate) type Row = SMatrix<f64, 1, VEHICLE_DIM>;
 
 pub(crate) const Z: usize = 0;
 pub(crate) const TH: usize = 1;
@@ -26,6 +26,10 @@ pub(crate) struct FlatRoad {
     /// Heave acceleration z̈ = Σ F_si / m_s, and its rate.
     heave_accel: Row,
     heave_jerk: Row,
+    /// Vertical acceleration at the driver's seat, z̈ + driver_x·θ̈, and its rate: a function of
+    /// the vehicle's state alone on any ground (the suspension forces move the body).
+    seat_accel: Row,
+    seat_jerk: Row,
     /// Tyre force minus the static load, F_ti − W_i = −k_ti·w_i − c_ti·ẇ_i, per axle.
     tyre_dynamic: [Row; MAX_AXLES],
 }
@@ -60,9 +64,12 @@ impl FlatRoad {
             wheel += (tyre_dynamic[i] - suspension) / ax.m_u;
         }
         let heave_accel = a.row(ZD).into_owned();
+        let seat_accel = heave_accel + a.row(THD) * v.driver_x;
         Self {
             heave_jerk: heave_accel * a,
             heave_accel,
+            seat_jerk: seat_accel * a,
+            seat_accel,
             a,
             tyre_dynamic,
         }
@@ -79,6 +86,15 @@ impl FlatRoad {
 
     pub(crate) fn heave_jerk(&self, x: &VehicleState) -> f64 {
         (self.heave_jerk * x)[0]
+    }
+
+    pub(crate) fn seat_accel_row(&self) -> &Row {
+        &self.seat_accel
+    }
+
+    /// The seat's acceleration and its rate.
+    pub(crate) fn seat_motion(&self, x: &VehicleState) -> (f64, f64) {
+        ((self.seat_accel * x)[0], (self.seat_jerk * x)[0])
     }
 
     pub(crate) fn tyre_dynamic(&self, x: &VehicleState, axle: usize) -> f64 {

@@ -7,12 +7,14 @@
 //! - [`simulate_crossing`]: one crossing (§5) with the results of §6.
 //! - [`SiteState`]: a harvester carried from one crossing to the next.
 
+pub mod comfort;
 pub mod crossing;
 pub mod design;
 pub mod error;
 mod flat_road;
 pub mod harvester;
 pub mod profile;
+mod seat;
 pub mod site;
 pub mod solver;
 pub mod table;

@@ -197,6 +197,32 @@ impl<const D: usize> Step<'_, D> {
     pub fn state_at(&self, t: f64) -> SVector<f64, D> {
         self.dense.eval((t - self.t0) / self.dense_h)
     }
+    /// The continuous extension of the read-out w·y over the step: w·state_at(t), at the cost
+    /// of one component.
+    pub fn read_out(&self, w: &SVector<f64, D>) -> ReadOut {
+        ReadOut {
+            t0: self.t0,
+            dense_h: self.dense_h,
+            r: self.dense.r.each_ref().map(|r| w.dot(r)),
+        }
+    }
+}
+
+/// A linear read-out of the state over one step (see [`Step::read_out`]).
+pub struct ReadOut {
+    t0: f64,
+    dense_h: f64,
+    r: [f64; 5],
+}
+
+impl ReadOut {
+    /// The read-out at t in [t0, t0 + h].
+    pub fn at(&self, t: f64) -> f64 {
+        let theta = (t - self.t0) / self.dense_h;
+        let th1 = 1.0 - theta;
+        let r = &self.r;
+        r[0] + (r[1] + (r[2] + (r[3] + r[4] * th1) * theta) * th1) * theta
+    }
 }
 
 /// Hairer's continuous extension of DOPRI5.

@@ -37,6 +37,11 @@ pub struct Vehicle {
     /// Tyre radius (m).
     pub r_w: f64,
     pub axles: Vec<Axle>,
+    /// Where the driver sits, from the centre of gravity, + forward (m): the seat's vertical
+    /// acceleration is z̈ + driver_x·θ̈ (ISO 2631-1 comfort). 0 without it (above the centre
+    /// of gravity); a one-axle model has no pitch and takes 0 only.
+    #[serde(default)]
+    pub driver_x: f64,
 }
 
 /// Names of the library vehicles (MODEL.md §3.1).
@@ -51,6 +56,26 @@ pub const VEHICLE_NAMES: &[&str] = &[
     "class-f",
     "motorcycle",
 ];
+
+/// The driver's seat of a library vehicle, from the centre of gravity, + forward (m). Not
+/// measured values: where the body layout puts the driver's hip point (MODEL.md §3.1).
+/// - Cars and the pickup: the hip point sits about half the wheelbase behind the front axle,
+///   the centre of gravity of a front-engined car some 40 % of it: 0.3 m behind the centre of
+///   gravity on these wheelbases (2.5–3.1 m).
+/// - The bus: the driver sits in the front overhang, about 1.5 m ahead of the front axle
+///   (a = 3.9 m).
+/// - The truck (class-f): a cab-over tractor seats the driver above the front axle (a = 3.54 m).
+/// - The motorcycle: the rider sits just behind the centre of gravity, 0.2 m.
+/// - The quarter car has no pitch: 0.
+fn library_driver_x(name: &str) -> f64 {
+    match name {
+        "class-a" | "class-c" | "class-d" | "class-e" | "pickup" => -0.3,
+        "bus" => 5.4,
+        "class-f" => 3.54,
+        "motorcycle" => -0.2,
+        _ => 0.0,
+    }
+}
 
 fn axle(a: f64, m_u: f64, k_s: f64, c_s: f64, k_t: f64) -> Axle {
     Axle {
@@ -160,6 +185,7 @@ impl Vehicle {
             i_y,
             r_w,
             axles,
+            driver_x: library_driver_x(name),
         })
     }
 
@@ -290,6 +316,7 @@ impl Vehicle {
                 ));
             }
         }
+        self.validate_driver_x()?;
         if self.axles.len() > 1 {
             let loads = self.static_suspension_loads();
             if let Some(i) = loads.iter().position(|&p| p <= 0.0) {
@@ -299,6 +326,29 @@ impl Vehicle {
                     "axle offsets that put the centre of gravity between the axles",
                 ));
             }
+        }
+        Ok(())
+    }
+}
+
+impl Vehicle {
+    /// The driver within the 20 m of the centre of gravity that the axles may span; a
+    /// one-axle model, without pitch, has the driver above the centre of gravity.
+    fn validate_driver_x(&self) -> Result<()> {
+        let x = self.driver_x;
+        if self.axles.len() == 1 && x != 0.0 {
+            return Err(bad(
+                "driver_x",
+                x,
+                "0 on a one-axle vehicle (it has no pitch)",
+            ));
+        }
+        if !(x.is_finite() && x.abs() <= 20.0) {
+            return Err(bad(
+                "driver_x",
+                x,
+                "a seat within 20 m of the centre of gravity",
+            ));
         }
         Ok(())
     }

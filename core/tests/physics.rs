@@ -133,6 +133,14 @@ fn exact_flat_road_stretches_agree_with_integrating_them() {
                     assert!(close(*a, *b, 2e-3), "{case}: tyre peak {a} vs {b} N");
                 }
                 assert_eq!(exact.liftoff, numeric.liftoff, "{case}");
+                // The seat's signal: Hermite between exact nodes vs the solver's extension.
+                for (what, a, b) in [
+                    ("Wk peak", exact.wk_peak_ms2, numeric.wk_peak_ms2),
+                    ("MTVV", exact.mtvv_ms2, numeric.mtvv_ms2),
+                    ("VDV", exact.vdv_ms175, numeric.vdv_ms175),
+                ] {
+                    assert!(a > 0.0 && close(a, b, 2e-3), "{case}: {what} {a} vs {b}");
+                }
             }
         }
     }
@@ -190,6 +198,7 @@ fn cover_released_from_bottom_stop_matches_closed_form() {
         m_s: 10.0,
         i_y: 0.0,
         r_w: 0.3,
+        driver_x: 0.0,
         axles: vec![Axle {
             a: 0.0,
             m_u: 5.0,

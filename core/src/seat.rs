@@ -1,0 +1,98 @@
+//! The vertical acceleration at the driver's seat over a crossing, sampled every 1/fs
+//! (fs = [`SAMPLE_RATE_HZ`]) and weighted per ISO 2631-1 (module `comfort`).
+//!
+//! Sample k is at t = k/fs from the front axle at x_0; before it the vehicle rests, so the
+//! signal and the filter start at 0. The crossing hands over its accepted steps (their
+//! continuous extension) and its exact flat-road stretches (cubic Hermite between their
+//! nodes); the signal ends [`SEAT_WATCH_AFTER`] after the last axle has left the cover, the
+//! stretch past the crossing's own end being the vehicle alone on the flat road, advanced
+//! exactly. That stretch is the body's ringing after the bump: the harvester plays no part in
+//! it, so no harvester figure changes.
+
+use crate::comfort::{ComfortFigures, WeightedComfort, SAMPLE_RATE_HZ};
+use crate::flat_road::{FlatRoad, VehicleState};
+
+/// How long the seat is watched after the last axle has left the cover (s): the body's
+/// ringing then has decayed below a tenth on every library vehicle (the slowest, class-f's
+/// heave at 1.7 Hz with 9 % damping, decays by e⁻¹ in 1 s), so its fourth power — VDV — is
+/// in, and MTVV's largest second lies earlier, on the bump.
+pub const SEAT_WATCH_AFTER: f64 = 2.0;
+
+pub(crate) struct SeatRecorder {
+    comfort: WeightedComfort,
+    /// The next sample's index.
+    next: u64,
+    /// The last sample's time (s).
+    end_s: f64,
+}
+
+impl SeatRecorder {
+    /// A recorder for a crossing whose last axle has left the cover at `t_gone` (s).
+    pub(crate) fn new(t_gone: f64) -> Self {
+        Self {
+            comfort: WeightedComfort::new(SAMPLE_RATE_HZ),
+            next: 1,
+            end_s: t_gone + SEAT_WATCH_AFTER,
+        }
+    }
+
+    fn next_time(&self) -> f64 {
+        self.next as f64 / SAMPLE_RATE_HZ
+    }
+
+    /// Takes the samples due up to `until` (s) from `accel_at` (m/s²).
+    pub(crate) fn record_until(&mut self, until: f64, accel_at: impl Fn(f64) -> f64) {
+        let until = until.min(self.end_s);
+        loop {
+            let t = self.next_time();
+            if t > until {
+                break;
+            }
+            self.comfort.push(accel_at(t));
+            self.next += 1;
+        }
+    }
+
+    /// Takes the samples due up to t1 from the cubic Hermite interpolant of the acceleration
+    /// and its rate at t0 and t1 ((a, ȧ) at each).
+    pub(crate) fn record_hermite(&mut self, t0: f64, start: (f64, f64), t1: f64, end: (f64, f64)) {
+        let h = t1 - t0;
+        let ((a0, r0), (a1, r1)) = (start, end);
+        let (m0, m1) = (r0 * h, r1 * h);
+        let c2 = 3.0 * (a1 - a0) - 2.0 * m0 - m1;
+        let c3 = 2.0 * (a0 - a1) + m0 + m1;
+        self.record_until(t1, |t| {
+            let th = (t - t0) / h;
+            a0 + th * (m0 + th * (c2 + th * c3))
+        });
+    }
+
+    /// The comfort figures, once the crossing has ended at `t` with the vehicle in state `x`:
+    /// the samples still due come from the vehicle alone on the flat road, advanced exactly in
+    /// nodes at most `node_step` apart.
+    pub(crate) fn finish(
+        &mut self,
+        t: f64,
+        x: &VehicleState,
+        road: &FlatRoad,
+        node_step: f64,
+    ) -> ComfortFigures {
+        let span = self.end_s - t;
+        if span > 0.0 && self.next_time() <= self.end_s {
+            let nodes = (span / node_step).ceil();
+            let dt = span / nodes;
+            let step = road.transition(dt);
+            let (mut x, mut motion) = (*x, road.seat_motion(x));
+            let n = nodes as usize;
+            let end_s = self.end_s;
+            let node_time = |k: usize| if k == n { end_s } else { t + k as f64 * dt };
+            for k in 1..=n {
+                x = step * x;
+                let next = road.seat_motion(&x);
+                self.record_hermite(node_time(k - 1), motion, node_time(k), next);
+                motion = next;
+            }
+        }
+        self.comfort.figures()
+    }
+}
