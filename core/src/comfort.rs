@@ -108,6 +108,7 @@ impl Biquad {
         }
     }
 
+    #[inline]
     fn step(&mut self, x: f64) -> f64 {
         let y = self.b[0] * x + self.z[0];
         self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
@@ -142,6 +143,7 @@ impl WkFilter {
     }
 
     /// The weighted sample for the next input sample.
+    #[inline]
     pub fn filter(&mut self, x: f64) -> f64 {
         self.sections.iter_mut().fold(x, |v, s| s.step(v))
     }
@@ -198,6 +200,7 @@ impl ComfortMeter {
         }
     }
 
+    #[inline]
     pub fn push(&mut self, a: f64) {
         let sq = a * a;
         self.peak = self.peak.max(a.abs());
@@ -206,7 +209,10 @@ impl ComfortMeter {
         // (clamped: rounding may leave a hair below 0 after a loud stretch).
         self.window_sum = (self.window_sum + sq - self.window[self.next]).max(0.0);
         self.window[self.next] = sq;
-        self.next = (self.next + 1) % self.window.len();
+        self.next += 1;
+        if self.next == self.window.len() {
+            self.next = 0;
+        }
         self.max_window_sum = self.max_window_sum.max(self.window_sum);
     }
 
@@ -220,29 +226,15 @@ impl ComfortMeter {
     }
 }
 
-/// Wk and a [`ComfortMeter`] after it: feed unweighted seat acceleration (m/s²).
-#[derive(Debug, Clone)]
-pub struct WeightedComfort {
-    filter: WkFilter,
-    meter: ComfortMeter,
-}
-
-impl WeightedComfort {
-    pub fn new(fs: f64) -> Self {
-        Self {
-            filter: WkFilter::new(fs),
-            meter: ComfortMeter::new(fs),
-        }
+/// The comfort figures of an unweighted seat acceleration (m/s²) sampled at `fs`: Wk, then a
+/// [`ComfortMeter`] (one pass over the samples, the filter's state in registers).
+pub fn weighted_figures(samples: &[f64], fs: f64) -> ComfortFigures {
+    let mut filter = WkFilter::new(fs);
+    let mut meter = ComfortMeter::new(fs);
+    for &a in samples {
+        meter.push(filter.filter(a));
     }
-
-    pub fn push(&mut self, a: f64) {
-        let weighted = self.filter.filter(a);
-        self.meter.push(weighted);
-    }
-
-    pub fn figures(&self) -> ComfortFigures {
-        self.meter.figures()
-    }
+    meter.figures()
 }
 
 #[cfg(test)]

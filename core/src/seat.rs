@@ -9,17 +9,21 @@
 //! exactly. That stretch is the body's ringing after the bump: the harvester plays no part in
 //! it, so no harvester figure changes.
 
-use crate::comfort::{ComfortFigures, WeightedComfort, SAMPLE_RATE_HZ};
+use crate::comfort::{weighted_figures, ComfortFigures, SAMPLE_RATE_HZ};
 use crate::flat_road::{FlatRoad, VehicleState};
 
 /// How long the seat is watched after the last axle has left the cover (s): the body's
 /// ringing then has decayed below a tenth on every library vehicle (the slowest, class-f's
 /// heave at 1.7 Hz with 9 % damping, decays by e⁻¹ in 1 s), so its fourth power — VDV — is
 /// in, and MTVV's largest second lies earlier, on the bump.
-pub const SEAT_WATCH_AFTER: f64 = 2.0;
+pub const SEAT_WATCH_AFTER: f64 = 1.0;
+
+/// Time between samples (s).
+const SAMPLE_STEP: f64 = 1.0 / SAMPLE_RATE_HZ;
 
 pub(crate) struct SeatRecorder {
-    comfort: WeightedComfort,
+    /// The samples so far, unweighted (m/s²).
+    samples: Vec<f64>,
     /// The next sample's index.
     next: u64,
     /// The last sample's time (s).
@@ -29,15 +33,16 @@ pub(crate) struct SeatRecorder {
 impl SeatRecorder {
     /// A recorder for a crossing whose last axle has left the cover at `t_gone` (s).
     pub(crate) fn new(t_gone: f64) -> Self {
+        let end_s = t_gone + SEAT_WATCH_AFTER;
         Self {
-            comfort: WeightedComfort::new(SAMPLE_RATE_HZ),
+            samples: Vec::with_capacity((end_s * SAMPLE_RATE_HZ) as usize + 1),
             next: 1,
-            end_s: t_gone + SEAT_WATCH_AFTER,
+            end_s,
         }
     }
 
     fn next_time(&self) -> f64 {
-        self.next as f64 / SAMPLE_RATE_HZ
+        self.next as f64 * SAMPLE_STEP
     }
 
     /// Takes the samples due up to `until` (s) from `accel_at` (m/s²).
@@ -48,7 +53,7 @@ impl SeatRecorder {
             if t > until {
                 break;
             }
-            self.comfort.push(accel_at(t));
+            self.samples.push(accel_at(t));
             self.next += 1;
         }
     }
@@ -57,12 +62,13 @@ impl SeatRecorder {
     /// and its rate at t0 and t1 ((a, ȧ) at each).
     pub(crate) fn record_hermite(&mut self, t0: f64, start: (f64, f64), t1: f64, end: (f64, f64)) {
         let h = t1 - t0;
+        let per_h = 1.0 / h;
         let ((a0, r0), (a1, r1)) = (start, end);
         let (m0, m1) = (r0 * h, r1 * h);
         let c2 = 3.0 * (a1 - a0) - 2.0 * m0 - m1;
         let c3 = 2.0 * (a0 - a1) + m0 + m1;
         self.record_until(t1, |t| {
-            let th = (t - t0) / h;
+            let th = (t - t0) * per_h;
             a0 + th * (m0 + th * (c2 + th * c3))
         });
     }
@@ -93,6 +99,6 @@ impl SeatRecorder {
                 motion = next;
             }
         }
-        self.comfort.figures()
+        weighted_figures(&self.samples, SAMPLE_RATE_HZ)
     }
 }

@@ -202,7 +202,7 @@ impl<const D: usize> Step<'_, D> {
     pub fn read_out(&self, w: &SVector<f64, D>) -> ReadOut {
         ReadOut {
             t0: self.t0,
-            dense_h: self.dense_h,
+            per_h: 1.0 / self.dense_h,
             r: self.dense.r.each_ref().map(|r| w.dot(r)),
         }
     }
@@ -211,14 +211,14 @@ impl<const D: usize> Step<'_, D> {
 /// A linear read-out of the state over one step (see [`Step::read_out`]).
 pub struct ReadOut {
     t0: f64,
-    dense_h: f64,
+    per_h: f64,
     r: [f64; 5],
 }
 
 impl ReadOut {
     /// The read-out at t in [t0, t0 + h].
     pub fn at(&self, t: f64) -> f64 {
-        let theta = (t - self.t0) / self.dense_h;
+        let theta = (t - self.t0) * self.per_h;
         let th1 = 1.0 - theta;
         let r = &self.r;
         r[0] + (r[1] + (r[2] + (r[3] + r[4] * th1) * theta) * th1) * theta
