@@ -107,6 +107,10 @@ pub struct TabulatedCrossing {
     pub peak_power_gen_w: f64,
     pub max_stroke_m: f64,
     pub peak_body_accel_g: f64,
+    /// ISO 2631-1 comfort at the driver's seat, as [`CrossingResult`] (m/s², m/s², m/s^1.75).
+    pub wk_peak_ms2: f64,
+    pub mtvv_ms2: f64,
+    pub vdv_ms175: f64,
     /// Generator speed at the moment the harvester is clear (m/s).
     pub u_clear_mps: f64,
     /// As [`CrossingResult::clear_s`] (s).
@@ -116,7 +120,7 @@ pub struct TabulatedCrossing {
 
 /// The interpolated figures, in [`Node::fig`]'s order: name, share of `table_tol` the figure
 /// is held to, and the magnitude under which its error counts as absolute.
-const FIGURES: [(&str, f64, f64); 7] = [
+const FIGURES: [(&str, f64, f64); 10] = [
     ("energy_gen_j", 1.0, 1e-3),
     ("tyre_work_j", 1.0, 1e-3),
     ("peak_power_gen_w", 10.0, 1e-2),
@@ -124,6 +128,9 @@ const FIGURES: [(&str, f64, f64); 7] = [
     ("peak_body_accel_g", 10.0, 1e-4),
     ("u_clear_mps", 1.0, 1e-4),
     ("clear_s", 1.0, 1e-4),
+    ("wk_peak_ms2", 10.0, 1e-3),
+    ("mtvv_ms2", 10.0, 1e-3),
+    ("vdv_ms175", 10.0, 1e-3),
 ];
 const N_FIG: usize = FIGURES.len();
 
@@ -159,6 +166,9 @@ impl Node {
                 r.peak_body_accel_g,
                 u_clear,
                 r.clear_s,
+                r.wk_peak_ms2,
+                r.mtvv_ms2,
+                r.vdv_ms175,
             ],
             sig: Signature {
                 events: r.solver.events,
@@ -178,6 +188,9 @@ impl Node {
             peak_body_accel_g: f[4],
             u_clear_mps: f[5],
             clear_s: f[6],
+            wk_peak_ms2: f[7],
+            mtvv_ms2: f[8],
+            vdv_ms175: f[9],
             bottomed_out: self.sig.bottomed,
         }
     }

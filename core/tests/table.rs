@@ -24,7 +24,8 @@ fn inputs(vehicle: &str, design: &str, tyre: Tyre) -> TableInputs {
 }
 
 /// The table's figures against the exact crossing's: energies and tyre work within table_tol,
-/// peaks within 10 × table_tol, the bottoming-out flag equal.
+/// peaks (ISO 2631-1 comfort figures among them) within 10 × table_tol, the bottoming-out
+/// flag equal.
 fn assert_close(inputs: &TableInputs, panel: &Panel, speed: f64, u0: f64) -> bool {
     let Lookup::Served(t) = panel.lookup(speed, u0, &inputs.design) else {
         return false;
@@ -49,6 +50,9 @@ fn assert_close(inputs: &TableInputs, panel: &Panel, speed: f64, u0: f64) -> boo
             r.peak_body_accel_g,
             10.0 * TABLE_TOL,
         ),
+        ("Wk peak", t.wk_peak_ms2, r.wk_peak_ms2, 10.0 * TABLE_TOL),
+        ("MTVV", t.mtvv_ms2, r.mtvv_ms2, 10.0 * TABLE_TOL),
+        ("VDV", t.vdv_ms175, r.vdv_ms175, 10.0 * TABLE_TOL),
     ] {
         let e = rel(got, exact, 1e-3);
         assert!(e <= tol, "{name}: {got} vs {exact} ({e:.2e}), {what}");
