@@ -38,6 +38,11 @@ fn crossing_json_has_every_field_and_a_closed_balance() {
     ] {
         assert!(json.get(key).is_some(), "missing {key}");
     }
+    // ISO 2631-1 at the driver's seat: finite and, over a bump, above 0.
+    for key in ["wk_peak_ms2", "mtvv_ms2", "vdv_ms175"] {
+        let x = json[key].as_f64().unwrap_or(f64::NAN);
+        assert!(x.is_finite() && x > 0.0, "{key}: {x}");
+    }
     assert_eq!(json["peak_tyre_force_n"].as_array().map(Vec::len), Some(2));
     let residual = json["balance_residual_j"].as_f64().unwrap_or(f64::NAN);
     let work = json["tyre_work_j"].as_f64().unwrap_or(f64::NAN);

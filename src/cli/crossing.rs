@@ -97,6 +97,9 @@ fn not_finite(report: &CrossingReport, samples: &[CrossingSample]) -> Option<&'s
         ("max_stroke_m", r.max_stroke_m),
         ("tyre_work_j", r.tyre_work_j),
         ("peak_body_accel_g", r.peak_body_accel_g),
+        ("wk_peak_ms2", r.wk_peak_ms2),
+        ("mtvv_ms2", r.mtvv_ms2),
+        ("vdv_ms175", r.vdv_ms175),
         ("balance_residual_j", r.balance_residual_j),
     ];
     if let Some((name, _)) = figures.iter().find(|(_, x)| !x.is_finite()) {

@@ -78,7 +78,7 @@ impl CrossingReport {
             .iter()
             .map(|f| format!("{f:.0}"))
             .collect();
-        let rows: [(&str, String); 14] = [
+        let rows: [(&str, String); 17] = [
             ("energy to load", format!("{:.2} J", r.energy_load_j)),
             ("energy generated", format!("{:.2} J", r.energy_gen_j)),
             (
@@ -111,6 +111,10 @@ impl CrossingReport {
                 "peak body acceleration",
                 format!("{:.3} g", r.peak_body_accel_g),
             ),
+            // ISO 2631-1 at the driver's seat, Wk-weighted.
+            ("seat Wk peak", format!("{:.3} m/s²", r.wk_peak_ms2)),
+            ("seat MTVV (1 s RMS)", format!("{:.3} m/s²", r.mtvv_ms2)),
+            ("seat VDV", format!("{:.3} m/s^1.75", r.vdv_ms175)),
             (
                 "peak tyre force per axle",
                 format!("{} N", forces.join(", ")),

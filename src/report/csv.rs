@@ -28,6 +28,9 @@ pub struct CrossingCsv<'a> {
     bottomed_out: bool,
     peak_body_accel_g: Num,
     tyre_work_j: Num,
+    wk_peak_ms2: Num,
+    mtvv_ms2: Num,
+    vdv_ms175: Num,
 }
 
 /// crossings.csv's header, as [`CrossingCsv`] serialises it (pinned by a test): written by
@@ -49,6 +52,9 @@ pub const CROSSINGS_HEADER: &[&str] = &[
     "bottomed_out",
     "peak_body_accel_g",
     "tyre_work_j",
+    "wk_peak_ms2",
+    "mtvv_ms2",
+    "vdv_ms175",
 ];
 
 impl<'a> CrossingCsv<'a> {
@@ -71,6 +77,9 @@ impl<'a> CrossingCsv<'a> {
             bottomed_out: r.bottomed_out,
             peak_body_accel_g: Num(r.peak_body_accel_g),
             tyre_work_j: Num(r.tyre_work_j),
+            wk_peak_ms2: Num(r.wk_peak_ms2),
+            mtvv_ms2: Num(r.mtvv_ms2),
+            vdv_ms175: Num(r.vdv_ms175),
         }
     }
 }
@@ -272,6 +281,9 @@ mod tests {
             bottomed_out: false,
             peak_body_accel_g: Num(0.1),
             tyre_work_j: Num(2.0),
+            wk_peak_ms2: Num(1.5),
+            mtvv_ms2: Num(0.5),
+            vdv_ms175: Num(0.8),
         };
         let mut w = csv::Writer::from_writer(Vec::new());
         w.serialize(row).expect("row");

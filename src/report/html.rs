@@ -2,6 +2,7 @@
 //! scenario's year in pictures, rendered from a template.
 
 use crate::report::plots::{svg_string, BarFigure, ColumnFigure};
+use crate::scenario::comfort::COMFORT_BANDS;
 use crate::scenario::Scenario;
 use crate::year::{Candidate, Year, SPEED_BIN_KMH};
 use anyhow::{Context, Result};
@@ -62,7 +63,7 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
     charts.insert(
         "comfort",
         bars(
-            &format!("Crossings over {} g", scenario.comfort_threshold_g),
+            &format!("Crossings over {}", scenario.comfort.threshold_label()),
             "share of crossings (%)",
             classes
                 .iter()
@@ -191,11 +192,28 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
                 vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
             },
             classes => class_rows,
+            comfort_bands => comfort_bands(&year.classes),
             charts => charts,
             ranking => ranking_rows,
             defaults => scenario.defaults,
         },
     )
+}
+
+/// The share of simulated crossings in each ISO 2631-1 Annex C band of their MTVV.
+fn comfort_bands(classes: &BTreeMap<String, crate::year::Tally>) -> Vec<minijinja::Value> {
+    let mut counts = [0.0; COMFORT_BANDS.len()];
+    for t in classes.values() {
+        for (sum, n) in counts.iter_mut().zip(&t.comfort_bands) {
+            *sum += n;
+        }
+    }
+    let total: f64 = counts.iter().sum();
+    COMFORT_BANDS
+        .iter()
+        .zip(counts)
+        .map(|(&(_, band), n)| minijinja::context! { band => band, share => pct(n / total.max(1e-12)) })
+        .collect()
 }
 
 /// The scenario as the templates show it.
@@ -204,7 +222,8 @@ fn scenario_context(scenario: &Scenario) -> minijinja::Value {
         name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
         seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
         hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
-        comfort_threshold_g => scenario.comfort_threshold_g,
+        comfort_threshold => scenario.comfort.threshold_label(),
+        comfort_measure => scenario.comfort.metric.describe(),
     }
 }
 

@@ -51,6 +51,9 @@ pub fn crossings_schema() -> Schema {
         Field::new("bottomed_out", DataType::Boolean, false),
         number("peak_body_accel_g"),
         number("tyre_work_j"),
+        number("wk_peak_ms2"),
+        number("mtvv_ms2"),
+        number("vdv_ms175"),
     ])
 }
 
@@ -89,6 +92,9 @@ struct Columns {
     bottomed_out: BooleanBuilder,
     peak_body_accel_g: Float64Builder,
     tyre_work_j: Float64Builder,
+    wk_peak_ms2: Float64Builder,
+    mtvv_ms2: Float64Builder,
+    vdv_ms175: Float64Builder,
 }
 
 impl Columns {
@@ -110,6 +116,9 @@ impl Columns {
         self.bottomed_out.append_value(r.bottomed_out);
         self.peak_body_accel_g.append_value(r.peak_body_accel_g);
         self.tyre_work_j.append_value(r.tyre_work_j);
+        self.wk_peak_ms2.append_value(r.wk_peak_ms2);
+        self.mtvv_ms2.append_value(r.mtvv_ms2);
+        self.vdv_ms175.append_value(r.vdv_ms175);
     }
 
     fn len(&self) -> usize {
@@ -135,6 +144,9 @@ impl Columns {
             Arc::new(self.bottomed_out.finish()),
             Arc::new(self.peak_body_accel_g.finish()),
             Arc::new(self.tyre_work_j.finish()),
+            Arc::new(self.wk_peak_ms2.finish()),
+            Arc::new(self.mtvv_ms2.finish()),
+            Arc::new(self.vdv_ms175.finish()),
         ]
     }
 }
@@ -230,6 +242,9 @@ mod tests {
             max_stroke_m: 0.05,
             bottomed_out: false,
             peak_body_accel_g: 0.3,
+            wk_peak_ms2: 2.5,
+            mtvv_ms2: 0.8,
+            vdv_ms175: 1.2,
             tyre_work_j: 800.0,
             not_simulated: None,
             from_table: false,

@@ -53,7 +53,7 @@ pub fn summary(
         "year": scenario.calendar.year,
         "seed": scenario.seed,
         "replications": scenario.replications,
-        "comfort_threshold_g": scenario.comfort_threshold_g,
+        "comfort": scenario.comfort,
         "rtol": scenario.options.rtol,
         "balance_tol": settings.balance_tol,
         "crossing_tables": settings.tables,

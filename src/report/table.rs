@@ -37,7 +37,7 @@ pub fn table(scenario: &Scenario, years: &[SiteYear]) -> String {
         "P90",
         "vehicles/year",
         "kWh/1000 veh",
-        &format!("> {} g", scenario.comfort_threshold_g)
+        &format!("> {}", scenario.comfort.threshold_label())
     );
     let fmt_opt = |x: Option<f64>| x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into());
     for y in years {
@@ -67,7 +67,7 @@ pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String
         what,
         "kWh/year",
         "vehicles/year",
-        &format!("> {} g", scenario.comfort_threshold_g)
+        &format!("> {}", scenario.comfort.threshold_label())
     );
     for (i, c) in ranking.iter().enumerate() {
         let _ = writeln!(

@@ -7,6 +7,7 @@
 //! no file is written (SUMO runs in the traffic stage).
 
 pub mod calendar;
+pub mod comfort;
 pub mod inputs;
 pub mod scan;
 pub mod sumo;
@@ -57,6 +58,7 @@ struct RawRecorded {
 struct RawMeta {
     name: String,
     seed: Option<u64>,
+    comfort: Option<comfort::RawComfort>,
     comfort_threshold_g: Option<f64>,
     rtol: Option<f64>,
     crossing_model: Option<CrossingModel>,
@@ -177,7 +179,8 @@ pub struct Scenario {
     /// SHA-256 of the scenario file's bytes.
     pub hash: String,
     pub seed: u64,
-    pub comfort_threshold_g: f64,
+    /// What makes a crossing uncomfortable (`[scenario] comfort`).
+    pub comfort: comfort::Comfort,
     pub options: CrossingOptions,
     pub crossing_model: CrossingModel,
     /// Relative error a crossing table may make in energies and tyre work (10 × for peaks).
@@ -294,13 +297,11 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         default("scenario.seed", DEFAULT_SEED.to_string());
         DEFAULT_SEED
     });
-    let comfort_threshold_g = raw.scenario.comfort_threshold_g.unwrap_or_else(|| {
-        default("scenario.comfort_threshold_g", "0.5".into());
-        0.5
-    });
-    if !(comfort_threshold_g > 0.0 && comfort_threshold_g.is_finite()) {
-        bail!("key `scenario.comfort_threshold_g`: expected an acceleration above 0 g");
-    }
+    let comfort = comfort::resolve_comfort(
+        raw.scenario.comfort.as_ref(),
+        raw.scenario.comfort_threshold_g,
+        &mut default,
+    )?;
     let rtol = raw.scenario.rtol.unwrap_or_else(|| {
         default("scenario.rtol", format!("{RUN_RTOL:e}"));
         RUN_RTOL
@@ -469,7 +470,7 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         file: file.to_path_buf(),
         hash,
         seed,
-        comfort_threshold_g,
+        comfort,
         options: CrossingOptions {
             rtol,
             ..CrossingOptions::default()

@@ -6,7 +6,7 @@ use crate::batch::{CrossingRow, NotSimulated};
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, Write};
 
-const MAGIC: &[u8; 16] = b"bumpyield-units1";
+const MAGIC: &[u8; 16] = b"bumpyield-units2";
 
 /// Writes units one after the other.
 pub struct UnitsWriter<W: Write> {
@@ -40,6 +40,9 @@ impl<W: Write> UnitsWriter<W> {
                 r.max_stroke_m,
                 r.peak_body_accel_g,
                 r.tyre_work_j,
+                r.wk_peak_ms2,
+                r.mtvv_ms2,
+                r.vdv_ms175,
             ] {
                 o.write_all(&x.to_bits().to_le_bytes())?;
             }
@@ -105,7 +108,7 @@ impl<R: BufRead> UnitsReader<R> {
         let waited_s = self.f64()?;
         let vehicle_id = self.string()?;
         let vehicle = self.string()?;
-        let mut x = [0.0; 7];
+        let mut x = [0.0; 10];
         for v in &mut x {
             *v = self.f64()?;
         }
@@ -131,6 +134,9 @@ impl<R: BufRead> UnitsReader<R> {
             bottomed_out: flags[0] != 0,
             peak_body_accel_g: x[5],
             tyre_work_j: x[6],
+            wk_peak_ms2: x[7],
+            mtvv_ms2: x[8],
+            vdv_ms175: x[9],
             not_simulated,
             from_table: flags[2] != 0,
         })

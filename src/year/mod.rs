@@ -4,6 +4,7 @@
 //! these sums.
 
 use crate::batch::{past_midnight, CrossingRow, NotSimulated, Unit};
+use crate::scenario::comfort::{comfort_band, Comfort, COMFORT_BANDS};
 use crate::scenario::{Scenario, ALL_VEHICLES};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -22,11 +23,11 @@ pub struct DayTotals {
 }
 
 impl DayTotals {
-    fn add(&mut self, row: &CrossingRow, threshold_g: f64) {
+    fn add(&mut self, row: &CrossingRow, comfort: &Comfort) {
         self.vehicles += 1;
         self.energy_load_j += row.energy_load_j;
         self.energy_gen_j += row.energy_gen_j;
-        self.over_comfort += usize::from(row.peak_body_accel_g > threshold_g);
+        self.over_comfort += usize::from(comfort.exceeded_by(row));
     }
 }
 
@@ -40,6 +41,9 @@ pub struct Tally {
     pub crossings: f64,
     pub energy_j: f64,
     pub over_comfort: f64,
+    /// Simulated crossings per ISO 2631-1 Annex C band of their MTVV
+    /// ([`crate::scenario::comfort::COMFORT_BANDS`]).
+    pub comfort_bands: [f64; COMFORT_BANDS.len()],
 }
 
 /// Counted vehicles that were not simulated, by reason, over the whole run.
@@ -94,7 +98,7 @@ impl<'s> YearAccumulator<'s> {
 
     /// Adds one unit's crossings (units in the batch's order).
     pub fn add_unit(&mut self, unit: &Unit, rows: &[CrossingRow]) {
-        let threshold = self.scenario.comfort_threshold_g;
+        let comfort = &self.scenario.comfort;
         let day = self
             .days
             .entry((unit.site, unit.day_type.clone(), unit.replication))
@@ -103,10 +107,10 @@ impl<'s> YearAccumulator<'s> {
         for row in rows {
             day.entry(ALL_VEHICLES.into())
                 .or_default()
-                .add(row, threshold);
+                .add(row, comfort);
             day.entry(row.vehicle.clone())
                 .or_default()
-                .add(row, threshold);
+                .add(row, comfort);
         }
         let lane_day = (unit.site, unit.lane, unit.day_type.clone());
         *self.lane_vehicles.entry(lane_day.clone()).or_default() += rows.len();
@@ -130,7 +134,10 @@ impl<'s> YearAccumulator<'s> {
             let c = self.classes.entry(r.vehicle.clone()).or_default();
             c.crossings += w;
             c.energy_j += w * r.energy_load_j;
-            c.over_comfort += w * f64::from(u8::from(r.peak_body_accel_g > threshold));
+            c.over_comfort += w * f64::from(u8::from(comfort.exceeded_by(r)));
+            if r.not_simulated.is_none() {
+                c.comfort_bands[comfort_band(r.mtvv_ms2)] += w;
+            }
             let hour = ((r.time_s / 3600.0).floor() as usize).min(23);
             self.hourly[hour].0 += w / 365.0;
             self.hourly[hour].1 += w * r.energy_load_j / 365.0;
