@@ -63,6 +63,11 @@ fn campus_lot_year_is_identical_for_any_thread_count_and_adds_up() {
             f(c, "speed_mps") >= 4.5 * 0.44704 - 1e-9 && f(c, "speed_mps") <= 11.0 * 0.44704 + 1e-9
         );
         assert!(f(c, "max_stroke_m") <= 0.0508 + 1e-12);
+        // ISO 2631-1 at the driver's seat: every crossing over the bump shakes it.
+        for key in ["wk_peak_ms2", "mtvv_ms2", "vdv_ms175"] {
+            let x = f(c, key);
+            assert!(x.is_finite() && (x > 0.0 || work == 0.0), "{key}: {c:?}");
+        }
     }
 
     // The year is the sum of its days: Σ over day types of weighted days × mean daily energy.
@@ -146,6 +151,53 @@ speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
 "#;
 
 #[test]
+fn the_comfort_share_counts_crossings_over_the_chosen_metric() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let vdv = GOOD.replacen(
+        "name = \"t\"",
+        "name = \"t\"\ncomfort = { metric = \"vdv\", threshold = 1.7 }",
+        1,
+    );
+    for (folder, text) in [("vdv", vdv.as_str()), ("default", GOOD)] {
+        std::fs::create_dir_all(dir.path().join(folder)).expect("folder");
+        std::fs::write(dir.path().join(folder).join("scenario.toml"), text).expect("write");
+        let out = format!("{folder}-out");
+        let run = bumpyield(dir.path(), &["run", folder, "--out", &out]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+    }
+    // Only weekdays have traffic: the site's share is the share of its crossings.
+    let out = dir.path().join("vdv-out");
+    let crossings = records(&read(&out, "crossings.csv"));
+    let over = crossings
+        .iter()
+        .filter(|c| f(c, "vdv_ms175") > 1.7)
+        .count();
+    assert!(over > 0 && over < crossings.len(), "{over} of {}", crossings.len());
+    let share = f(&records(&read(&out, "sites_yearly.csv"))[0], "share_over_comfort");
+    let expected = over as f64 / crossings.len() as f64;
+    assert!((share - expected).abs() < 1e-12, "{share} vs {expected}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out, "summary.json")).expect("summary");
+    assert_eq!(summary["comfort"]["metric"], "vdv");
+    // Without the key: the peak body acceleration over 0.5 g, recorded as a default.
+    let default_out = dir.path().join("default-out");
+    let by_peak = crossings
+        .iter()
+        .filter(|c| f(c, "peak_body_accel_g") > 0.5)
+        .count();
+    assert_ne!(by_peak, over, "the two metrics should judge these crossings apart");
+    let share = f(&records(&read(&default_out, "sites_yearly.csv"))[0], "share_over_comfort");
+    assert!((share - by_peak as f64 / crossings.len() as f64).abs() < 1e-12);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&default_out, "summary.json")).expect("summary");
+    let defaults = summary["defaults_applied"].to_string();
+    assert!(
+        defaults.contains(r#"scenario.comfort = { metric = \"peak_g\", threshold = 0.5 }"#),
+        "{defaults}"
+    );
+}
+
+#[test]
 fn bad_scenarios_are_refused_naming_the_file_and_key() {
     let dir = tempfile::tempdir().expect("temp dir");
     let cases: &[(&str, &str, &str)] = &[
@@ -200,6 +252,41 @@ fn bad_scenarios_are_refused_naming_the_file_and_key() {
             "[designs.x]\nfile = \"nope.toml\"\n[[site]]",
         ),
         ("invalid toml", "year = 2027", "year = = 2027"),
+        (
+            "unknown comfort metric",
+            "name = \"t\"",
+            "name = \"t\"\ncomfort = { metric = \"rms\", threshold = 1 }",
+        ),
+        (
+            "comfort without threshold",
+            "name = \"t\"",
+            "name = \"t\"\ncomfort = { metric = \"vdv\" }",
+        ),
+        (
+            "comfort threshold out of range",
+            "name = \"t\"",
+            "name = \"t\"\ncomfort = { metric = \"mtvv\", threshold = -0.8 }",
+        ),
+        (
+            "comfort given twice",
+            "name = \"t\"",
+            "name = \"t\"\ncomfort = { metric = \"peak_g\", threshold = 0.4 }\ncomfort_threshold_g = 0.4",
+        ),
+        (
+            "comfort threshold g out of range",
+            "name = \"t\"",
+            "name = \"t\"\ncomfort_threshold_g = 0",
+        ),
+        (
+            "driver far from the vehicle",
+            "[[site]]",
+            "[vehicles.van]\nbase = \"class-c\"\ndriver_x = 45.0\n[[site]]",
+        ),
+        (
+            "driver of a quarter car",
+            "[[site]]",
+            "[vehicles.q]\nbase = \"thesis-quarter\"\ndriver_x = 0.5\n[[site]]",
+        ),
     ];
     let mut report = String::new();
     for (name, from, to) in cases {

@@ -149,7 +149,7 @@ pub(super) fn resolve_comfort(
     let (t, most) = (comfort.threshold, max_threshold(comfort.metric));
     if !(t > 0.0 && t <= most) {
         bail!(
-            "key `scenario.comfort.threshold`: expected a {} above 0 {unit}, at most {most} {unit}, got {t}",
+            "key `scenario.comfort.threshold`: expected a threshold above 0 {unit}, at most {most} {unit} (metric `{}`), got {t}",
             comfort.metric.name(),
             unit = comfort.metric.unit()
         );
