@@ -168,12 +168,16 @@ fn the_comfort_share_counts_crossings_over_the_chosen_metric() {
     // Only weekdays have traffic: the site's share is the share of its crossings.
     let out = dir.path().join("vdv-out");
     let crossings = records(&read(&out, "crossings.csv"));
-    let over = crossings
-        .iter()
-        .filter(|c| f(c, "vdv_ms175") > 1.7)
-        .count();
-    assert!(over > 0 && over < crossings.len(), "{over} of {}", crossings.len());
-    let share = f(&records(&read(&out, "sites_yearly.csv"))[0], "share_over_comfort");
+    let over = crossings.iter().filter(|c| f(c, "vdv_ms175") > 1.7).count();
+    assert!(
+        over > 0 && over < crossings.len(),
+        "{over} of {}",
+        crossings.len()
+    );
+    let share = f(
+        &records(&read(&out, "sites_yearly.csv"))[0],
+        "share_over_comfort",
+    );
     let expected = over as f64 / crossings.len() as f64;
     assert!((share - expected).abs() < 1e-12, "{share} vs {expected}");
     let summary: serde_json::Value =
@@ -185,8 +189,14 @@ fn the_comfort_share_counts_crossings_over_the_chosen_metric() {
         .iter()
         .filter(|c| f(c, "peak_body_accel_g") > 0.5)
         .count();
-    assert_ne!(by_peak, over, "the two metrics should judge these crossings apart");
-    let share = f(&records(&read(&default_out, "sites_yearly.csv"))[0], "share_over_comfort");
+    assert_ne!(
+        by_peak, over,
+        "the two metrics should judge these crossings apart"
+    );
+    let share = f(
+        &records(&read(&default_out, "sites_yearly.csv"))[0],
+        "share_over_comfort",
+    );
     assert!((share - by_peak as f64 / crossings.len() as f64).abs() < 1e-12);
     let summary: serde_json::Value =
         serde_json::from_str(&read(&default_out, "summary.json")).expect("summary");

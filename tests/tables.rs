@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bumpyield, here};
+use common::{bumpyield, here, records};
 use serde_json::Value;
 use std::path::Path;
 
@@ -81,6 +81,22 @@ fn dense_traffic_is_served_by_rows_over_the_spin_within_1e_5_of_exact() {
     assert!(served / (served + ode) >= 0.7, "{tables}");
     let energy_error = tables["worst_check_error_energy"].as_f64().expect("error");
     assert!(energy_error > 0.0 && energy_error <= 1e-4, "{tables}");
+    // The ISO 2631-1 figures are tabulated as peaks: within 10 × table_tol, crossing by crossing.
+    let rows =
+        |out: &Path| records(&std::fs::read_to_string(out.join("crossings.csv")).expect("csv"));
+    let (from_table, exact_rows) = (rows(&table), rows(&exact));
+    assert_eq!(from_table.len(), exact_rows.len());
+    for (t, e) in from_table.iter().zip(&exact_rows) {
+        assert_eq!(t["vehicle_id"], e["vehicle_id"]);
+        for key in ["wk_peak_ms2", "mtvv_ms2", "vdv_ms175"] {
+            let (got, want): (f64, f64) = (t[key].parse().expect(key), e[key].parse().expect(key));
+            assert!(
+                (got - want).abs() <= 1e-3 * want.abs().max(1e-3),
+                "{key} of {}: {got} vs {want}",
+                t["vehicle_id"]
+            );
+        }
+    }
 }
 
 #[test]

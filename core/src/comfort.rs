@@ -6,9 +6,10 @@
 use nalgebra::Complex;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
-/// Sample rate of a weighted signal (Hz): five times Wk's band limit f₂ = 100 Hz, so that the
-/// bilinear filters below keep within 0.3 dB of the analogue Wk up to 80 Hz (at 500 Hz they
-/// would be off by 0.9 dB there: the transform compresses frequencies towards Nyquist).
+/// Sample rate of a weighted signal (Hz): ten times Wk's band limit f₂ = 100 Hz, so that the
+/// bilinear filters below keep within 0.12 dB of the analogue Wk at the 1/3-octave bands up to
+/// 80 Hz (at 500 Hz they would be off by 0.5 dB there, at 400 Hz by 0.8 dB: the transform
+/// compresses frequencies towards Nyquist).
 pub const SAMPLE_RATE_HZ: f64 = 1000.0;
 
 /// The parameters of Wk, ISO 2631-1:1997 Table A.1 (the same in ISO 8041, Table 3.1 of the

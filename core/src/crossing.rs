@@ -107,7 +107,7 @@ pub struct CrossingResult {
     /// Work of gravity on the cover mass, m_b·g·Δs (J).
     pub gravity_work_j: f64,
     pub peak_body_accel_g: f64,
-    /// ISO 2631-1 comfort at the driver's seat (module `comfort`; the seat watched until 2 s
+    /// ISO 2631-1 comfort at the driver's seat (module `comfort`; the seat watched until 1 s
     /// after the last axle has left the cover): the largest Wk-weighted acceleration (m/s²),
     /// the maximum transient vibration value (largest 1 s running RMS, m/s²) and the
     /// vibration dose value (m/s^1.75).
