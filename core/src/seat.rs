@@ -103,3 +103,33 @@ impl SeatRecorder {
         weighted_figures(&self.samples, SAMPLE_RATE_HZ)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::Vehicle;
+
+    #[test]
+    fn the_tail_on_the_flat_road_follows_the_exact_motion() {
+        // A car bouncing on the flat road from t = 0, the crossing over at once: the whole
+        // watch is the tail, Hermite between 5 ms nodes against the exact state at every sample.
+        let road = FlatRoad::new(&Vehicle::named("class-d").expect("library vehicle"));
+        let mut x = VehicleState::zeros();
+        x[crate::flat_road::ZD] = 0.3;
+        x[crate::flat_road::THD] = -0.2;
+        x[crate::flat_road::W] = 0.01;
+        let mut seat = SeatRecorder::new(0.0);
+        let figures = seat.finish(0.0, &x, &road, 0.005);
+        assert_eq!(seat.samples.len(), SAMPLE_RATE_HZ as usize);
+        let step = road.transition(SAMPLE_STEP);
+        let (mut exact, mut worst, mut largest) = (x, 0.0_f64, 0.0_f64);
+        for &sampled in &seat.samples {
+            exact = step * exact;
+            let a = road.seat_motion(&exact).0;
+            worst = worst.max((sampled - a).abs());
+            largest = largest.max(a.abs());
+        }
+        assert!(worst < 1e-4 * largest, "{worst} of {largest} m/s²");
+        assert!(figures.vdv_ms175 > 0.0 && figures.mtvv_ms2 > 0.0);
+    }
+}

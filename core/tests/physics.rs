@@ -644,3 +644,41 @@ fn invalid_inputs_are_refused_with_the_key_named() {
     bad.axles.clear();
     assert!(run(&thesis(), &bad, 2.0).contains("axles"));
 }
+
+#[test]
+fn the_seat_feels_the_pitch_where_the_driver_sits() {
+    // The seat's acceleration is z̈ + driver_x·θ̈: a driver in the bus's front overhang rides
+    // the pitch the bump gives the body, one above the centre of gravity heave alone. Moving
+    // the seat changes no harvester figure.
+    let design = HarvesterDesign::thesis();
+    let start = HarvesterState::at_rest(&design);
+    let front = Vehicle::named("bus").expect("library vehicle");
+    let centre = Vehicle {
+        driver_x: 0.0,
+        ..front.clone()
+    };
+    let run = |v: &Vehicle| {
+        simulate_crossing(
+            &design,
+            v,
+            3.0,
+            Tyre::Disc,
+            &start,
+            &CrossingOptions::default(),
+        )
+        .expect("crossing runs")
+    };
+    let (at_front, at_centre) = (run(&front), run(&centre));
+    assert_eq!(at_front.energy_load_j, at_centre.energy_load_j);
+    assert_eq!(at_front.peak_body_accel_g, at_centre.peak_body_accel_g);
+    for (what, a, b) in [
+        ("Wk peak", at_front.wk_peak_ms2, at_centre.wk_peak_ms2),
+        ("MTVV", at_front.mtvv_ms2, at_centre.mtvv_ms2),
+        ("VDV", at_front.vdv_ms175, at_centre.vdv_ms175),
+    ] {
+        assert!(
+            (a / b - 1.0).abs() > 0.05,
+            "{what}: {a} at the front, {b} at the centre"
+        );
+    }
+}
