@@ -133,6 +133,14 @@ fn exact_flat_road_stretches_agree_with_integrating_them() {
                     assert!(close(*a, *b, 2e-3), "{case}: tyre peak {a} vs {b} N");
                 }
                 assert_eq!(exact.liftoff, numeric.liftoff, "{case}");
+                // The seat's signal: Hermite between exact nodes vs the solver's extension.
+                for (what, a, b) in [
+                    ("Wk peak", exact.wk_peak_ms2, numeric.wk_peak_ms2),
+                    ("MTVV", exact.mtvv_ms2, numeric.mtvv_ms2),
+                    ("VDV", exact.vdv_ms175, numeric.vdv_ms175),
+                ] {
+                    assert!(a > 0.0 && close(a, b, 2e-3), "{case}: {what} {a} vs {b}");
+                }
             }
         }
     }
@@ -190,6 +198,7 @@ fn cover_released_from_bottom_stop_matches_closed_form() {
         m_s: 10.0,
         i_y: 0.0,
         r_w: 0.3,
+        driver_x: 0.0,
         axles: vec![Axle {
             a: 0.0,
             m_u: 5.0,
@@ -634,4 +643,42 @@ fn invalid_inputs_are_refused_with_the_key_named() {
     assert!(run(&thesis(), &bad, 2.0).contains("`axles[1].k_s`"));
     bad.axles.clear();
     assert!(run(&thesis(), &bad, 2.0).contains("axles"));
+}
+
+#[test]
+fn the_seat_feels_the_pitch_where_the_driver_sits() {
+    // The seat's acceleration is z̈ + driver_x·θ̈: a driver in the bus's front overhang rides
+    // the pitch the bump gives the body, one above the centre of gravity heave alone. Moving
+    // the seat changes no harvester figure.
+    let design = HarvesterDesign::thesis();
+    let start = HarvesterState::at_rest(&design);
+    let front = Vehicle::named("bus").expect("library vehicle");
+    let centre = Vehicle {
+        driver_x: 0.0,
+        ..front.clone()
+    };
+    let run = |v: &Vehicle| {
+        simulate_crossing(
+            &design,
+            v,
+            3.0,
+            Tyre::Disc,
+            &start,
+            &CrossingOptions::default(),
+        )
+        .expect("crossing runs")
+    };
+    let (at_front, at_centre) = (run(&front), run(&centre));
+    assert_eq!(at_front.energy_load_j, at_centre.energy_load_j);
+    assert_eq!(at_front.peak_body_accel_g, at_centre.peak_body_accel_g);
+    for (what, a, b) in [
+        ("Wk peak", at_front.wk_peak_ms2, at_centre.wk_peak_ms2),
+        ("MTVV", at_front.mtvv_ms2, at_centre.mtvv_ms2),
+        ("VDV", at_front.vdv_ms175, at_centre.vdv_ms175),
+    ] {
+        assert!(
+            (a / b - 1.0).abs() > 0.05,
+            "{what}: {a} at the front, {b} at the centre"
+        );
+    }
 }

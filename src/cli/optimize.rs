@@ -240,8 +240,8 @@ fn evaluation_line(varied: &[Vary], e: &Evaluation) -> String {
 
 fn limits_text(limits: &Limits, scenario: &Scenario) -> String {
     format!(
-        "comfort share over {} g at most {}, bottoming share at most {}",
-        scenario.comfort_threshold_g,
+        "comfort share over {} at most {}, bottoming share at most {}",
+        scenario.comfort.threshold_label(),
         percent(limits.max_comfort_share),
         percent(limits.max_bottoming_share)
     )
@@ -334,7 +334,7 @@ impl Written<'_> {
                 "key": v.key, "lo": v.lo, "hi": v.hi, "scale": v.scale(),
             })).collect::<Vec<_>>(),
             "limits": {
-                "comfort_threshold_g": scenario.comfort_threshold_g,
+                "comfort": scenario.comfort,
                 "max_comfort_share": self.limits.max_comfort_share,
                 "max_comfort_share_from": from(self.args.max_comfort_share, "--max-comfort-share"),
                 "max_bottoming_share": self.limits.max_bottoming_share,
@@ -465,7 +465,7 @@ impl Written<'_> {
                 figures.map(|f| four_digits(f.yearly_kwh))
             )
         );
-        let over = format!("> {} g", scenario.comfort_threshold_g);
+        let over = format!("> {}", scenario.comfort.threshold_label());
         let _ = writeln!(
             t,
             "{}",

@@ -521,7 +521,7 @@ fn compare_summary(
         "program": format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
         "by": what,
         "replications": scenario.replications,
-        "comfort_threshold_g": scenario.comfort_threshold_g,
+        "comfort": scenario.comfort,
         "ranking": rows,
         "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
     })

@@ -29,6 +29,9 @@ pub struct CrossingCsv<'a> {
     bottomed_out: bool,
     peak_body_accel_g: Exact,
     tyre_work_j: Exact,
+    wk_peak_ms2: Exact,
+    mtvv_ms2: Exact,
+    vdv_ms175: Exact,
 }
 
 /// crossings.csv's header, as [`CrossingCsv`] serialises it (pinned by a test): written by
@@ -50,6 +53,9 @@ pub const CROSSINGS_HEADER: &[&str] = &[
     "bottomed_out",
     "peak_body_accel_g",
     "tyre_work_j",
+    "wk_peak_ms2",
+    "mtvv_ms2",
+    "vdv_ms175",
 ];
 
 impl<'a> CrossingCsv<'a> {
@@ -72,6 +78,9 @@ impl<'a> CrossingCsv<'a> {
             bottomed_out: r.bottomed_out,
             peak_body_accel_g: Exact(r.peak_body_accel_g),
             tyre_work_j: Exact(r.tyre_work_j),
+            wk_peak_ms2: Exact(r.wk_peak_ms2),
+            mtvv_ms2: Exact(r.mtvv_ms2),
+            vdv_ms175: Exact(r.vdv_ms175),
         }
     }
 }
@@ -362,6 +371,9 @@ mod tests {
             bottomed_out: false,
             peak_body_accel_g: Exact(0.1),
             tyre_work_j: Exact(2.0),
+            wk_peak_ms2: Exact(1.5),
+            mtvv_ms2: Exact(0.5),
+            vdv_ms175: Exact(0.8),
         };
         let mut w = csv::Writer::from_writer(Vec::new());
         w.serialize(row).expect("row");

@@ -5,6 +5,7 @@ use crate::report::figures::{self, Ranked};
 use crate::report::map::{network_map, MapLane};
 use crate::report::plots::{svg_string, BarFigure, ColumnFigure};
 use crate::report::DailyEnergy;
+use crate::scenario::comfort::COMFORT_BANDS;
 use crate::scenario::Scenario;
 use crate::year::{Candidate, SiteYear, Year};
 use anyhow::{Context, Result};
@@ -90,6 +91,7 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
                 vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
             },
             classes => class_rows(year),
+            comfort_bands => comfort_bands(&year.classes),
             charts => charts,
             ranking => ranking_rows,
             speed_unit => scenario.speed_unit.label(),
@@ -103,7 +105,8 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
 /// net-energy sentences; None without a baseline or `[economics]`.
 fn worth_context(year: &Year) -> Option<minijinja::Value> {
     let worth = year.worth.as_ref()?;
-    let cell = |x: Option<f64>, digits: usize| x.map_or_else(|| "–".into(), |v| format!("{v:.digits$}"));
+    let cell =
+        |x: Option<f64>, digits: usize| x.map_or_else(|| "–".into(), |v| format!("{v:.digits$}"));
     let traffic_cells = |t: Option<&crate::worth::TrafficWorth>| {
         minijinja::context! {
             delay => cell(t.map(|t| t.delay_vehicle_hours_per_year), 1),
@@ -308,7 +311,7 @@ fn plotted_charts(
         "comfort",
         bars(
             "comfort",
-            &format!("Crossings over {} g", scenario.comfort_threshold_g),
+            &format!("Crossings over {}", scenario.comfort.threshold_label()),
             "share of crossings (%)",
             classes
                 .iter()
@@ -411,13 +414,30 @@ pub fn render_compare(scenario: &Scenario, what: &str, ranking: &[Candidate]) ->
     )
 }
 
+/// The share of simulated crossings in each ISO 2631-1 Annex C band of their MTVV.
+fn comfort_bands(classes: &BTreeMap<String, crate::year::Tally>) -> Vec<minijinja::Value> {
+    let mut counts = [0.0; COMFORT_BANDS.len()];
+    for t in classes.values() {
+        for (sum, n) in counts.iter_mut().zip(&t.comfort_bands) {
+            *sum += n;
+        }
+    }
+    let total: f64 = counts.iter().sum();
+    COMFORT_BANDS
+        .iter()
+        .zip(counts)
+        .map(|(&(_, band), n)| minijinja::context! { band => band, share => pct(n / total.max(1e-12)) })
+        .collect()
+}
+
 /// The scenario as the templates show it.
 fn scenario_context(scenario: &Scenario) -> minijinja::Value {
     minijinja::context! {
         name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
         seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
         hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
-        comfort_threshold_g => scenario.comfort_threshold_g,
+        comfort_threshold => scenario.comfort.threshold_label(),
+        comfort_measure => scenario.comfort.metric.describe(),
     }
 }
 

@@ -75,7 +75,7 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
         }
     }
     out.push_str(&columns(&days, &[0, 1]));
-    let comfort = format!("> {} g", scenario.comfort_threshold_g);
+    let comfort = format!("> {}", scenario.comfort.threshold_label());
     let mut sites = vec![cells([
         "site",
         "kWh/year",
@@ -114,7 +114,7 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
 
 /// The ranking printed by `compare`; `what` names what is ranked (`site`, `design`).
 pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String {
-    let comfort = format!("> {} g", scenario.comfort_threshold_g);
+    let comfort = format!("> {}", scenario.comfort.threshold_label());
     let mut rows = vec![cells([
         "rank",
         what,
