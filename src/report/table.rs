@@ -138,26 +138,6 @@ pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String
     columns(&rows, &[0, 1])
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_long_site_id_widens_its_column() {
-        let rows = vec![
-            cells(["site", "kWh/year"]),
-            cells(["entry", "14.6"]),
-            cells(["a_very_long_lane_id_from_osm_0", "123456.7"]),
-        ];
-        let text = columns(&rows, &[0]);
-        insta::assert_snapshot!(text, @r"
-        site                            kWh/year
-        entry                               14.6
-        a_very_long_lane_id_from_osm_0  123456.7
-        ");
-    }
-}
-
 /// What `run` prints after the energy when the run has a baseline or `[economics]`: per site
 /// the cost to traffic and the money, then each site's net energy in a sentence.
 pub fn worth(year: &crate::year::Year) -> String {
@@ -247,4 +227,24 @@ pub fn worth(year: &crate::year::Year) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_site_id_widens_its_column() {
+        let rows = vec![
+            cells(["site", "kWh/year"]),
+            cells(["entry", "14.6"]),
+            cells(["a_very_long_lane_id_from_osm_0", "123456.7"]),
+        ];
+        let text = columns(&rows, &[0]);
+        insta::assert_snapshot!(text, @r"
+        site                            kWh/year
+        entry                               14.6
+        a_very_long_lane_id_from_osm_0  123456.7
+        ");
+    }
 }
