@@ -253,3 +253,48 @@ fn bad_optimize_input_is_refused_naming_what_was_expected() {
     }
     insta::assert_snapshot!(report);
 }
+
+#[test]
+fn the_npv_objective_prices_the_same_best_load() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = dir.path().join("priced");
+    std::fs::create_dir(&folder).expect("folder");
+    for name in ["crossings.csv", "scenario.toml"] {
+        std::fs::copy(here().join(KNOWN).join(name), folder.join(name)).expect("copy");
+    }
+    let text = std::fs::read_to_string(folder.join("scenario.toml")).expect("scenario");
+    let economics = "\n[economics]\nelectricity_price_per_kwh = 0.2\ncapital_cost_per_lane = 10\nmaintenance_per_lane_per_year = 0.5\nlifetime_years = 10\ndiscount_rate = 0.05\n";
+    std::fs::write(folder.join("scenario.toml"), format!("{text}{economics}")).expect("write");
+    let out = dir.path().join("out");
+    let run = bumpyield(
+        here(),
+        &[
+            "optimize",
+            &folder.to_string_lossy(),
+            "--site",
+            "gate",
+            "--quiet",
+            "--out",
+            &out.to_string_lossy(),
+            "--vary",
+            "r_o=10..500",
+            "--objective",
+            "npv",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let j = json(&out);
+    assert_eq!(j["objective"], "npv");
+    // NPV grows with the energy: the same best load as for kWh.
+    let r_o = j["optimum"]["r_o"].as_f64().expect("r_o");
+    assert!((110.0..=150.0).contains(&r_o), "optimum at {r_o} Ω");
+    // And it is the energy priced: kWh × 0.2 × Σ 1.05^-t − (10 + 0.5 × Σ 1.05^-t), one lane.
+    let pv: f64 = (1..=10).map(|t| 1.05f64.powi(-t)).sum();
+    let kwh = j["optimum_figures"]["yearly_kwh"].as_f64().expect("kWh");
+    let npv = j["objective_value"].as_f64().expect("NPV");
+    let expected = kwh * 0.2 * pv - (10.0 + 0.5 * pv);
+    assert!(
+        (npv - expected).abs() < 1e-9 * expected.abs().max(1.0),
+        "{npv} vs {expected}"
+    );
+}

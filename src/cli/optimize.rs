@@ -7,7 +7,7 @@ use super::{ObjectiveArg, OptimizeArgs, Outcome};
 use crate::cancel::Cancel;
 use crate::optimize::site::{CrossingSettings, SiteEvaluator, SiteFigures};
 use crate::optimize::{
-    parse_vary, percent, Evaluation, Limits, Objective, Search, SearchOutcome, Vary,
+    parse_vary, percent, Evaluation, Limits, NpvTerms, Objective, Search, SearchOutcome, Vary,
     MAX_NELDER_MEAD_KEYS, SENSITIVITY_STEP,
 };
 use crate::output::{num, partial_of, remove_set, OutputSet};
@@ -177,10 +177,13 @@ fn check(args: &OptimizeArgs) -> Result<Request> {
         })?;
     let objective = match args.objective {
         ObjectiveArg::Kwh => Objective::YearlyKwh,
-        ObjectiveArg::Npv => bail!(
-            "--objective npv: {} has no [economics] table (electricity value, capital cost, lifetime, discount rate), which a net present value needs: use --objective kwh",
-            scenario.file.display()
-        ),
+        ObjectiveArg::Npv => match &scenario.economics {
+            Some(e) => Objective::Npv(NpvTerms::of(e, scenario.sites[site].lanes.len())),
+            None => bail!(
+                "--objective npv: {} has no [economics] table (electricity price, capital cost, lifetime), which a net present value needs: use --objective kwh",
+                scenario.file.display()
+            ),
+        },
     };
     let design = scenario.site_design(site);
     let mut varied: Vec<Vary> = Vec::new();

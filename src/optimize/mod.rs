@@ -141,10 +141,34 @@ pub fn parse_vary(text: &str, base: &HarvesterDesign) -> Result<Vary> {
 }
 
 /// What the search maximises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Objective {
     /// The site's yearly energy to the load (kWh/yr), as `run` reports it.
     YearlyKwh,
+    /// The site's net present value per `[economics]`, as `run` reckons it without a baseline:
+    /// the bumps' cost to traffic does not depend on the harvester's design, so it is left out.
+    Npv(NpvTerms),
+}
+
+/// What turns a yearly kWh into a net present value: NPV = kWh × `per_kwh` − `fixed`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NpvTerms {
+    /// Electricity price times the present value factor of the lifetime.
+    pub per_kwh: f64,
+    /// The capital and the present value of the maintenance.
+    pub fixed: f64,
+}
+
+impl NpvTerms {
+    /// The terms of `economics` for a site of `lanes` lanes.
+    pub fn of(e: &crate::scenario::economics::Economics, lanes: usize) -> Self {
+        let lanes = lanes as f64;
+        let pv = e.present_value_factor();
+        Self {
+            per_kwh: e.electricity_price_per_kwh * pv,
+            fixed: e.capital_cost_per_lane * lanes + e.maintenance_per_lane_per_year * lanes * pv,
+        }
+    }
 }
 
 impl Objective {
@@ -152,6 +176,7 @@ impl Objective {
     pub fn name(self) -> &'static str {
         match self {
             Objective::YearlyKwh => "kwh",
+            Objective::Npv(_) => "npv",
         }
     }
 
@@ -159,12 +184,14 @@ impl Objective {
     pub fn label(self) -> &'static str {
         match self {
             Objective::YearlyKwh => "kWh/year",
+            Objective::Npv(_) => "NPV",
         }
     }
 
     fn of(self, figures: &SiteFigures) -> f64 {
         match self {
             Objective::YearlyKwh => figures.yearly_kwh,
+            Objective::Npv(t) => figures.yearly_kwh * t.per_kwh - t.fixed,
         }
     }
 }
