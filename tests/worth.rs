@@ -48,6 +48,7 @@ fn the_street_grid_with_a_baseline_says_what_its_bumps_cost_and_are_worth() {
             "run",
             &scenario.to_string_lossy(),
             "--with-baseline",
+            "--report",
             "--out",
             "out",
             "--quiet",
@@ -55,6 +56,18 @@ fn the_street_grid_with_a_baseline_says_what_its_bumps_cost_and_are_worth() {
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let out = dir.path().join("out");
+    // The report says it too: per placement the cost to traffic, the money and the sentence.
+    let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
+    for text in [
+        "Is it worth it",
+        "vehicle-hours lost/yr",
+        "extra CO2 kg/yr",
+        "NPV",
+        "more fuel",
+        "baseline (no bumps)",
+    ] {
+        assert!(page.contains(text), "report.html lacks `{text}`");
+    }
     let rows = records(&std::fs::read_to_string(out.join("worth.csv")).expect("worth.csv"));
     assert_eq!(rows.len(), 5, "four placements and the network: {rows:?}");
     assert_eq!(rows[4]["site"], "network");
