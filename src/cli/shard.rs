@@ -431,7 +431,10 @@ fn merge_into(
     }
     let (set, mut year) = writer.finish()?;
     let plan = merged_plan(scenario, shards);
-    year.worth = crate::worth::assess(scenario, &plan.baseline_runs, &mut year.site_years);
+    // A scan ranks lanes; what a bump there is worth is `run`'s to say.
+    if scan.is_none() {
+        year.worth = crate::worth::assess(scenario, &plan.baseline_runs, &mut year.site_years);
+    }
     let run_settings = RunSettings {
         balance_tol: settings.balance_tol,
         balance_tol_defaulted: settings.balance_tol_defaulted,
