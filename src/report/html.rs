@@ -67,17 +67,7 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
     charts.insert("calendar", figures::calendar_strip(&scenario.calendar));
     plotted_charts(scenario, year, &mut charts)?;
     let sites: Vec<minijinja::Value> = years.iter().map(|y| site_context(scenario, y)).collect();
-    let ranking_rows: Vec<_> = ranking
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            minijinja::context! {
-                rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
-                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
-                comfort => pct(c.share_over_comfort),
-            }
-        })
-        .collect();
+    let ranking_rows = ranking_table(ranking);
     render_page(
         "report.html",
         TEMPLATE,
@@ -99,6 +89,22 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
             worth => worth_context(year),
         },
     )
+}
+
+/// A ranking's rows as the report's and the compare page's tables show them.
+fn ranking_table(ranking: &[Candidate]) -> Vec<minijinja::Value> {
+    ranking
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            minijinja::context! {
+                rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
+                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
+                vehicles => format!("{:.0}", c.vehicles_per_year),
+                comfort => pct(c.share_over_comfort),
+            }
+        })
+        .collect()
 }
 
 /// The "Is it worth it" section: per site the cost to traffic, the energies and the money, the
@@ -389,18 +395,7 @@ pub fn render_compare(scenario: &Scenario, what: &str, ranking: &[Candidate]) ->
     } else {
         design_ranking(ranking)
     };
-    let table: Vec<_> = ranking
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            minijinja::context! {
-                rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
-                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
-                vehicles => format!("{:.0}", c.vehicles_per_year),
-                comfort => pct(c.share_over_comfort),
-            }
-        })
-        .collect();
+    let table = ranking_table(ranking);
     render_page(
         "compare.html",
         COMPARE_TEMPLATE,
