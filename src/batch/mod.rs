@@ -260,6 +260,8 @@ struct UnitPlan<'s> {
     stretches: Vec<Vec<RecordedCrossing>>,
     /// Per vehicle of the unit, its tables by panel of speed.
     tables: BTreeMap<VehicleKey, Vec<Option<Arc<Panel>>>>,
+    /// Why the unit's traffic could not be read back (module `traffic::spool`), if so.
+    unreadable: Option<String>,
 }
 
 /// What one stretch gave: its rows and the harvester it left.
@@ -364,6 +366,9 @@ impl Batch<'_> {
         plan: &UnitPlan<'_>,
         ran: Vec<StretchRun>,
     ) -> UnitOutcome {
+        if let Some(e) = &plan.unreadable {
+            return Err(UnitFailure::Failed(format!("{}: {e}", where_(plan, unit))));
+        }
         let mut rows = Vec::new();
         let mut carried: Option<SiteState> = None;
         for (k, mut run) in ran.into_iter().enumerate() {
@@ -394,10 +399,10 @@ impl Batch<'_> {
             Direction::Forward => design,
             Direction::Reverse => design.mirrored(),
         };
-        let arrivals = self
+        let arrivals: Result<Vec<RecordedCrossing>> = self
             .plan
             .lane_day(unit.site, unit.lane, &unit.day_type)
-            .map(|traffic| {
+            .map_or(Ok(Vec::new()), |traffic| {
                 let seed = stream_seed(
                     scenario.seed,
                     &[
@@ -408,8 +413,11 @@ impl Batch<'_> {
                     ],
                 );
                 traffic.arrivals(seed, &format!("{}/{}", site.id, lane.id), unit.replication)
-            })
-            .unwrap_or_default();
+            });
+        let (arrivals, unreadable) = match arrivals {
+            Ok(arrivals) => (arrivals, None),
+            Err(e) => (Vec::new(), Some(format!("{e:#}"))),
+        };
         let mut stretches: Vec<Vec<RecordedCrossing>> = Vec::new();
         let mut last_time = f64::NEG_INFINITY;
         for arrival in arrivals {
@@ -428,6 +436,7 @@ impl Batch<'_> {
             design,
             stretches,
             tables,
+            unreadable,
         }
     }
 

@@ -17,7 +17,7 @@
 
 use crate::output::write_file;
 use crate::scenario::{Direction, Scenario};
-use crate::traffic::{LaneTraffic, TrafficPlan};
+use crate::traffic::{LaneTraffic, RecordedCrossing, TrafficPlan};
 use crate::units::{MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
 use anyhow::{Context, Result};
 use bumpyield_core::table::{panel_bounds, panel_of, panels, REST_ENERGY_J};
@@ -226,6 +226,41 @@ impl Counts {
             .or_default();
         e.0 += n;
         e.1 += spinning;
+    }
+
+    /// Counts a recorded day's crossings (a recording's or SUMO's), in time order.
+    fn add_recorded(
+        &mut self,
+        scenario: &Scenario,
+        group: &TrafficGroup,
+        design: &HarvesterDesign,
+        tyre: Tyre,
+        window: f64,
+        day: &[RecordedCrossing],
+    ) {
+        let mut last = f64::NEG_INFINITY;
+        let mut combos: BTreeMap<(&str, Option<u64>), Option<Combination>> = BTreeMap::new();
+        for a in day {
+            let spinning = a.time_s - last < window;
+            last = a.time_s;
+            let (Some(class), Some(k)) = (&a.vehicle, simulated_panel(a.speed_mps)) else {
+                continue;
+            };
+            let key = (class.as_str(), a.mass_kg.map(f64::to_bits));
+            let combo = match combos.get(&key) {
+                Some(combo) => combo.clone(),
+                None => {
+                    let vehicle = &scenario.vehicles[class];
+                    let scaled = a.mass_kg.and_then(|m| vehicle.with_total_mass(m).ok());
+                    let combo = self.combination(design, scaled.as_ref().unwrap_or(vehicle), tyre);
+                    combos.insert(key, combo.clone());
+                    combo
+                }
+            };
+            if let Some(combo) = combo {
+                self.add(group, &combo, k, 1.0, f64::from(u8::from(spinning)));
+            }
+        }
     }
 
     /// The panel every traffic group wants, with its budget.
@@ -492,34 +527,18 @@ fn count(
             }
             Some(LaneTraffic::Recorded(days)) => {
                 let day = days.get(unit.replication as usize).or(days.first());
-                let mut last = f64::NEG_INFINITY;
-                let mut combos: BTreeMap<(&str, Option<u64>), Option<Combination>> =
-                    BTreeMap::new();
-                for a in day.into_iter().flatten() {
-                    let spinning = a.time_s - last < window;
-                    last = a.time_s;
-                    let (Some(class), Some(k)) = (&a.vehicle, simulated_panel(a.speed_mps)) else {
-                        continue;
-                    };
-                    let key = (class.as_str(), a.mass_kg.map(f64::to_bits));
-                    let combo = match combos.get(&key) {
-                        Some(combo) => combo.clone(),
-                        None => {
-                            let vehicle = &scenario.vehicles[class];
-                            let scaled = a.mass_kg.and_then(|m| vehicle.with_total_mass(m).ok());
-                            let combo = counts.combination(
-                                &design,
-                                scaled.as_ref().unwrap_or(vehicle),
-                                site.tyre,
-                            );
-                            combos.insert(key, combo.clone());
-                            combo
-                        }
-                    };
-                    if let Some(combo) = combo {
-                        counts.add(&group, &combo, k, 1.0, f64::from(u8::from(spinning)));
-                    }
-                }
+                let day = day.map_or(&[][..], Vec::as_slice);
+                counts.add_recorded(scenario, &group, &design, site.tyre, window, day);
+            }
+            Some(LaneTraffic::Spooled(days)) => {
+                // A day that cannot be read back counts nothing: the batch fails its unit,
+                // saying why.
+                let day = days
+                    .get(unit.replication as usize)
+                    .and_then(Option::as_ref)
+                    .and_then(|day| day.read().ok())
+                    .unwrap_or_default();
+                counts.add_recorded(scenario, &group, &design, site.tyre, window, &day);
             }
             None => {}
         }

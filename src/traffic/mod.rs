@@ -7,6 +7,7 @@
 
 pub mod baseline;
 pub mod recorded;
+pub mod spool;
 pub mod sumo;
 pub mod synthetic;
 pub mod vehicle_map;
@@ -39,18 +40,30 @@ pub enum LaneTraffic {
     Synthetic(Box<DailyTraffic>),
     /// One day per replication (or one for all), each in time order.
     Recorded(Arc<Vec<Vec<RecordedCrossing>>>),
+    /// SUMO's crossings, one day per replication (None: that run gave this lane nothing),
+    /// kept on disk until the batch reads them (module `spool`).
+    Spooled(Arc<Vec<Option<spool::SpooledDay>>>),
 }
 
 impl LaneTraffic {
     /// The day's vehicles in time order. `seed` drives synthetic traffic; `id_prefix` names them;
     /// a recording with one day per replication gives that replication's day.
-    pub fn arrivals(&self, seed: u64, id_prefix: &str, replication: u32) -> Vec<RecordedCrossing> {
-        match self {
+    pub fn arrivals(
+        &self,
+        seed: u64,
+        id_prefix: &str,
+        replication: u32,
+    ) -> Result<Vec<RecordedCrossing>> {
+        Ok(match self {
             LaneTraffic::Recorded(days) => days
                 .get(replication as usize)
                 .or(days.first())
                 .cloned()
                 .unwrap_or_default(),
+            LaneTraffic::Spooled(days) => match days.get(replication as usize) {
+                Some(Some(day)) => day.read()?,
+                _ => Vec::new(),
+            },
             LaneTraffic::Synthetic(t) => t
                 .arrivals(seed)
                 .into_iter()
@@ -67,7 +80,7 @@ impl LaneTraffic {
                     }
                 })
                 .collect(),
-        }
+        })
     }
 }
 

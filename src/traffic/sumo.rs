@@ -5,6 +5,7 @@
 use crate::cancel::Cancel;
 use crate::scenario::sumo::{shown_path, Source, SumoSetup};
 use crate::scenario::Scenario;
+use crate::traffic::spool::SpooledDay;
 use crate::traffic::vehicle_map::Described;
 use crate::traffic::{LaneTraffic, RecordedCrossing, TrafficPlan};
 use anyhow::{bail, Context, Result};
@@ -376,97 +377,162 @@ pub fn run_sumo(
         .flat_map(|d| (0..setup.replications).map(move |r| (d.to_string(), r)))
         .filter(|(d, r)| wanted(d, *r))
         .collect();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Result<RunOutcome>> = jobs
-        .par_iter()
-        .map(|(day_type, rep)| {
-            if cancel.is_cancelled() {
-                bail!("interrupted before SUMO on {day_type} (replication {rep})");
-            }
-            let result = run_one(
-                setup,
-                &net,
-                baseline_net.as_deref(),
-                &dets,
-                day_type,
-                *rep,
-                cancel,
-            );
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            result
-        })
-        .collect();
     // SUMO reports the lanes of the network it ran (with bumps: netconvert's bump edges); the
     // scenario's lanes are the network's as placed, in the same order. Indexed once: a scan
     // has a site per lane of the network.
     let mut index = std::collections::HashMap::new();
+    let mut lanes: Vec<(usize, usize)> = Vec::new();
     for (s, (site, placed)) in scenario.sites.iter().zip(&placements).enumerate() {
         for (l, lane) in placed.lanes.iter().enumerate() {
             index
                 .entry((site.id.as_str(), lane.as_str()))
-                .or_insert((s, l));
+                .or_insert_with(|| {
+                    lanes.push((s, l));
+                    lanes.len() - 1
+                });
         }
     }
-    let lane_index = |site: &str, lane: &str| index.get(&(site, lane)).copied();
-    let mut days: BTreeMap<(usize, usize, String), Vec<Vec<RecordedCrossing>>> = BTreeMap::new();
+    let spool = super::spool::Spool::new()?;
+    let run = RunContext {
+        scenario,
+        setup,
+        net: &net,
+        baseline_net: baseline_net.as_deref(),
+        dets: &dets,
+        index: &index,
+        lanes: lanes.len(),
+        spool: &spool,
+        cancel,
+    };
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Result<Result<SpooledRun>>> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(n, (day_type, rep))| {
+            let result = run.spooled(n, day_type, *rep);
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            result
+        })
+        .collect();
+    let mut days: BTreeMap<(usize, usize, String), Vec<Option<SpooledDay>>> = BTreeMap::new();
     for ((day_type, rep), result) in jobs.iter().zip(results) {
-        let crossings = match result {
-            Ok((crossings, record, trips)) => {
-                plan.sumo_runs.push(record);
-                if let Some((with, without)) = trips {
-                    let site_of: BTreeMap<&str, usize> = scenario
-                        .sites
-                        .iter()
-                        .enumerate()
-                        .map(|(i, s)| (s.id.as_str(), i))
-                        .collect();
-                    let crossed: Vec<(usize, &str)> = crossings
-                        .iter()
-                        .filter_map(|c| {
-                            Some((*site_of.get(c.site.as_str())?, c.vehicle_id.as_str()))
-                        })
-                        .collect();
-                    plan.baseline_runs.push(super::baseline::compare(
-                        day_type,
-                        *rep,
-                        &with,
-                        &without,
-                        &crossed,
-                        scenario.sites.len(),
-                    ));
-                }
-                crossings
+        let lane_days = match result? {
+            Ok(run) => {
+                plan.sumo_runs.push(run.record);
+                plan.baseline_runs.extend(run.baseline);
+                run.lane_days.into_iter().map(Some).collect()
             }
             Err(e) => {
                 plan.failures.push(format!("{e:#}"));
-                Vec::new()
+                vec![None; lanes.len()]
             }
         };
-        for d in &dets {
-            if let Some((s, l)) = lane_index(&d.site, &d.lane) {
-                let day = days.entry((s, l, day_type.clone())).or_default();
-                day.resize(*rep as usize + 1, Vec::new());
-            }
+        for (&(s, l), day) in lanes.iter().zip(lane_days) {
+            let per_rep = days.entry((s, l, day_type.clone())).or_default();
+            per_rep.resize(*rep as usize + 1, None);
+            per_rep[*rep as usize] = day;
         }
+    }
+    for (key, per_rep) in days {
+        plan.lanes
+            .insert(key, LaneTraffic::Spooled(Arc::new(per_rep)));
+    }
+    Ok(())
+}
+
+/// One SUMO run as the plan keeps it: its lane-days on disk, its record and its pairing
+/// with its baseline run.
+struct SpooledRun {
+    /// Per lane of the run ([`RunContext::lanes`]'s order).
+    lane_days: Vec<SpooledDay>,
+    record: SumoRunRecord,
+    baseline: Option<super::baseline::BaselineRun>,
+}
+
+/// What every SUMO run of a plan shares.
+struct RunContext<'a> {
+    scenario: &'a Scenario,
+    setup: &'a SumoSetup,
+    net: &'a Path,
+    baseline_net: Option<&'a Path>,
+    dets: &'a [Detector],
+    /// Each (site, lane) SUMO reports, to its place among the run's lanes, of which there are
+    /// `lanes`.
+    index: &'a std::collections::HashMap<(&'a str, &'a str), usize>,
+    lanes: usize,
+    spool: &'a Arc<super::spool::Spool>,
+    cancel: &'a Cancel,
+}
+
+impl RunContext<'_> {
+    /// SUMO run `n` (on `day_type`, replication `rep`) with its crossings spooled as soon as
+    /// it ends. The inner error is the run's own (its days stay empty, the others go on); the
+    /// outer one stops the run (a crossing no lane or vehicle of the scenario can take).
+    fn spooled(&self, n: usize, day_type: &str, rep: u32) -> Result<Result<SpooledRun>> {
+        if self.cancel.is_cancelled() {
+            return Ok(Err(anyhow::anyhow!(
+                "interrupted before SUMO on {day_type} (replication {rep})"
+            )));
+        }
+        let (crossings, record, trips) = match run_one(
+            self.setup,
+            self.net,
+            self.baseline_net,
+            self.dets,
+            day_type,
+            rep,
+            self.cancel,
+        ) {
+            Ok(outcome) => outcome,
+            Err(e) => return Ok(Err(e)),
+        };
+        let baseline =
+            trips.map(|(with, without)| self.paired(day_type, rep, &crossings, &with, &without));
+        let mut lanes: Vec<Vec<RecordedCrossing>> = vec![Vec::new(); self.lanes];
         for c in crossings {
-            let recorded = to_recorded(&c, setup)?;
             // Every crossing comes from a detector of this run: none is dropped unsaid.
-            let day = lane_index(&c.site, &c.lane)
-                .and_then(|(s, l)| days.get_mut(&(s, l, day_type.clone())))
+            let lane = self
+                .index
+                .get(&(c.site.as_str(), c.lane.as_str()))
                 .ok_or_else(|| {
                     anyhow::anyhow!(
                         "SUMO reported vehicle {} at site `{}` lane `{}`, where this run has no detector",
                         c.vehicle_id, c.site, c.lane
                     )
                 })?;
-            day[*rep as usize].push(recorded);
+            lanes[*lane].push(to_recorded(&c, self.setup)?);
         }
+        let refs: Vec<&[RecordedCrossing]> = lanes.iter().map(Vec::as_slice).collect();
+        let lane_days = super::spool::write_run(self.spool, &format!("run-{n}.csv"), &refs)?;
+        Ok(Ok(SpooledRun {
+            lane_days,
+            record,
+            baseline,
+        }))
     }
-    for (key, per_rep) in days {
-        plan.lanes
-            .insert(key, LaneTraffic::Recorded(Arc::new(per_rep)));
+
+    /// The run's trips against its baseline run's, each vehicle's difference shared among the
+    /// sites it crossed.
+    fn paired(
+        &self,
+        day_type: &str,
+        rep: u32,
+        crossings: &[Crossing],
+        with: &BTreeMap<String, Trip>,
+        without: &BTreeMap<String, Trip>,
+    ) -> super::baseline::BaselineRun {
+        let sites = &self.scenario.sites;
+        let site_of: BTreeMap<&str, usize> = sites
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.id.as_str(), i))
+            .collect();
+        let crossed: Vec<(usize, &str)> = crossings
+            .iter()
+            .filter_map(|c| Some((*site_of.get(c.site.as_str())?, c.vehicle_id.as_str())))
+            .collect();
+        super::baseline::compare(day_type, rep, with, without, &crossed, sites.len())
     }
-    Ok(())
 }
 
 /// A SUMO crossing as a recorded one, its vehicle resolved by the scenario's one rule
