@@ -38,6 +38,8 @@ pub(super) struct Context<'a> {
     pub(super) exact: bool,
     pub(super) table_tol: f64,
     pub(super) table_cache: Option<PathBuf>,
+    /// Wall time of each stage so far (s), for summary.json's `timing`.
+    stages: std::sync::Mutex<std::collections::BTreeMap<&'static str, f64>>,
 }
 
 impl<'a> Context<'a> {
@@ -66,7 +68,18 @@ impl<'a> Context<'a> {
             exact,
             table_tol: scenario.table_tol,
             table_cache: args.table_cache.clone(),
+            stages: std::sync::Mutex::default(),
         })
+    }
+
+    /// Runs `work` as (part of) `stage`, adding its wall time to the stage's.
+    fn timed<T>(&self, stage: &'static str, work: impl FnOnce() -> T) -> T {
+        let started = std::time::Instant::now();
+        let out = work();
+        if let Ok(mut stages) = self.stages.lock() {
+            *stages.entry(stage).or_default() += started.elapsed().as_secs_f64();
+        }
+        out
     }
 }
 
@@ -100,8 +113,10 @@ fn tables(
         cache: ctx.table_cache.as_deref(),
         balance_tol: ctx.balance_tol,
     };
-    super::on_threads(ctx.threads, || {
-        Tables::build(scenario, plan, units, design_for, &settings)
+    ctx.timed("tables", || {
+        super::on_threads(ctx.threads, || {
+            Tables::build(scenario, plan, units, design_for, &settings)
+        })
     })?
 }
 
@@ -168,7 +183,7 @@ pub(super) fn simulate_units(
             },
         )
     };
-    super::on_threads(ctx.threads, work)??;
+    ctx.timed("crossings", || super::on_threads(ctx.threads, work))??;
     progress.finish();
     undone.interrupted |= ctx.cancel.is_cancelled();
     Ok((undone, tables.report()))
@@ -190,15 +205,22 @@ pub(super) fn traffic_of(
             .count()
     });
     let progress = Progress::new("SUMO", "SUMO runs", runs, ctx.quiet || runs == 0);
-    let plan = traffic::materialize_runs(scenario, cancel, wanted, &|done| progress.set(done))?;
+    let plan = ctx.timed("traffic", || {
+        traffic::materialize_runs(scenario, cancel, wanted, &|done| progress.set(done))
+    })?;
     progress.finish();
     Ok(plan)
 }
 
-pub(super) fn timing(started: std::time::Instant, threads: Option<usize>) -> serde_json::Value {
+/// summary.json's `timing`: the whole run's wall time, the threads, and the wall time of the
+/// stages that ran: `traffic` (SUMO's runs), `tables` (building the crossing tables),
+/// `crossings` (the batch); the rest is loading and the outputs.
+pub(super) fn timing(started: std::time::Instant, ctx: &Context<'_>) -> serde_json::Value {
+    let stages = ctx.stages.lock().map(|s| s.clone()).unwrap_or_default();
     serde_json::json!({
         "run_time_s": started.elapsed().as_secs_f64(),
-        "threads": threads.unwrap_or_else(rayon::current_num_threads),
+        "threads": ctx.threads.unwrap_or_else(rayon::current_num_threads),
+        "stages_s": stages,
     })
 }
 
@@ -259,7 +281,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         tables: table_report,
         crossings: run_args.crossings,
     };
-    let timing = timing(started, ctx.threads);
+    let timing = timing(started, &ctx);
     let record = summary(&scenario, &plan, &year, &settings, &warnings, timing);
     report::write_year(&set, &scenario, &year, &record)?;
     if run_args.report {

@@ -114,7 +114,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
         year: &year,
         speeds: &speeds,
         settings: &settings,
-        timing: timing(started, ctx.threads),
+        timing: timing(started, &ctx),
     };
     let ending = Ending {
         out: &out,

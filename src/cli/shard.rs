@@ -149,7 +149,7 @@ pub(super) fn run_shard(
             .collect::<Result<_, _>>()?,
         sumo_version: plan.sumo_version.clone(),
         baseline_runs: plan.baseline_runs.clone(),
-        timing: timing(started, ctx.threads),
+        timing: timing(started, ctx),
     };
     set.write(MANIFEST, &serde_json::to_vec_pretty(&manifest)?)?;
     set.commit()?;

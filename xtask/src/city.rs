@@ -63,6 +63,29 @@ fn kwh(m: &Measured) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Wall seconds of one stage of the run (summary.json `timing.stages_s`).
+fn stage_s(m: &Measured, stage: &str) -> f64 {
+    m.summary["timing"]["stages_s"][stage]
+        .as_f64()
+        .unwrap_or(0.0)
+}
+
+/// Where a run's wall time went, and the crossings each way.
+fn costs(m: &Measured) -> String {
+    let t = &m.summary["crossing_tables"];
+    format!(
+        "  stages: tables {:.1} s ({} exact crossings to build {} panels, {} with spin), crossings {:.1} s ({} from tables, {} from the ODE), the rest (loading, traffic recipes, outputs) {:.1} s",
+        stage_s(m, "tables"),
+        t["exact_crossings_for_tables"],
+        t["panels"],
+        t["panels_with_spin"],
+        stage_s(m, "crossings"),
+        t["crossings_from_table"],
+        t["crossings_from_ode"],
+        m.seconds - stage_s(m, "tables") - stage_s(m, "crossings"),
+    )
+}
+
 fn crossings(m: &Measured) -> u64 {
     m.summary["totals"]["crossings_simulated"]
         .as_u64()
@@ -87,25 +110,26 @@ pub fn city_year(cargo: Command, target: &Path, args: &[std::ffi::OsString]) -> 
     let root = target.join("xtask/city-year");
     let full = measure(&bin, &root.join("full"), sites, &[])?;
     println!(
-        "city-year, {sites} sites: {} crossings in {:.1} s on 2 threads, peak RSS {:.0} MB (goals: under {GOAL_S} s and {GOAL_MB} MB)\n  crossing tables: {}",
+        "city-year, {sites} sites: {} crossings in {:.1} s on 2 threads, peak RSS {:.0} MB (goals: under {GOAL_S} s and {GOAL_MB} MB)\n{}",
         crossings(&full),
         full.seconds,
         full.mb,
-        full.summary["crossing_tables"]
+        costs(&full)
     );
     let small = (sites / 100).max(1);
     let table = measure(&bin, &root.join("small-table"), small, &[])?;
     let exact = measure(&bin, &root.join("small-exact"), small, &["--exact"])?;
     let diff = (kwh(&table) - kwh(&exact)).abs() / kwh(&exact).abs();
+    let ode_per_core = crossings(&exact) as f64 / stage_s(&exact, "crossings") / 2.0;
     println!(
-        "1/100 of the volume ({small} sites, {} crossings): table {:.1} s, exact {:.1} s ({:.2}x); yearly kWh {:.6} vs {:.6}, relative difference {diff:.2e} (goal: at most 1e-4)\n  crossing tables: {}",
+        "1/100 of the volume ({small} sites, {} crossings): table {:.1} s, exact {:.1} s ({:.2}x); yearly kWh {:.6} vs {:.6}, relative difference {diff:.2e} (goal: at most 1e-4)\n  table run: {}\n  exact run: the ODE at {ode_per_core:.0} crossings a second per core",
         crossings(&exact),
         table.seconds,
         exact.seconds,
         exact.seconds / table.seconds,
         kwh(&table),
         kwh(&exact),
-        table.summary["crossing_tables"]
+        costs(&table).trim_start()
     );
     let met = full.seconds < GOAL_S && full.mb < GOAL_MB && diff <= 1e-4;
     Ok(if met {
