@@ -131,11 +131,8 @@ fn unit_cost(scenario: &Scenario, unit: &Unit) -> f64 {
             .get(unit.replication as usize)
             .or(days.first())
             .map_or(0, Vec::len) as f64,
-        Some(LaneTraffic::Spooled(days)) => days
-            .get(unit.replication as usize)
-            .and_then(Option::as_ref)
-            .map_or(0, |day| day.crossings) as f64,
-        None => 0.0,
+        // SUMO's crossings are not known before SUMO runs: the SUMO share below stands for them.
+        Some(LaneTraffic::Spooled(_)) | None => 0.0,
     };
     let sumo = scenario.sumo.as_ref().map_or(0.0, |setup| {
         let size = |p: &std::path::Path| std::fs::metadata(p).map_or(0, |m| m.len()) as f64;

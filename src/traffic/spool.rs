@@ -58,7 +58,7 @@ pub struct SpooledDay {
     file: Arc<PathBuf>,
     offset: u64,
     bytes: u64,
-    pub crossings: usize,
+    crossings: usize,
 }
 
 impl PartialEq for SpooledDay {

@@ -69,7 +69,7 @@ fn run() -> Result<ExitCode> {
             step(&shown(&cmd));
             status(&mut cmd)
         }
-        Some("memory") if rest.is_empty() => memory::memory(ws.cargo(), &ws.target),
+        Some("memory") if rest.is_empty() => memory::memory(&ws),
         Some("city-year") => city::city_year(ws.cargo(), &ws.target, &rest),
         Some("help" | "--help" | "-h") => {
             println!("{USAGE}");
@@ -480,6 +480,18 @@ fn timed_run(bin: &Path, dir: &Path, scenario: &str, extra: &[&str]) -> Result<T
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     std::fs::write(dir.join("scenario.toml"), scenario).context("the scenario")?;
+    timed_command(bin, dir, "run", extra, None)
+}
+
+/// Runs `bin COMMAND . --out out --quiet --threads 2 EXTRA` in `dir` (a scenario folder) under
+/// GNU time, with `sumo_home` as SUMO_HOME if given: its peak RSS and wall time.
+fn timed_command(
+    bin: &Path,
+    dir: &Path,
+    command: &str,
+    extra: &[&str],
+    sumo_home: Option<&Path>,
+) -> Result<Timed> {
     let report = dir.join("time.txt");
     let mut run = Command::new("/usr/bin/time");
     run.arg("-f")
@@ -487,9 +499,14 @@ fn timed_run(bin: &Path, dir: &Path, scenario: &str, extra: &[&str]) -> Result<T
         .arg("-o")
         .arg(&report)
         .arg(bin)
-        .args(["run", ".", "--out", "out", "--quiet", "--threads", "2"])
+        .args([command, ".", "--out", "out", "--quiet", "--threads", "2"])
         .args(extra)
         .current_dir(dir);
+    if let Some(home) = sumo_home {
+        run.env("SUMO_HOME", home);
+    }
+    // The figures are read from the outputs: the terminal's table would only bury them.
+    run.stdout(std::process::Stdio::null());
     run_checked(&mut run)?;
     let text = std::fs::read_to_string(&report).context("GNU time's report")?;
     let mut fields = text.split_whitespace().map(str::parse::<f64>);
