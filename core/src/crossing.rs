@@ -1074,6 +1074,11 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
             Watch::ClutchRelease => self.mode = HarvesterMode::Free,
             Watch::TopStop if y[V] < 0.0 => self.impact(t, y, false),
             Watch::BottomStop if y[V] > 0.0 => self.impact(t, y, true),
+            // A rounding past a stop, not moving into it (a cover the pin has just let go):
+            // back on the stop's face, so that its guard, at zero again, sees the cover should
+            // it then move past the stop (left below zero, it never would).
+            Watch::TopStop if y[S] < 0.0 => y[S] = 0.0,
+            Watch::BottomStop if y[S] > self.rack.s_max => y[S] = self.rack.s_max,
             Watch::TopStop | Watch::BottomStop => return Ok(false),
             Watch::PinRelease => self.release_pin(t, y),
             Watch::HoldSeparates => self.end_hold(t, Some(Feature::Road)),

@@ -90,6 +90,42 @@ fn grazing_clutch_engagement_after_bottoming_out_keeps_the_balance() {
 }
 
 #[test]
+fn a_cover_let_go_at_the_top_as_the_force_turns_back_up_stays_on_its_stop() {
+    // A motorcycle at 1.662 m/s, rtol 1e-6, finding the generator spinning at about 1 mm/s:
+    // the pin lets the cover go at the top, and 12 µs later, before it has moved, the tyre
+    // rolls off onto the road and the net force turns back up. The cover sat a rounding above
+    // the stop (s = -5e-14 m) with the stop's guard below zero, rose 2.9 mm past the stop
+    // unseen, and the impact that put it back booked 0.98 J that never was (3 % of the cover
+    // work). The city-year benchmark met it 11 times in 80 M crossings.
+    let design = HarvesterDesign::thesis();
+    let vehicle = Vehicle::named("motorcycle").expect("library vehicle");
+    let options = CrossingOptions {
+        rtol: 1e-6,
+        ..CrossingOptions::default()
+    };
+    let run = |u0: f64| {
+        let mut start = HarvesterState::at_rest(&design);
+        start.u = u0;
+        simulate_crossing(&design, &vehicle, 1.662, Tyre::Disc, &start, &options)
+            .expect("crossing runs")
+    };
+    let outside = run(0.0008);
+    for u0 in [0.0009, 0.0012, 0.0016] {
+        let r = run(u0);
+        let rel = r.balance_residual_j.abs() / (r.tyre_work_j + r.gravity_work_j).abs();
+        assert!(
+            rel < 1e-6,
+            "u0 {u0}: balance residual {rel:e} of the cover work"
+        );
+        let jump = (r.impact_loss_j - outside.impact_loss_j).abs();
+        assert!(
+            jump < 0.05,
+            "u0 {u0}: impact loss {jump} J off u0 = 0.0008's"
+        );
+    }
+}
+
+#[test]
 fn exact_flat_road_stretches_agree_with_integrating_them() {
     // Between axles and after the last one the vehicle is advanced by its matrix exponential;
     // integrating those stretches numerically instead must give the same crossing.
