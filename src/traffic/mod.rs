@@ -3,7 +3,8 @@
 //! [`materialize`] turns a loaded [`Scenario`] into a [`TrafficPlan`]: synthetic traffic stays
 //! a recipe (its arrivals are drawn by the batch, one lane-day at a time, so memory does not
 //! grow with the year), recorded crossings are shared as read, and SUMO is run here (and only
-//! here) for every day type and replication of a `[sumo]` scenario.
+//! here) for every day type and replication of a `[sumo]` scenario, its crossings kept on disk
+//! until the batch reads them (module `spool`).
 
 pub mod baseline;
 pub mod recorded;
