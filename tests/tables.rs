@@ -64,6 +64,34 @@ fn shipped_campus_lot_with_tables_is_within_1e_5_of_exact() {
     assert_eq!(exact_tally["crossing_model"], "exact");
     assert_eq!(exact_tally["crossings_from_table"], 0);
     assert_eq!(exact_tally["panels"], 0);
+    // --exact builds no table: every crossing runs the ODE for that reason.
+    let by_reason = &exact_tally["crossings_from_ode_by_reason"];
+    assert_eq!(by_reason["no_table"], exact_tally["crossings_from_ode"]);
+    assert_eq!(
+        ode_by_reason(exact_tally),
+        exact_tally["crossings_from_ode"]
+    );
+}
+
+/// The ODE's crossings summed over the reasons summary.json names, each of them present.
+fn ode_by_reason(tables: &Value) -> u64 {
+    let reasons = [
+        "no_table",
+        "no_spin_rows",
+        "spin_above_table",
+        "row_not_validated",
+        "events_differ",
+        "check_failed",
+        "out_of_budget",
+    ];
+    let by_reason = tables["crossings_from_ode_by_reason"]
+        .as_object()
+        .expect("crossings_from_ode_by_reason");
+    assert_eq!(by_reason.len(), reasons.len(), "{tables}");
+    reasons
+        .iter()
+        .map(|r| by_reason[*r].as_u64().expect("a count per reason"))
+        .sum()
 }
 
 #[test]
@@ -77,8 +105,10 @@ fn dense_traffic_is_served_by_rows_over_the_spin_within_1e_5_of_exact() {
     assert!(tables["panels_with_spin"].as_u64() >= Some(1), "{tables}");
     let served = tables["crossings_from_table"].as_f64().expect("count");
     let ode = tables["crossings_from_ode"].as_f64().expect("count");
-    // Measured 77 % (46 404 of 60 086) on the smallest budget of rows over the spin.
+    // Measured 86 % (51 649 of 60 086) on the 16 000 exact crossings its rows over the spin
+    // get (77 % on the 8 000 they got while budgets were a tenth of the spinning crossings).
     assert!(served / (served + ode) >= 0.7, "{tables}");
+    assert_eq!(ode_by_reason(tables) as f64, ode, "{tables}");
     let energy_error = tables["worst_check_error_energy"].as_f64().expect("error");
     assert!(energy_error > 0.0 && energy_error <= 1e-4, "{tables}");
     // The ISO 2631-1 figures are tabulated as peaks: within 10 × table_tol, crossing by crossing.

@@ -30,6 +30,6 @@ pub use error::{CoreError, Result};
 pub use harvester::{HarvesterMode, HarvesterState};
 pub use profile::Profile;
 pub use site::SiteState;
-pub use table::{Lookup, Panel, PanelStats, TableInputs, TabulatedCrossing};
+pub use table::{Lookup, OdeReason, Panel, PanelStats, TableInputs, TabulatedCrossing};
 pub use tyre::Tyre;
 pub use vehicle::{vclass_model, Axle, VClassModel, Vehicle, MAX_AXLES, VEHICLE_NAMES};

@@ -243,8 +243,12 @@ impl Row {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Panel {
     rows: Vec<Row>,
-    /// Per cell between rows j and j + 1: speed ranges left to the ODE.
+    /// Per cell between rows j and j + 1: speed ranges left to the ODE where checks failed at
+    /// the closest row spacing ...
     exact_ranges: Vec<Vec<(f64, f64)>>,
+    /// ... and whether the cell was left to the ODE whole, not refined to the end for want
+    /// of budget.
+    unrefined: Vec<bool>,
     pub stats: PanelStats,
 }
 
@@ -266,8 +270,60 @@ pub struct PanelStats {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Lookup {
     Served(TabulatedCrossing),
-    /// Out of the table's range, or in a spot left to the ODE.
-    Exact,
+    /// Out of the table's range, or in a spot left to the ODE, and which.
+    Exact(OdeReason),
+}
+
+/// Why a crossing that starts with the cover at rest runs the ODE, not a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OdeReason {
+    /// No panel was built for its vehicle, design, tyre and speed: too few crossings there to
+    /// pay for one, or `--exact` (the run's choice, not the panel's).
+    NoTable,
+    /// The panel has its row from rest only and the generator still spins.
+    NoSpinRows,
+    /// The generator spins faster than the panel's top row ([`MAX_TABLE_U0`]).
+    SpinAboveTable,
+    /// A row bracketing the crossing has no validated leaf at its speed: the sliver around an
+    /// event change, or a leaf that failed at the narrowest width.
+    RowNotValidated,
+    /// The rows bracketing its spin differ in their event sequence at its speed.
+    EventsDiffer,
+    /// The checks between the rows failed there at the closest row spacing.
+    CheckFailed,
+    /// Its cell between two rows was not refined to the end: the panel's budget ran out.
+    OutOfBudget,
+}
+
+impl OdeReason {
+    pub const ALL: [OdeReason; 7] = [
+        OdeReason::NoTable,
+        OdeReason::NoSpinRows,
+        OdeReason::SpinAboveTable,
+        OdeReason::RowNotValidated,
+        OdeReason::EventsDiffer,
+        OdeReason::CheckFailed,
+        OdeReason::OutOfBudget,
+    ];
+
+    /// Its place in [`OdeReason::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The name summary.json uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            OdeReason::NoTable => "no_table",
+            OdeReason::NoSpinRows => "no_spin_rows",
+            OdeReason::SpinAboveTable => "spin_above_table",
+            OdeReason::RowNotValidated => "row_not_validated",
+            OdeReason::EventsDiffer => "events_differ",
+            OdeReason::CheckFailed => "check_failed",
+            OdeReason::OutOfBudget => "out_of_budget",
+        }
+    }
 }
 
 /// The exact crossings a table is built from: one vehicle, design, tyre and tolerance.
@@ -338,8 +394,10 @@ impl TableInputs {
         for &u0 in &start {
             rows.push(b.row(u0)?);
         }
+        let cells = rows.len().saturating_sub(1);
         let mut panel = Panel {
-            exact_ranges: vec![Vec::new(); rows.len().saturating_sub(1)],
+            exact_ranges: vec![Vec::new(); cells],
+            unrefined: vec![false; cells],
             rows,
             stats: PanelStats::default(),
         };
@@ -379,9 +437,11 @@ impl Panel {
             && rows_ordered
             && leaves_ok
             && self.exact_ranges.len() + 1 == self.rows.len()
+            && self.unrefined.len() == self.exact_ranges.len()
     }
 
-    /// Rows, leaves, leaves left to the ODE, and ranges between rows left to the ODE.
+    /// Rows, leaves, leaves left to the ODE, and ranges between rows left to the ODE (a cell
+    /// left whole counts as one).
     pub fn shape(&self) -> [usize; 4] {
         let leaves = self.rows.iter().map(|r| r.leaves.len()).sum();
         let exact = self
@@ -390,25 +450,26 @@ impl Panel {
             .flat_map(|r| &r.leaves)
             .filter(|l| l.exact)
             .count();
-        let ranges = self.exact_ranges.iter().map(Vec::len).sum();
+        let ranges = self.exact_ranges.iter().map(Vec::len).sum::<usize>()
+            + self.unrefined.iter().filter(|&&u| u).count();
         [self.rows.len(), leaves, exact, ranges]
     }
 
     /// The tabulated crossing at `speed` (inside this panel) from rest with `u0` at the rack.
     pub fn lookup(&self, speed: f64, u0: f64, design: &HarvesterDesign) -> Lookup {
         let at_rest = 0.5 * design.generator_mass() * u0 * u0 < REST_ENERGY_J;
-        if at_rest || self.rows.len() == 1 {
-            if !at_rest {
-                return Lookup::Exact;
-            }
+        if at_rest {
             return match self.rows[0].at(speed) {
                 Some(n) => Lookup::Served(n.crossing()),
-                None => Lookup::Exact,
+                None => Lookup::Exact(OdeReason::RowNotValidated),
             };
         }
+        if self.rows.len() == 1 {
+            return Lookup::Exact(OdeReason::NoSpinRows);
+        }
         match self.between_rows(speed, u0) {
-            Some(n) => Lookup::Served(n.crossing()),
-            None => Lookup::Exact,
+            Ok(n) => Lookup::Served(n.crossing()),
+            Err(why) => Lookup::Exact(why),
         }
     }
 
@@ -427,20 +488,28 @@ impl Panel {
     }
 
     /// The polynomial in u₀ through up to 4 rows around cell j at `speed` that share the
-    /// event sequence of the two rows bracketing u₀ (None when those two differ, or the spot is
-    /// left to the ODE).
-    fn between_rows(&self, speed: f64, u0: f64) -> Option<Node> {
-        // Never between rest and the slowest spin (see START_U0).
-        let j = self.cell(u0).filter(|&j| j > 0)?;
+    /// event sequence of the two rows bracketing u₀ (why not, when those two differ or the
+    /// spot is left to the ODE).
+    fn between_rows(&self, speed: f64, u0: f64) -> std::result::Result<Node, OdeReason> {
+        // Never between rest and the slowest spin (see START_U0), which lookup sends to the
+        // row from rest.
+        let j = self
+            .cell(u0)
+            .filter(|&j| j > 0)
+            .ok_or(OdeReason::SpinAboveTable)?;
+        if self.unrefined[j] {
+            return Err(OdeReason::OutOfBudget);
+        }
         if self.exact_ranges[j]
             .iter()
             .any(|&(a, b)| (a..=b).contains(&speed))
         {
-            return None;
+            return Err(OdeReason::CheckFailed);
         }
-        let (lo, hi) = (self.rows[j].at(speed)?, self.rows[j + 1].at(speed)?);
+        let row = |i: usize| self.rows[i].at(speed).ok_or(OdeReason::RowNotValidated);
+        let (lo, hi) = (row(j)?, row(j + 1)?);
         if lo.sig != hi.sig {
-            return None;
+            return Err(OdeReason::EventsDiffer);
         }
         let same = |i: usize| self.rows[i].at(speed).filter(|n| n.sig == lo.sig);
         let mut picked = vec![(self.rows[j].u0, lo), (self.rows[j + 1].u0, hi)];
@@ -466,7 +535,7 @@ impl Panel {
             let ys: Vec<f64> = picked.iter().map(|p| p.1.fig[q]).collect();
             *v = lagrange(&ws, &ys, u0);
         }
-        Some(out)
+        Ok(out)
     }
 
     /// Whether the rows bracketing u₀ differ in their event sequence at `speed`.
@@ -710,6 +779,7 @@ impl Builder<'_> {
                     let row = self.row(u)?;
                     panel.rows.insert(j + 1, row);
                     panel.exact_ranges.insert(j + 1, Vec::new());
+                    panel.unrefined.insert(j + 1, false);
                     // The new row changes the stencils of the cells around it: look again
                     // from the cell before.
                     j = (j - 1).max(1);
@@ -727,7 +797,7 @@ impl Builder<'_> {
             }
             if u_hi - u_lo > finest * u_hi {
                 // Not refined to the end (out of budget): none of the cell is trusted.
-                panel.exact_ranges[j] = vec![(self.lo, self.hi)];
+                panel.unrefined[j] = true;
                 continue;
             }
             for &i in &check.failed {
@@ -787,7 +857,7 @@ impl Builder<'_> {
         let mut worst = [0.0; N_FIG];
         let differ = speeds.iter().any(|&v| panel.rows_differ(v, u));
         for (i, &v) in speeds.iter().enumerate() {
-            let Some(got) = panel.between_rows(v, u) else {
+            let Ok(got) = panel.between_rows(v, u) else {
                 continue;
             };
             let exact = self.node(v, u)?;

@@ -1,8 +1,9 @@
 //! The crossing table against exact crossings (module `table`, issue #14).
 
-use bumpyield_core::table::{panel_bounds, panel_of, panels};
+use bumpyield_core::table::{panel_bounds, panel_of, panels, MAX_TABLE_U0};
 use bumpyield_core::{
-    CrossingOptions, HarvesterDesign, Lookup, Panel, TableInputs, Tyre, Vehicle, VEHICLE_NAMES,
+    CrossingOptions, HarvesterDesign, Lookup, OdeReason, Panel, TableInputs, Tyre, Vehicle,
+    VEHICLE_NAMES,
 };
 use proptest::prelude::*;
 
@@ -105,6 +106,27 @@ fn the_table_serves_a_cars_crossings() {
         .count();
     assert_eq!(from_rest, 20);
     assert!(spinning > 0, "no crossing with a spinning generator served");
+    // A spin above the top row runs the ODE, and says so.
+    assert_eq!(
+        panel.lookup(at(10), 2.0 * MAX_TABLE_U0, &inputs.design),
+        Lookup::Exact(OdeReason::SpinAboveTable)
+    );
+}
+
+/// A panel built from rest alone serves crossings from rest and sends a spinning generator to
+/// the ODE, saying why.
+#[test]
+fn a_panel_from_rest_sends_a_spinning_generator_to_the_ode() {
+    let inputs = inputs("class-c", "thesis", Tyre::Disc);
+    let k = panel_of(4.0).expect("in range");
+    let panel = inputs.build_panel(k, None).expect("panel");
+    let (lo, hi) = panel_bounds(k);
+    let speed = 0.5 * (lo + hi);
+    assert!(assert_close(&inputs, &panel, speed, 0.0));
+    assert_eq!(
+        panel.lookup(speed, 0.3, &inputs.design),
+        Lookup::Exact(OdeReason::NoSpinRows)
+    );
 }
 
 /// Right at the onset of bottoming out (found here by bisection on exact crossings), the

@@ -16,7 +16,7 @@ use crate::traffic::{RecordedCrossing, TrafficPlan};
 use crate::units::{DAY_S, MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
 use anyhow::{anyhow, Result};
 use bumpyield_core::{
-    CrossingResult, HarvesterDesign, Lookup, Panel, SiteState, TabulatedCrossing,
+    CrossingResult, HarvesterDesign, Lookup, OdeReason, Panel, SiteState, TabulatedCrossing,
 };
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -69,8 +69,19 @@ pub struct CrossingRow {
     pub tyre_work_j: f64,
     /// Set for a vehicle that was counted, not simulated.
     pub not_simulated: Option<NotSimulated>,
-    /// The figures came from a crossing table, not the ODE.
-    pub from_table: bool,
+    /// Where the figures came from.
+    pub source: Source,
+}
+
+/// Where a crossing row's figures came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// A vehicle counted, not simulated: no figures.
+    Counted,
+    /// A crossing table.
+    Table,
+    /// The ODE, and why not a table.
+    Ode(OdeReason),
 }
 
 impl CrossingRow {
@@ -93,11 +104,16 @@ impl CrossingRow {
             vdv_ms175: 0.0,
             tyre_work_j: 0.0,
             not_simulated: Some(why),
-            from_table: false,
+            source: Source::Counted,
         }
     }
 
-    fn simulated(arrival: &RecordedCrossing, time_s: f64, r: &CrossingResult) -> Self {
+    fn simulated(
+        arrival: &RecordedCrossing,
+        time_s: f64,
+        r: &CrossingResult,
+        why: OdeReason,
+    ) -> Self {
         Self {
             time_s,
             waited_s: time_s - arrival.time_s,
@@ -115,7 +131,7 @@ impl CrossingRow {
             vdv_ms175: r.vdv_ms175,
             tyre_work_j: r.tyre_work_j,
             not_simulated: None,
-            from_table: false,
+            source: Source::Ode(why),
         }
     }
 
@@ -161,7 +177,7 @@ impl CrossingRow {
             vdv_ms175: t.vdv_ms175,
             tyre_work_j: t.tyre_work_j,
             not_simulated: None,
-            from_table: true,
+            source: Source::Table,
         }
     }
 }
@@ -299,11 +315,7 @@ pub fn run(
     for chunk in units.chunks(window) {
         for (unit, outcome) in chunk.iter().zip(batch.run_window(chunk, design_for, &done)) {
             if let Ok(rows) = &outcome {
-                let simulated = rows.iter().filter(|r| r.not_simulated.is_none());
-                let from_table = simulated.clone().filter(|r| r.from_table).count();
-                settings
-                    .tables
-                    .tally(from_table, simulated.count() - from_table);
+                settings.tables.tally(rows);
             }
             sink(unit, outcome)?;
         }
@@ -521,17 +533,21 @@ impl Batch<'_> {
             // A vehicle cannot drive through the one ahead: it reaches the bump once that one
             // is clear.
             let time_s = arrival.time_s.max(harvester.clear_s());
+            let mut why = OdeReason::NoTable;
             if let Some(panel) = Self::table_for(plan, arrival) {
                 let u0 = harvester
                     .state_at(time_s)
                     .map_err(|e| failed(e.to_string()))?
                     .u;
-                if let Lookup::Served(t) = panel.lookup(arrival.speed_mps, u0, &plan.design) {
-                    harvester.carry_tabulated(time_s, &t);
-                    let row = CrossingRow::tabulated(arrival, time_s, &t, &plan.design);
-                    self.check_tabulated(&row, unit, plan)?;
-                    rows.push(row);
-                    continue;
+                match panel.lookup(arrival.speed_mps, u0, &plan.design) {
+                    Lookup::Served(t) => {
+                        harvester.carry_tabulated(time_s, &t);
+                        let row = CrossingRow::tabulated(arrival, time_s, &t, &plan.design);
+                        self.check_tabulated(&row, unit, plan)?;
+                        rows.push(row);
+                        continue;
+                    }
+                    Lookup::Exact(reason) => why = reason,
                 }
             }
             let r = harvester
@@ -543,7 +559,7 @@ impl Batch<'_> {
                     &scenario.options,
                 )
                 .map_err(|e| failed(e.to_string()))?;
-            let row = CrossingRow::simulated(arrival, time_s, &r);
+            let row = CrossingRow::simulated(arrival, time_s, &r, why);
             self.check(&r, &row, unit, plan)?;
             rows.push(row);
         }

@@ -21,16 +21,15 @@ use crate::traffic::{LaneTraffic, RecordedCrossing, TrafficPlan};
 use crate::units::{MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
 use anyhow::{Context, Result};
 use bumpyield_core::table::{panel_bounds, panel_of, panels, REST_ENERGY_J};
-use bumpyield_core::{HarvesterDesign, Panel, TableInputs, Tyre, Vehicle};
+use bumpyield_core::{HarvesterDesign, OdeReason, Panel, TableInputs, Tyre, Vehicle};
 use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
-use super::Unit;
+use super::{CrossingRow, Source, Unit};
 
 /// Expected crossings of a panel (an eighth of an octave of speed) from which its row from rest
 /// pays off: it costs 30–100 exact crossings.
@@ -40,10 +39,13 @@ pub const REST_TABLE_MIN: f64 = 500.0;
 pub const SPIN_TABLE_MIN: f64 = 40_000.0;
 /// A panel's rows over the spin may spend this share of the spinning crossings it will serve
 /// in exact crossings, within [SPIN_BUDGET_MIN, SPIN_BUDGET_MAX]: the more it serves, the
-/// closer its rows may get (scenarios/README.md has what each budget served).
-const SPIN_BUDGET_SHARE: f64 = 0.1;
+/// closer its rows may get (scenarios/README.md has what each budget served). Refining a
+/// panel to the end (about 100 000–190 000 exact crossings) takes the share it serves from
+/// about 70 % to 95 %: that pays from about 400 000 spinning crossings, which this share gives
+/// the largest budget.
+const SPIN_BUDGET_SHARE: f64 = 0.3;
 const SPIN_BUDGET_MIN: usize = 8_000;
-const SPIN_BUDGET_MAX: usize = 32_000;
+const SPIN_BUDGET_MAX: usize = 128_000;
 
 /// The exact crossings a panel's rows over the spin may spend, for `spinning` expected
 /// crossings with a spinning generator: SPIN_BUDGET_SHARE of them rounded down to
@@ -117,6 +119,9 @@ pub struct TableReport {
     pub panels_from_cache: usize,
     pub crossings_from_table: u64,
     pub crossings_from_ode: u64,
+    /// The ODE's crossings by why no table served them (`bumpyield_core::OdeReason`; every
+    /// reason named, 0 where none).
+    pub crossings_from_ode_by_reason: BTreeMap<&'static str, u64>,
     /// Largest relative error of an accepted check between the nodes: in the energies, tyre
     /// work and carried state (held to table_tol), and in the peaks (held to 10 × table_tol).
     pub worst_check_error_energy: f64,
@@ -147,7 +152,7 @@ impl TableReport {
         model: &'static str,
         table_tol: f64,
         records: Vec<PanelRecord>,
-        served: (u64, u64),
+        served: &Served,
     ) -> Self {
         let combinations: std::collections::BTreeSet<&str> =
             records.iter().map(|r| r.combination.as_str()).collect();
@@ -156,8 +161,13 @@ impl TableReport {
             table_tol,
             combinations: combinations.len(),
             panels: records.len(),
-            crossings_from_table: served.0,
-            crossings_from_ode: served.1,
+            crossings_from_table: served.from_table,
+            crossings_from_ode: served.from_ode.iter().sum(),
+            crossings_from_ode_by_reason: OdeReason::ALL
+                .iter()
+                .zip(&served.from_ode)
+                .map(|(why, &n)| (why.name(), n))
+                .collect(),
             ..Self::default()
         };
         for r in &records {
@@ -176,6 +186,27 @@ impl TableReport {
     }
 }
 
+/// Simulated crossings counted by where their figures came from.
+#[derive(Debug, Clone, Default)]
+pub struct Served {
+    pub from_table: u64,
+    /// In the order of [`OdeReason::ALL`].
+    pub from_ode: [u64; OdeReason::ALL.len()],
+}
+
+impl Served {
+    /// Counts a unit's rows.
+    pub fn add(&mut self, rows: &[CrossingRow]) {
+        for row in rows {
+            match row.source {
+                Source::Counted => {}
+                Source::Table => self.from_table += 1,
+                Source::Ode(why) => self.from_ode[why.index()] += 1,
+            }
+        }
+    }
+}
+
 /// A run's tables, ready to serve.
 pub struct Tables {
     model: &'static str,
@@ -183,8 +214,7 @@ pub struct Tables {
     /// The panels each traffic group's crossings are served from.
     served: BTreeMap<(TrafficGroup, Combination, usize), Arc<Panel>>,
     records: Vec<PanelRecord>,
-    from_table: AtomicU64,
-    from_ode: AtomicU64,
+    counted: Mutex<Served>,
 }
 
 /// What building tables needs from the run.
@@ -281,8 +311,7 @@ impl Tables {
             table_tol,
             served: BTreeMap::new(),
             records: Vec::new(),
-            from_table: AtomicU64::new(0),
-            from_ode: AtomicU64::new(0),
+            counted: Mutex::default(),
         }
     }
 
@@ -356,10 +385,11 @@ impl Tables {
     }
 
     /// Counts a unit's rows by where their figures came from.
-    pub fn tally(&self, from_table: usize, from_ode: usize) {
-        self.from_table
-            .fetch_add(from_table as u64, Ordering::Relaxed);
-        self.from_ode.fetch_add(from_ode as u64, Ordering::Relaxed);
+    pub fn tally(&self, rows: &[CrossingRow]) {
+        self.counted
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .add(rows);
     }
 
     /// The report, with the crossings served so far.
@@ -368,10 +398,7 @@ impl Tables {
             self.model,
             self.table_tol,
             self.records.clone(),
-            (
-                self.from_table.load(Ordering::Relaxed),
-                self.from_ode.load(Ordering::Relaxed),
-            ),
+            &self.counted.lock().unwrap_or_else(|p| p.into_inner()),
         )
     }
 }

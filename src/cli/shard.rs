@@ -4,7 +4,7 @@
 use super::run::{default_out, say, simulate_units, timing, Context};
 use super::scan::{Ending, Made, Scan};
 use super::{MergeArgs, Outcome, ScenarioArgs};
-use crate::batch::tables::TableReport;
+use crate::batch::tables::{Served, TableReport};
 use crate::batch::{self, Unit};
 use crate::cancel::Cancel;
 use crate::output::OutputSet;
@@ -404,7 +404,7 @@ fn merge_into(
     let mut writer = RunWriter::new(scenario, set, settings.crossings)?;
     // A scan ranks its candidates by their speeds too.
     let mut speeds = scan.map(|_| SpeedTally::new(scenario));
-    let (mut from_table, mut from_ode) = (0u64, 0u64);
+    let mut served = Served::default();
     for (i, unit) in all.iter().enumerate() {
         let (index, rows) = readers[shard_of[i]].next_unit()?.ok_or_else(|| {
             anyhow!(
@@ -420,10 +420,7 @@ fn merge_into(
                 first.shards
             );
         }
-        let simulated = rows.iter().filter(|r| r.not_simulated.is_none());
-        let tabled = simulated.clone().filter(|r| r.from_table).count() as u64;
-        from_table += tabled;
-        from_ode += simulated.count() as u64 - tabled;
+        served.add(&rows);
         if let Some(speeds) = &mut speeds {
             speeds.add_unit(unit, &rows);
         }
@@ -445,7 +442,7 @@ fn merge_into(
         "merge_time_s": started.elapsed().as_secs_f64(),
         "shards": shards.iter().map(|m| serde_json::json!({"shard": m.shard, "timing": m.timing})).collect::<Vec<_>>(),
     });
-    let tables = serde_json::to_value(merged_tables(shards, (from_table, from_ode)))?;
+    let tables = serde_json::to_value(merged_tables(shards, &served))?;
     let runs = plan_runs(scenario, shards);
     // What one run would have said: its tables' counts, the scenario as named, all SUMO runs.
     let adjust = |record: &mut serde_json::Value| {
@@ -499,7 +496,7 @@ fn shard_folder(dir: &Path, m: &Manifest) -> PathBuf {
 }
 
 /// The tables' report one run would have made: every shard's panels, each once.
-fn merged_tables(shards: &[Manifest], served: (u64, u64)) -> TableReport {
+fn merged_tables(shards: &[Manifest], served: &Served) -> TableReport {
     let settings = &shards[0].settings;
     let model = if settings.exact { "exact" } else { "table" };
     let mut seen = BTreeSet::new();

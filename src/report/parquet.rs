@@ -247,7 +247,7 @@ mod tests {
             vdv_ms175: 1.2,
             tyre_work_j: 800.0,
             not_simulated: None,
-            from_table: false,
+            source: crate::batch::Source::Table,
         }
     }
 

@@ -2,8 +2,9 @@
 //! hands the writers the very rows the batch made. Little-endian: a magic line, then per unit
 //! its index and row count, then its rows.
 
-use crate::batch::{CrossingRow, NotSimulated};
-use anyhow::{bail, Context, Result};
+use crate::batch::{CrossingRow, NotSimulated, Source};
+use anyhow::{anyhow, bail, Context, Result};
+use bumpyield_core::OdeReason;
 use std::io::{BufRead, Write};
 
 const MAGIC: &[u8; 16] = b"bumpyield-units2";
@@ -52,7 +53,7 @@ impl<W: Write> UnitsWriter<W> {
                 Some(NotSimulated::Stopped) => 2,
                 Some(NotSimulated::TooFast) => 3,
             };
-            o.write_all(&[u8::from(r.bottomed_out), why, u8::from(r.from_table)])?;
+            o.write_all(&[u8::from(r.bottomed_out), why, source_code(r.source)])?;
         }
         Ok(())
     }
@@ -138,7 +139,7 @@ impl<R: BufRead> UnitsReader<R> {
             mtvv_ms2: x[8],
             vdv_ms175: x[9],
             not_simulated,
-            from_table: flags[2] != 0,
+            source: source_of(flags[2])?,
         })
     }
 
@@ -160,5 +161,48 @@ impl<R: BufRead> UnitsReader<R> {
         let mut b = vec![0u8; len as usize];
         self.input.read_exact(&mut b)?;
         Ok(String::from_utf8(b)?)
+    }
+}
+
+/// A row's source as one byte: 0 counted, 1 a table, 2 + the reason's place in
+/// [`OdeReason::ALL`] the ODE.
+fn source_code(source: Source) -> u8 {
+    match source {
+        Source::Counted => 0,
+        Source::Table => 1,
+        Source::Ode(why) => 2 + why.index() as u8,
+    }
+}
+
+fn source_of(code: u8) -> Result<Source> {
+    Ok(match code {
+        0 => Source::Counted,
+        1 => Source::Table,
+        c => Source::Ode(
+            *OdeReason::ALL
+                .get(usize::from(c) - 2)
+                .ok_or_else(|| anyhow!("unknown source {c} of a crossing's figures"))?,
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_source_of_a_rows_figures_reads_back_as_written() {
+        let sources = [Source::Counted, Source::Table]
+            .into_iter()
+            .chain(OdeReason::ALL.map(Source::Ode));
+        for source in sources {
+            assert_eq!(
+                source_of(source_code(source)).expect("a known code"),
+                source
+            );
+        }
+        let unknown = 2 + OdeReason::ALL.len() as u8;
+        let err = source_of(unknown).expect_err("past the last reason");
+        assert!(err.to_string().contains("unknown source"), "{err}");
     }
 }

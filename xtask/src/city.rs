@@ -83,6 +83,22 @@ fn costs(m: &Measured) -> String {
         t["crossings_from_table"],
         t["crossings_from_ode"],
         m.seconds - stage_s(m, "tables") - stage_s(m, "crossings"),
+    ) + &ode_reasons(t)
+}
+
+/// The ODE's crossings by why no table served them, the non-zero ones.
+fn ode_reasons(tables: &serde_json::Value) -> String {
+    let Some(reasons) = tables["crossings_from_ode_by_reason"].as_object() else {
+        return String::new();
+    };
+    let named: Vec<String> = reasons
+        .iter()
+        .filter(|(_, n)| n.as_u64() != Some(0))
+        .map(|(why, n)| format!("{why} {n}"))
+        .collect();
+    format!(
+        "\n  the ODE's crossings by why no table served them: {}",
+        named.join(", ")
     )
 }
 
