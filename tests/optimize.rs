@@ -298,3 +298,70 @@ fn the_npv_objective_prices_the_same_best_load() {
         "{npv} vs {expected}"
     );
 }
+
+/// Ctrl-C in the middle of a search: exit 130, the previous set as it was, and what was
+/// evaluated in DIR.partial, the best so far its optimum.
+#[test]
+fn an_interrupted_search_keeps_what_it_evaluated_in_dir_partial() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let first = optimize(&out, &["--vary", "r_o=10..500"]);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    let before = std::fs::read(out.join("optimize.json")).expect("optimize.json");
+    // Four keys: the particle swarm uses every evaluation it is given, far more than are made
+    // before the interrupt.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["optimize", KNOWN, "--site", "gate", "--out"])
+        .arg(&out)
+        .args(["--vary", "r_o=10..500", "--vary", "i_g=4e-5..6.4e-4"])
+        .args(["--vary", "k_e=0.08..0.14", "--vary", "n=30..70"])
+        .args(["--max-evaluations", "10000", "--threads", "2"])
+        .current_dir(here())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let mut stderr = BufReader::new(child.stderr.take().expect("stderr"));
+    let mut said = String::new();
+    while !said.contains("evaluation 3:") {
+        let mut line = String::new();
+        let read = stderr.read_line(&mut line).expect("reads stderr");
+        assert!(
+            read > 0,
+            "optimize ended before its third evaluation: {said}"
+        );
+        said.push_str(&line);
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(kill.success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stderr, &mut rest).expect("reads stderr");
+    let status = child.wait().expect("waits");
+    assert_eq!(status.code(), Some(130), "{said}{rest}");
+    assert!(rest.contains("what was evaluated is in"), "{rest}");
+    assert_eq!(
+        std::fs::read(out.join("optimize.json")).expect("optimize.json"),
+        before,
+        "the previous set is untouched"
+    );
+    let partial = dir.path().join("out.partial");
+    let j = json(&partial);
+    assert_eq!(j["stopped"], "interrupted");
+    let evaluated = j["evaluations"].as_u64().expect("evaluations");
+    assert!((3..10_000).contains(&evaluated), "{j}");
+    let csv = std::fs::read_to_string(partial.join("optimize.csv")).expect("optimize.csv");
+    assert_eq!(
+        records(&csv).len() as u64,
+        evaluated,
+        "one row per evaluation"
+    );
+    assert!(
+        j["objective_value"].as_f64() >= j["start_value"].as_f64(),
+        "{j}"
+    );
+}

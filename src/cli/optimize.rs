@@ -94,7 +94,12 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
     };
     let (start, limits, outcome) = match super::on_threads(ctx.threads, search)?? {
         Searched::Done(done) => *done,
-        Searched::Interrupted => return interrupted(0),
+        Searched::Interrupted => {
+            crate::note!(
+                "bumpyield: interrupted before the first evaluation ended; nothing written, the previous outputs are as they were"
+            );
+            return Ok(Outcome::Interrupted);
+        }
         Searched::StartFailed(message) => {
             return Ok(Outcome::CheckFailed(format!(
                 "the site's own design failed on its traffic: {message}"
@@ -108,9 +113,6 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
             )))
         }
     };
-    if outcome.interrupted {
-        return interrupted(outcome.evaluations.len());
-    }
     let written = Written {
         request: &request,
         args,
@@ -118,11 +120,20 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
         limits,
         outcome: &outcome,
     };
-    set.write("optimize.csv", &written.csv()?)?;
-    set.write(
-        "optimize.json",
-        (serde_json::to_string_pretty(&written.json())? + "\n").as_bytes(),
-    )?;
+    if outcome.interrupted {
+        // What was evaluated goes to DIR.partial, as an interrupted run's does; DIR stays.
+        let set = set.into_partial()?;
+        let partial = set.target().to_path_buf();
+        written.write(&set)?;
+        set.commit()?;
+        crate::note!(
+            "bumpyield: interrupted after {} evaluation(s); what was evaluated is in {}",
+            outcome.evaluations.len(),
+            partial.display()
+        );
+        return Ok(Outcome::Interrupted);
+    }
+    written.write(&set)?;
     set.commit()?;
     remove_set(&partial_of(&out));
     say(&written.terminal())?;
@@ -149,13 +160,6 @@ enum Searched {
     Interrupted,
     StartFailed(String),
     Strict(Vec<String>),
-}
-
-fn interrupted(evaluations: usize) -> Result<Outcome> {
-    crate::note!(
-        "bumpyield: interrupted after {evaluations} evaluation(s); nothing written, the previous outputs are as they were"
-    );
-    Ok(Outcome::Interrupted)
 }
 
 /// The command line checked against the scenario: site, objective, ranges, limits.
@@ -260,6 +264,15 @@ struct Written<'a> {
 }
 
 impl Written<'_> {
+    /// optimize.csv and optimize.json into `set`.
+    fn write(&self, set: &OutputSet) -> Result<()> {
+        set.write("optimize.csv", &self.csv()?)?;
+        set.write(
+            "optimize.json",
+            (serde_json::to_string_pretty(&self.json())? + "\n").as_bytes(),
+        )
+    }
+
     /// optimize.csv: one row per evaluation, in the order made.
     fn csv(&self) -> Result<Vec<u8>> {
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -550,7 +563,9 @@ fn change(value: f64, reference: f64) -> f64 {
 
 /// Why the search stopped: `converged` or `max-evaluations`.
 fn stopped(o: &SearchOutcome) -> &'static str {
-    if o.hit_budget {
+    if o.interrupted {
+        "interrupted"
+    } else if o.hit_budget {
         "max-evaluations"
     } else {
         "converged"
