@@ -561,7 +561,7 @@ fn change(value: f64, reference: f64) -> f64 {
     }
 }
 
-/// Why the search stopped: `converged` or `max-evaluations`.
+/// Why the search stopped: `converged`, `max-evaluations` or `interrupted`.
 fn stopped(o: &SearchOutcome) -> &'static str {
     if o.interrupted {
         "interrupted"
