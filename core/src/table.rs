@@ -275,8 +275,7 @@ pub enum Lookup {
 }
 
 /// Why a crossing that starts with the cover at rest runs the ODE, not a table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OdeReason {
     /// No panel was built for its vehicle, design, tyre and speed: too few crossings there to
     /// pay for one, or `--exact` (the run's choice, not the panel's).

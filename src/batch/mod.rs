@@ -67,8 +67,6 @@ pub struct CrossingRow {
     pub mtvv_ms2: f64,
     pub vdv_ms175: f64,
     pub tyre_work_j: f64,
-    /// Set for a vehicle that was counted, not simulated.
-    pub not_simulated: Option<NotSimulated>,
     /// Where the figures came from.
     pub source: Source,
 }
@@ -76,8 +74,8 @@ pub struct CrossingRow {
 /// Where a crossing row's figures came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
-    /// A vehicle counted, not simulated: no figures.
-    Counted,
+    /// A vehicle counted, not simulated, and why: no figures.
+    Counted(NotSimulated),
     /// A crossing table.
     Table,
     /// The ODE, and why not a table.
@@ -85,8 +83,16 @@ pub enum Source {
 }
 
 impl CrossingRow {
+    /// Why the vehicle was counted, not simulated (None for a crossing simulated).
+    pub fn not_simulated(&self) -> Option<NotSimulated> {
+        match self.source {
+            Source::Counted(why) => Some(why),
+            Source::Table | Source::Ode(_) => None,
+        }
+    }
+
     /// A vehicle that is counted but not simulated: no energy, no effect on the harvester.
-    fn not_simulated(arrival: &RecordedCrossing, why: NotSimulated) -> Self {
+    fn counted(arrival: &RecordedCrossing, why: NotSimulated) -> Self {
         Self {
             time_s: arrival.time_s,
             waited_s: 0.0,
@@ -103,8 +109,7 @@ impl CrossingRow {
             mtvv_ms2: 0.0,
             vdv_ms175: 0.0,
             tyre_work_j: 0.0,
-            not_simulated: Some(why),
-            source: Source::Counted,
+            source: Source::Counted(why),
         }
     }
 
@@ -130,7 +135,6 @@ impl CrossingRow {
             mtvv_ms2: r.mtvv_ms2,
             vdv_ms175: r.vdv_ms175,
             tyre_work_j: r.tyre_work_j,
-            not_simulated: None,
             source: Source::Ode(why),
         }
     }
@@ -176,7 +180,6 @@ impl CrossingRow {
             mtvv_ms2: t.mtvv_ms2,
             vdv_ms175: t.vdv_ms175,
             tyre_work_j: t.tyre_work_j,
-            not_simulated: None,
             source: Source::Table,
         }
     }
@@ -505,15 +508,15 @@ impl Batch<'_> {
                 return Err(UnitFailure::Interrupted);
             }
             let Some(class) = &arrival.vehicle else {
-                rows.push(CrossingRow::not_simulated(arrival, NotSimulated::TooLight));
+                rows.push(CrossingRow::counted(arrival, NotSimulated::TooLight));
                 continue;
             };
             if arrival.speed_mps < MIN_CROSSING_SPEED_MPS {
-                rows.push(CrossingRow::not_simulated(arrival, NotSimulated::Stopped));
+                rows.push(CrossingRow::counted(arrival, NotSimulated::Stopped));
                 continue;
             }
             if arrival.speed_mps > MAX_CROSSING_SPEED_MPS {
-                rows.push(CrossingRow::not_simulated(arrival, NotSimulated::TooFast));
+                rows.push(CrossingRow::counted(arrival, NotSimulated::TooFast));
                 continue;
             }
             let failed = |e: String| {

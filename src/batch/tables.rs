@@ -199,7 +199,7 @@ impl Served {
     pub fn add(&mut self, rows: &[CrossingRow]) {
         for row in rows {
             match row.source {
-                Source::Counted => {}
+                Source::Counted(_) => {}
                 Source::Table => self.from_table += 1,
                 Source::Ode(why) => self.from_ode[why.index()] += 1,
             }

@@ -246,7 +246,6 @@ mod tests {
             mtvv_ms2: 0.8,
             vdv_ms175: 1.2,
             tyre_work_j: 800.0,
-            not_simulated: None,
             source: crate::batch::Source::Table,
         }
     }

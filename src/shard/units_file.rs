@@ -7,7 +7,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::OdeReason;
 use std::io::{BufRead, Write};
 
-const MAGIC: &[u8; 16] = b"bumpyield-units2";
+const MAGIC: &[u8; 16] = b"bumpyield-units3";
 
 /// Writes units one after the other.
 pub struct UnitsWriter<W: Write> {
@@ -47,13 +47,7 @@ impl<W: Write> UnitsWriter<W> {
             ] {
                 o.write_all(&x.to_bits().to_le_bytes())?;
             }
-            let why = match r.not_simulated {
-                None => 0u8,
-                Some(NotSimulated::TooLight) => 1,
-                Some(NotSimulated::Stopped) => 2,
-                Some(NotSimulated::TooFast) => 3,
-            };
-            o.write_all(&[u8::from(r.bottomed_out), why, source_code(r.source)])?;
+            o.write_all(&[u8::from(r.bottomed_out), source_code(r.source)])?;
         }
         Ok(())
     }
@@ -113,15 +107,8 @@ impl<R: BufRead> UnitsReader<R> {
         for v in &mut x {
             *v = self.f64()?;
         }
-        let mut flags = [0u8; 3];
+        let mut flags = [0u8; 2];
         self.input.read_exact(&mut flags)?;
-        let not_simulated = match flags[1] {
-            0 => None,
-            1 => Some(NotSimulated::TooLight),
-            2 => Some(NotSimulated::Stopped),
-            3 => Some(NotSimulated::TooFast),
-            other => bail!("unknown reason {other} for a counted vehicle"),
-        };
         Ok(CrossingRow {
             time_s,
             waited_s,
@@ -138,8 +125,7 @@ impl<R: BufRead> UnitsReader<R> {
             wk_peak_ms2: x[7],
             mtvv_ms2: x[8],
             vdv_ms175: x[9],
-            not_simulated,
-            source: source_of(flags[2])?,
+            source: source_of(flags[1])?,
         })
     }
 
@@ -164,23 +150,29 @@ impl<R: BufRead> UnitsReader<R> {
     }
 }
 
-/// A row's source as one byte: 0 counted, 1 a table, 2 + the reason's place in
-/// [`OdeReason::ALL`] the ODE.
+/// A row's source as one byte: 0 a table; 1, 2, 3 counted (too light, stopped, too fast);
+/// FIRST_ODE_CODE + the reason's place in [`OdeReason::ALL`] the ODE.
 fn source_code(source: Source) -> u8 {
     match source {
-        Source::Counted => 0,
-        Source::Table => 1,
-        Source::Ode(why) => 2 + why.index() as u8,
+        Source::Table => 0,
+        Source::Counted(NotSimulated::TooLight) => 1,
+        Source::Counted(NotSimulated::Stopped) => 2,
+        Source::Counted(NotSimulated::TooFast) => 3,
+        Source::Ode(why) => FIRST_ODE_CODE + why.index() as u8,
     }
 }
 
+const FIRST_ODE_CODE: u8 = 4;
+
 fn source_of(code: u8) -> Result<Source> {
     Ok(match code {
-        0 => Source::Counted,
-        1 => Source::Table,
+        0 => Source::Table,
+        1 => Source::Counted(NotSimulated::TooLight),
+        2 => Source::Counted(NotSimulated::Stopped),
+        3 => Source::Counted(NotSimulated::TooFast),
         c => Source::Ode(
             *OdeReason::ALL
-                .get(usize::from(c) - 2)
+                .get(usize::from(c - FIRST_ODE_CODE))
                 .ok_or_else(|| anyhow!("unknown source {c} of a crossing's figures"))?,
         ),
     })
@@ -192,8 +184,14 @@ mod tests {
 
     #[test]
     fn every_source_of_a_rows_figures_reads_back_as_written() {
-        let sources = [Source::Counted, Source::Table]
+        let counted = [
+            NotSimulated::TooLight,
+            NotSimulated::Stopped,
+            NotSimulated::TooFast,
+        ];
+        let sources = [Source::Table]
             .into_iter()
+            .chain(counted.map(Source::Counted))
             .chain(OdeReason::ALL.map(Source::Ode));
         for source in sources {
             assert_eq!(
@@ -201,7 +199,7 @@ mod tests {
                 source
             );
         }
-        let unknown = 2 + OdeReason::ALL.len() as u8;
+        let unknown = FIRST_ODE_CODE + OdeReason::ALL.len() as u8;
         let err = source_of(unknown).expect_err("past the last reason");
         assert!(err.to_string().contains("unknown source"), "{err}");
     }

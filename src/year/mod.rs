@@ -138,7 +138,7 @@ impl<'s> YearAccumulator<'s> {
             .map_or(0.0, |w| w.weighted_days)
             / f64::from(self.scenario.replications);
         for r in rows {
-            match r.not_simulated {
+            match r.not_simulated() {
                 Some(NotSimulated::TooLight) => self.not_simulated.too_light += 1,
                 Some(NotSimulated::Stopped) => self.not_simulated.stopped_on_the_bump += 1,
                 Some(NotSimulated::TooFast) => self.not_simulated.too_fast += 1,
@@ -153,7 +153,7 @@ impl<'s> YearAccumulator<'s> {
             c.crossings += w;
             c.energy_j += w * r.energy_load_j;
             c.over_comfort += w * f64::from(u8::from(comfort.exceeded_by(r)));
-            if r.not_simulated.is_none() {
+            if r.not_simulated().is_none() {
                 c.comfort_bands[comfort_band(r.mtvv_ms2)] += w;
             }
             let hour = ((r.time_s / 3600.0).floor() as usize).min(23);
