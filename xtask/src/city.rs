@@ -49,11 +49,10 @@ fn measure(bin: &Path, dir: &Path, sites: usize, extra: &[&str]) -> Result<Measu
     let mut args = vec!["--crossings", "none"];
     args.extend_from_slice(extra);
     let timed = crate::timed_run(bin, dir, &scenario(sites), &args)?;
-    let summary = std::fs::read(dir.join("out/summary.json")).context("summary.json")?;
     Ok(Measured {
         seconds: timed.seconds,
         mb: timed.mb,
-        summary: serde_json::from_slice(&summary).context("summary.json")?,
+        summary: crate::read_summary(dir)?,
     })
 }
 

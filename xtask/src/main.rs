@@ -483,6 +483,13 @@ fn timed_run(bin: &Path, dir: &Path, scenario: &str, extra: &[&str]) -> Result<T
     timed_command(bin, dir, "run", extra, None)
 }
 
+/// `out/summary.json` of a run in `dir`, parsed; an error names the file.
+fn read_summary(dir: &Path) -> Result<serde_json::Value> {
+    let file = dir.join("out/summary.json");
+    let bytes = std::fs::read(&file).with_context(|| format!("{}", file.display()))?;
+    serde_json::from_slice(&bytes).with_context(|| format!("{}", file.display()))
+}
+
 /// Runs `bin COMMAND . --out out --quiet --threads 2 EXTRA` in `dir` (a scenario folder) under
 /// GNU time, with `sumo_home` as SUMO_HOME if given: its peak RSS and wall time.
 fn timed_command(

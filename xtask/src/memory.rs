@@ -92,10 +92,7 @@ fn scan_memory(ws: &crate::Workspace, bin: &Path, home: &Path) -> Result<bool> {
         let scenario = text.replace(once, &format!("\nreplications = {n}\n"));
         std::fs::write(dir.join("scenario.toml"), scenario).context("the scenario")?;
         let timed = crate::timed_command(bin, &dir, "scan", &[], Some(home))?;
-        let file = dir.join("out/summary.json");
-        let bytes = std::fs::read(&file).with_context(|| format!("{}", file.display()))?;
-        let summary: serde_json::Value =
-            serde_json::from_slice(&bytes).with_context(|| format!("{}", file.display()))?;
+        let summary = crate::read_summary(&dir)?;
         let crossings = &summary["totals"]["crossings_simulated"];
         println!(
             "scan of the street grid, {n} replication(s): {crossings} crossings, peak RSS {:.1} MB, {:.1} s on 2 threads",
