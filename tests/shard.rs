@@ -358,3 +358,115 @@ fn a_scan_in_shards_merges_to_the_unsharded_scan_with_its_crossing_tables() {
         without_timing(&read(&out, "summary.json"))
     );
 }
+
+/// Shards of campus-lot in 2, and `merge`'s verdict on them after `damage` changed shard 1.
+fn merge_after(damage: impl FnOnce(&Path)) -> (common::Run, tempfile::TempDir) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    for k in 0..2 {
+        assert_eq!(shard("scenarios/campus-lot", k, 2, &out).code, 0);
+    }
+    damage(&out.join("shards/1-of-2"));
+    let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
+    assert!(
+        !out.join("summary.json").exists(),
+        "nothing merged from a damaged shard"
+    );
+    (merge, dir)
+}
+
+/// Writes `bytes` as shard's units.bin and records their size and SHA-256 in its manifest, as
+/// a forger would.
+fn forge_units(shard: &Path, bytes: &[u8]) {
+    use sha2::Digest;
+    std::fs::write(shard.join("units.bin"), bytes).expect("units.bin");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&read(shard, "manifest.json")).expect("manifest");
+    manifest["units_file"] = serde_json::json!({
+        "bytes": bytes.len(),
+        "sha256": format!("{:x}", sha2::Sha256::digest(bytes)),
+    });
+    std::fs::write(
+        shard.join("manifest.json"),
+        serde_json::to_vec_pretty(&manifest).expect("json"),
+    )
+    .expect("manifest");
+}
+
+#[test]
+fn merge_refuses_a_units_file_damaged_since_its_shard_wrote_it() {
+    // One flipped bit: the SHA-256 the manifest recorded no longer matches.
+    let (merge, _dir) = merge_after(|shard| {
+        let path = shard.join("units.bin");
+        let mut bytes = std::fs::read(&path).expect("units.bin");
+        let middle = bytes.len() / 2;
+        bytes[middle] ^= 0x10;
+        std::fs::write(&path, bytes).expect("write");
+    });
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("1-of-2/units.bin") && merge.stderr.contains("run the shard again"),
+        "{}",
+        merge.stderr
+    );
+    // Bytes added after the last site-day.
+    let (merge, _dir) = merge_after(|shard| {
+        let mut bytes = std::fs::read(shard.join("units.bin")).expect("units.bin");
+        bytes.push(0);
+        std::fs::write(shard.join("units.bin"), bytes).expect("write");
+    });
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("bytes after its last site-day"),
+        "{}",
+        merge.stderr
+    );
+}
+
+#[test]
+fn merge_refuses_forged_rows_even_with_their_hash_recomputed() {
+    // The first row's time (after the magic line, the unit's index and row count) as NaN.
+    let (merge, _dir) = merge_after(|shard| {
+        let mut bytes = std::fs::read(shard.join("units.bin")).expect("units.bin");
+        bytes[32..40].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+        forge_units(shard, &bytes);
+    });
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("row 1: a figure that is not finite"),
+        "{}",
+        merge.stderr
+    );
+    // A vehicle class the scenario does not have.
+    let (merge, _dir) = merge_after(|shard| {
+        let bytes = std::fs::read(shard.join("units.bin")).expect("units.bin");
+        let at = bytes
+            .windows(7)
+            .position(|w| w == b"class-c")
+            .expect("a class-c row");
+        let mut forged = bytes.clone();
+        forged[at + 6] = b'q';
+        forge_units(shard, &forged);
+    });
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge
+            .stderr
+            .contains("vehicle `class-q`, which the scenario does not have"),
+        "{}",
+        merge.stderr
+    );
+}
+
+#[test]
+fn a_shard_writes_no_crossings_file_that_merge_would_not_read() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    assert_eq!(shard("scenarios/campus-lot", 0, 1, &out).code, 0);
+    let mut names: Vec<String> = std::fs::read_dir(out.join("shards/0-of-1"))
+        .expect("shard folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, [".bumpyield-output", "manifest.json", "units.bin"]);
+}

@@ -201,8 +201,13 @@ fn busy(dir: &Path) {
 
 /// Starts a run, sends `signal` once it has begun its batch, and waits for it.
 fn interrupted_run(dir: &Path, signal: &str) -> Run {
+    interrupted(dir, &["run", ".", "--out", "out", "--threads", "2"], signal)
+}
+
+/// Starts bumpyield with `args`, sends `signal` once it has begun its batch, and waits for it.
+fn interrupted(dir: &Path, args: &[&str], signal: &str) -> Run {
     let child = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
-        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .args(args)
         .current_dir(dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -266,6 +271,41 @@ fn an_interrupted_run_leaves_the_previous_outputs_whole() {
 #[test]
 fn sigterm_is_an_interrupt_too() {
     check_interrupt("-TERM");
+}
+
+#[test]
+fn an_interrupted_rerun_of_a_finished_shard_leaves_it_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let shard = [
+        "run",
+        ".",
+        "--shard",
+        "0/1",
+        "--out",
+        "out",
+        "--threads",
+        "2",
+    ];
+    run_ok(d, &shard);
+    let before = snapshot(&d.join("out/shards/0-of-1"));
+    busy(d);
+    let run = interrupted(d, &shard, "-INT");
+    assert_eq!(run.code, 130, "{}", run.stderr);
+    assert_eq!(
+        snapshot(&d.join("out/shards/0-of-1")),
+        before,
+        "the finished shard is untouched"
+    );
+    let partial = std::fs::read_to_string(d.join("out/shards/0-of-1.partial/manifest.json"))
+        .expect("the interrupted shard beside it");
+    assert!(partial.contains("\"status\": \"interrupted\""), "{partial}");
+    // The finished shard still merges; a shard that finishes again clears the partial one.
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["merge", "out"]);
+    run_ok(d, &shard);
+    assert_eq!(names(&d.join("out/shards")), ["0-of-1"]);
 }
 
 #[test]
@@ -947,7 +987,7 @@ fn a_vehicle_creeping_over_the_bump_is_counted_as_stopped_not_simulated() {
     let run = run_ok(d, &["run", ".", "--out", "out"]);
     assert!(
         run.stderr
-            .contains("1 crossing(s) slower than 0.5 m/s were counted as stopped"),
+            .contains("1 crossing slower than 0.5 m/s counted as stopped"),
         "{}",
         run.stderr
     );
@@ -963,4 +1003,22 @@ fn a_vehicle_creeping_over_the_bump_is_counted_as_stopped_not_simulated() {
         .find(|c| c["vehicle_id"] == "moving")
         .expect("simulated");
     assert!(moving["energy_load_j"].parse::<f64>().expect("number") > 100.0);
+}
+
+#[test]
+fn outputs_are_created_with_the_umask() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    let status = Command::new("sh")
+        .args(["-c", "umask 077 && exec \"$0\" run . --out out --quiet"])
+        .arg(env!("CARGO_BIN_EXE_bumpyield"))
+        .current_dir(d)
+        .status()
+        .expect("sh");
+    assert!(status.success());
+    let mode = |p: &Path| std::fs::metadata(p).expect("meta").permissions().mode() & 0o777;
+    assert_eq!(mode(&d.join("out")), 0o700, "the folder");
+    assert_eq!(mode(&d.join("out/summary.json")), 0o600, "a file");
 }

@@ -53,6 +53,9 @@ pub enum CoreError {
         "vehicle arrives at t = {arrival_s:.3} s, before the previous crossing cleared the harvester at t = {clear_s:.3} s"
     )]
     HarvesterBusy { arrival_s: f64, clear_s: f64 },
+    /// The caller asked the work to stop (an interrupted run).
+    #[error("stopped: the run was interrupted")]
+    Stopped,
 }
 
 pub type Result<T> = std::result::Result<T, CoreError>;

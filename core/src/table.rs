@@ -28,7 +28,7 @@
 
 use crate::crossing::{simulate_crossing, CrossingOptions, CrossingResult};
 use crate::design::HarvesterDesign;
-use crate::error::Result;
+use crate::error::{CoreError, Result};
 use crate::harvester::HarvesterState;
 use crate::tyre::Tyre;
 use crate::vehicle::Vehicle;
@@ -373,8 +373,21 @@ impl TableInputs {
     /// (past it, what still fails runs the ODE; a busy panel is worth more); else for crossings
     /// from rest only (one row, 30–100 exact crossings).
     pub fn build_panel(&self, k: usize, spin_budget: Option<usize>) -> Result<Panel> {
+        self.build_panel_until(k, spin_budget, &|| false)
+    }
+
+    /// As [`TableInputs::build_panel`], asking `stop` before each exact crossing: once it says
+    /// true, the build ends with [`CoreError::Stopped`] (a panel costs up to minutes of exact
+    /// crossings; an interrupted run must not wait for it).
+    pub fn build_panel_until(
+        &self,
+        k: usize,
+        spin_budget: Option<usize>,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Panel> {
         let mut b = Builder {
             inputs: self,
+            stop,
             lo: panel_bounds(k).0,
             hi: panel_bounds(k).1,
             memo: BTreeMap::new(),
@@ -456,20 +469,46 @@ impl Panel {
 
     /// The tabulated crossing at `speed` (inside this panel) from rest with `u0` at the rack.
     pub fn lookup(&self, speed: f64, u0: f64, design: &HarvesterDesign) -> Lookup {
-        let at_rest = 0.5 * design.generator_mass() * u0 * u0 < REST_ENERGY_J;
-        if at_rest {
-            return match self.rows[0].at(speed) {
-                Some(n) => Lookup::Served(n.crossing()),
-                None => Lookup::Exact(OdeReason::RowNotValidated),
-            };
-        }
-        if self.rows.len() == 1 {
-            return Lookup::Exact(OdeReason::NoSpinRows);
-        }
-        match self.between_rows(speed, u0) {
+        match self.node(speed, u0, design) {
             Ok(n) => Lookup::Served(n.crossing()),
             Err(why) => Lookup::Exact(why),
         }
+    }
+
+    /// As [`Panel::lookup`], with the figures as the panel keeps them.
+    fn node(
+        &self,
+        speed: f64,
+        u0: f64,
+        design: &HarvesterDesign,
+    ) -> std::result::Result<Node, OdeReason> {
+        let at_rest = 0.5 * design.generator_mass() * u0 * u0 < REST_ENERGY_J;
+        if at_rest {
+            return self.rows[0].at(speed).ok_or(OdeReason::RowNotValidated);
+        }
+        if self.rows.len() == 1 {
+            return Err(OdeReason::NoSpinRows);
+        }
+        self.between_rows(speed, u0)
+    }
+
+    /// Whether the panel's figures at `speed` and `u0` are within `inputs.table_tol` of the
+    /// exact crossing there (peaks within 10 ×), with its event sequence; None where the panel
+    /// does not serve that crossing. A panel read back from a file is checked so before it
+    /// serves.
+    pub fn agrees_with_exact(
+        &self,
+        inputs: &TableInputs,
+        speed: f64,
+        u0: f64,
+    ) -> Result<Option<bool>> {
+        let Ok(got) = self.node(speed, u0, &inputs.design) else {
+            return Ok(None);
+        };
+        let exact = Node::of(&inputs.exact(speed, u0)?, &inputs.design);
+        Ok(Some(
+            error(&got, &exact).is_some_and(|e| within(&e, inputs.table_tol)),
+        ))
     }
 
     /// The cell of `u0` between two rows, if inside the table.
@@ -617,6 +656,8 @@ impl CellCheck {
 /// Builds one panel: the exact crossings met so far, and the tally.
 struct Builder<'a> {
     inputs: &'a TableInputs,
+    /// Asked before each exact crossing: true ends the build.
+    stop: &'a (dyn Fn() -> bool + Sync),
     lo: f64,
     hi: f64,
     /// Exact crossings by (speed, u₀) bits: a point met twice runs once.
@@ -637,7 +678,12 @@ impl Builder<'_> {
         missing.dedup();
         let results: Vec<Result<CrossingResult>> = missing
             .par_iter()
-            .map(|&(v, u)| self.inputs.exact(v, u))
+            .map(|&(v, u)| {
+                if (self.stop)() {
+                    return Err(CoreError::Stopped);
+                }
+                self.inputs.exact(v, u)
+            })
             .collect();
         for (&(v, u), r) in missing.iter().zip(results) {
             let r = r?;

@@ -157,6 +157,46 @@ impl CrossingRow {
         .all(|x| x.is_finite())
     }
 
+    /// What is wrong with a row read back from a file (a shard's units): a figure not finite
+    /// or negative where it cannot be, a simulated vehicle the scenario does not have, a
+    /// counted one with figures, a name with control characters. None for a sound row.
+    pub fn fault(&self, scenario: &Scenario) -> Option<String> {
+        if !(self.figures_finite() && self.speed_mps.is_finite() && self.waited_s.is_finite()) {
+            return Some("a figure that is not finite".into());
+        }
+        let names = [&self.vehicle, &self.vehicle_id];
+        if names
+            .iter()
+            .any(|n| n.is_empty() || n.chars().any(char::is_control))
+        {
+            return Some("an empty name or one with control characters".into());
+        }
+        let negative = [
+            self.speed_mps,
+            self.waited_s,
+            self.energy_load_j,
+            self.energy_gen_j,
+            self.max_stroke_m,
+        ]
+        .iter()
+        .any(|x| *x < 0.0);
+        if negative {
+            return Some("a speed, wait, energy or stroke below zero".into());
+        }
+        match self.source {
+            Source::Table | Source::Ode(_) if !scenario.vehicles.contains_key(&self.vehicle) => {
+                Some(format!(
+                    "vehicle `{}`, which the scenario does not have",
+                    self.vehicle
+                ))
+            }
+            Source::Counted(_) if self.energy_gen_j != 0.0 || self.tyre_work_j != 0.0 => {
+                Some("a vehicle counted, not simulated, with energies".into())
+            }
+            _ => None,
+        }
+    }
+
     fn tabulated(
         arrival: &RecordedCrossing,
         time_s: f64,

@@ -187,6 +187,9 @@ struct SlurmArgs {
 struct MergeArgs {
     /// The --out folder of the shards (holding shards/K-of-N).
     dir: PathBuf,
+    /// Warnings fail the merge (exit 1), as `run --strict`: the merged set goes to DIR.partial.
+    #[arg(long)]
+    strict: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -423,7 +426,7 @@ pub fn main() -> ExitCode {
         Command::Compare(args) => run::compare(&args, &cancel),
         Command::Scan(args) => scan::scan(&args, &cancel),
         Command::Optimize(args) => optimize::optimize(&args, &cancel),
-        Command::Merge(args) => shard::merge(&args),
+        Command::Merge(args) => shard::merge(&args, &cancel),
         Command::Slurm(args) => slurm::slurm(&args),
         Command::Sumo(SumoCommand::Prepare(args)) => run::sumo_prepare(&args),
     };

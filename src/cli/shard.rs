@@ -1,7 +1,7 @@
 //! `bumpyield run --shard K/N` (and `scan --shard K/N`) and `bumpyield merge DIR`: a run split
 //! over processes and put back together, byte for byte (see [`crate::shard`]).
 
-use super::run::{default_out, say, simulate_units, timing, Context};
+use super::run::{default_out, say, simulate_units, strict_failure, timing, warnings, Context};
 use super::scan::{Ending, Made, Scan};
 use super::{MergeArgs, Outcome, ScenarioArgs};
 use crate::batch::tables::{Served, TableReport};
@@ -16,6 +16,9 @@ use crate::shard::units_file::{UnitsReader, UnitsWriter};
 use crate::shard::{self, Manifest, Shard, ShardSettings, UnitRecord, MANIFEST, UNITS_FILE};
 use crate::traffic::TrafficPlan;
 use anyhow::{anyhow, bail, Context as _, Result};
+
+/// The suffix of a shard's folder that did not finish (see [`crate::output::partial_of`]).
+const PARTIAL: &str = ".partial";
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -91,7 +94,6 @@ pub(super) fn run_shard(
     let index_of: BTreeMap<(usize, usize, String, u32), usize> =
         mine.iter().map(|&i| (key(&all[i]), i)).collect();
     let mut rows_file = UnitsWriter::new(set.create(UNITS_FILE)?)?;
-    let mut writer = RunWriter::new(scenario, set, job.crossings)?;
     let mut done = BTreeSet::new();
     let design_of = |site: usize| scenario.site_design(site);
     let (undone, tables) = simulate_units(
@@ -106,12 +108,10 @@ pub(super) fn run_shard(
                 .get(&key(unit))
                 .ok_or_else(|| anyhow!("a site-day that is not this shard's"))?;
             done.insert(index);
-            rows_file.add_unit(index, rows)?;
-            writer.add_unit(unit, rows)
+            rows_file.add_unit(index, rows)
         },
     )?;
-    rows_file.finish()?;
-    let (set, _) = writer.finish()?;
+    let units_file = rows_file.finish()?;
     let status = match (undone.interrupted, undone.failures.is_empty()) {
         (true, _) => "interrupted",
         (false, false) => "failed",
@@ -137,6 +137,7 @@ pub(super) fn run_shard(
         settings: settings_of(job, ctx, scenario),
         status: status.to_string(),
         errors: undone.failures.clone(),
+        units_file,
         units: mine
             .iter()
             .map(|&i| record(scenario, &all[i], i, done.contains(&i)))
@@ -151,18 +152,33 @@ pub(super) fn run_shard(
         baseline_runs: plan.baseline_runs.clone(),
         timing: timing(started, ctx),
     };
+    // A shard that did not finish goes beside the shard's folder, as `K-of-N.partial`: a
+    // complete shard from before stays as it was, as any output set does.
+    let set = if status == "complete" {
+        set
+    } else {
+        set.into_partial()?
+    };
+    let written = set.target().to_path_buf();
     set.write(MANIFEST, &serde_json::to_vec_pretty(&manifest)?)?;
     set.commit()?;
     match status {
-        "interrupted" => Ok(Outcome::Interrupted),
+        "interrupted" => {
+            crate::note!(
+                "bumpyield: interrupted; what was computed is in {}",
+                written.display()
+            );
+            Ok(Outcome::Interrupted)
+        }
         "failed" => Ok(Outcome::CheckFailed(format!(
             "shard {}: {} site-days failed (first: {}); see {}",
             shard.folder(),
             undone.failures.len(),
             undone.failures[0],
-            folder.join(MANIFEST).display()
+            written.join(MANIFEST).display()
         ))),
         _ => {
+            crate::output::remove_set(&crate::output::partial_of(&folder));
             say(&format!(
                 "shard {}: {} of {} site-days in {}\n",
                 shard.folder(),
@@ -197,7 +213,7 @@ fn record(scenario: &Scenario, unit: &Unit, index: usize, done: bool) -> UnitRec
 }
 
 /// A shard folder under `DIR/shards` and what its manifest says (None when it has none that
-/// reads).
+/// reads, and for a `K-of-N.partial` folder: a shard that did not finish).
 struct Found {
     folder: String,
     manifest: Option<Manifest>,
@@ -211,11 +227,25 @@ fn find_shards(dir: &Path) -> Result<Vec<Found>> {
     for entry in entries {
         let entry = entry?;
         let folder = entry.file_name().to_string_lossy().into_owned();
-        if !entry.file_type().is_ok_and(|t| t.is_dir()) || folder.starts_with('.') {
+        let kind = entry.file_type()?;
+        if folder.starts_with('.') {
             continue;
         }
-        let manifest = std::fs::read(entry.path().join(MANIFEST))
+        if kind.is_symlink() {
+            bail!(
+                "{}: a symbolic link: merge reads no shard through one (move the shard's folder there instead)",
+                entry.path().display()
+            );
+        }
+        if !kind.is_dir() {
+            continue;
+        }
+        // Read only as a regular file: a pipe would block the merge.
+        let path = entry.path().join(MANIFEST);
+        let manifest = std::fs::symlink_metadata(&path)
             .ok()
+            .filter(|m| m.is_file() && !folder.ends_with(PARTIAL))
+            .and_then(|_| std::fs::read(&path).ok())
             .and_then(|b| serde_json::from_slice::<Manifest>(&b).ok());
         found.push(Found { folder, manifest });
     }
@@ -251,7 +281,7 @@ fn checked_shards(
         return Ok(Err(format!(
             "{}: no shard with a manifest: run `bumpyield run SCENARIO --shard K/N --out {}` first",
             dir.join("shards").display(),
-            dir.display()
+            crate::shell::quote(&dir.to_string_lossy())
         )));
     };
     let reference = identity(first);
@@ -299,14 +329,18 @@ fn checked_shards(
         }
         by_index.insert(m.shard, m.clone());
     }
-    // A folder without a manifest that reads is a shard that did not finish.
+    // A folder without a manifest that reads is a shard that did not finish; so is a
+    // `K-of-N.partial` with no complete `K-of-N` beside it.
     for f in found.iter().filter(|f| f.manifest.is_none()) {
-        if let Some(k) = f
-            .folder
+        let partial = f.folder.strip_suffix(PARTIAL);
+        if let Some(k) = partial
+            .unwrap_or(&f.folder)
             .strip_suffix(&format!("-of-{n}"))
-            .and_then(|k| k.parse().ok())
+            .and_then(|k| k.parse::<usize>().ok())
         {
-            failed.insert(k);
+            if partial.is_none() || !by_index.contains_key(&k) {
+                failed.insert(k);
+            }
         }
     }
     let missing: Vec<usize> = (0..n)
@@ -335,12 +369,12 @@ fn checked_shards(
         "{}: {}; re-run only those: bumpyield run {} --shard K/{n} --out {}",
         dir.display(),
         why.join(", "),
-        first.scenario,
-        dir.display()
+        crate::shell::quote(&first.scenario),
+        crate::shell::quote(&dir.to_string_lossy())
     )))
 }
 
-pub fn merge(args: &MergeArgs) -> Result<Outcome> {
+pub fn merge(args: &MergeArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let dir = &args.dir;
     let shards = match checked_shards(dir, find_shards(dir)?)? {
@@ -362,18 +396,29 @@ pub fn merge(args: &MergeArgs) -> Result<Outcome> {
     }
     if first.command == "scan" {
         let scan = Scan::of(&scenario, first.top)?;
-        return merge_into(dir, &shards, &scan.scanned, Some(&scan), started);
+        return merge_into(
+            dir,
+            &shards,
+            &scan.scanned,
+            Some(&scan),
+            args.strict,
+            started,
+            cancel,
+        );
     }
-    merge_into(dir, &shards, &scenario, None, started)
+    merge_into(dir, &shards, &scenario, None, args.strict, started, cancel)
 }
 
-/// The output set of `scenario` (of `scan`'s candidates, for a scan) into `dir`, from `shards`.
+/// The output set of `scenario` (of `scan`'s candidates, for a scan) into `dir`, from `shards`;
+/// with warnings under `strict`, into `dir.partial` (as `run --strict`).
 fn merge_into(
     dir: &Path,
     shards: &[Manifest],
     scenario: &Scenario,
     scan: Option<&Scan<'_>>,
+    strict: bool,
     started: std::time::Instant,
+    cancel: &Cancel,
 ) -> Result<Outcome> {
     let first = &shards[0];
     let all = batch::units(scenario);
@@ -395,9 +440,17 @@ fn merge_into(
         .iter()
         .map(|m| {
             let path = shard_folder(dir, m).join(UNITS_FILE);
+            // Read only as a regular file: a pipe would block the merge, a link lead elsewhere.
+            if !std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+                bail!(
+                    "{}: missing or not a regular file (a link, a pipe or a device): run shard {} again",
+                    path.display(),
+                    m.shard
+                );
+            }
             let file = std::fs::File::open(&path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
-            UnitsReader::new(std::io::BufReader::new(file), path.display().to_string())
+            UnitsReader::new(file, path.display().to_string())
         })
         .collect::<Result<Vec<_>>>()?;
     let settings = &first.settings;
@@ -406,6 +459,11 @@ fn merge_into(
     let mut speeds = scan.map(|_| SpeedTally::new(scenario));
     let mut served = Served::default();
     for (i, unit) in all.iter().enumerate() {
+        if cancel.is_cancelled() {
+            // Dropped, the new set leaves no trace; the merged set from before stays.
+            crate::note!("bumpyield: interrupted; the merge wrote nothing");
+            return Ok(Outcome::Interrupted);
+        }
         let (index, rows) = readers[shard_of[i]].next_unit()?.ok_or_else(|| {
             anyhow!(
                 "shard {}/{}: its units file ends before site-day {i}",
@@ -420,11 +478,26 @@ fn merge_into(
                 first.shards
             );
         }
+        if let Some((n, fault)) = rows
+            .iter()
+            .enumerate()
+            .find_map(|(n, r)| r.fault(scenario).map(|f| (n, f)))
+        {
+            bail!(
+                "{}: site-day {i}, row {}: {fault}: damaged, or not this scenario's; run shard {} again",
+                shard_folder(dir, &shards[shard_of[i]]).join(UNITS_FILE).display(),
+                n + 1,
+                shard_of[i]
+            );
+        }
         served.add(&rows);
         if let Some(speeds) = &mut speeds {
             speeds.add_unit(unit, &rows);
         }
         writer.add_unit(unit, &rows)?;
+    }
+    for (reader, m) in readers.into_iter().zip(shards) {
+        reader.finish(&m.units_file)?;
     }
     let (set, mut year) = writer.finish()?;
     let plan = merged_plan(scenario, shards);
@@ -463,19 +536,19 @@ fn merge_into(
         let ending = Ending {
             out: dir,
             report: false,
-            strict: false,
+            strict,
         };
         return scan.write(set, &made, &ending, &adjust);
     }
-    let mut warnings = scenario.warnings.clone();
-    warnings.extend(year.warnings.iter().cloned());
-    for w in &warnings {
-        crate::note!("bumpyield: warning: {w}");
-    }
+    let warnings = warnings(scenario, &year.warnings);
     let mut record = summary(scenario, &plan, &year, &run_settings, &warnings, timing);
     adjust(&mut record);
     report::write_year(&set, scenario, &year, &record)?;
+    if strict && !warnings.is_empty() {
+        return strict_failure(set, &warnings);
+    }
     set.commit()?;
+    crate::output::remove_set(&crate::output::partial_of(dir));
     say(&crate::report::table::table(scenario, &year))?;
     say(&format!(
         "merged {} shards into {}\n",

@@ -10,6 +10,11 @@
 //!   and renamed over it.
 //! - No write follows a symlink or replaces a device, a folder or another kind of file: such a
 //!   target is bad input (exit 2), as is an output folder holding files bumpyield did not write.
+//! - One command at a time writes an output folder: [`OutputSet::begin`] takes a lock beside it
+//!   (`.NAME.lock`, holding the writer's process id), so a second command is refused naming the
+//!   first, and staging folders that a killed command left there are removed under that lock.
+//! - A new set keeps the mode and group of the folder it replaces; new files and folders are
+//!   created with the process's umask.
 
 use anyhow::{anyhow, bail, Context, Result};
 use std::fs::File;
@@ -19,7 +24,8 @@ use std::path::{Path, PathBuf};
 /// The file that marks a folder as a bumpyield output set (so a later run may replace it).
 pub const MARKER: &str = ".bumpyield-output";
 
-/// Names a folder may hold to count as an output set written before the marker existed.
+/// Every file a bumpyield command writes into an output set: a folder holding only these (and
+/// what is [`CARRIED`]) is bumpyield's to replace. [`OutputSet::create`] writes no other name.
 const KNOWN_OUTPUTS: &[&str] = &[
     MARKER,
     "crossings.csv",
@@ -32,6 +38,9 @@ const KNOWN_OUTPUTS: &[&str] = &[
     "compare.csv",
     "compare-designs.csv",
     "compare-sites.csv",
+    "compare-designs.html",
+    "compare-sites.html",
+    "worth.csv",
     "scan.csv",
     "scan.geojson",
     "optimize.csv",
@@ -103,6 +112,15 @@ fn parent_of(path: &Path) -> &Path {
         .unwrap_or(Path::new("."))
 }
 
+/// What a new file or folder asks for: the umask takes its share.
+const NEW_FILE_MODE: u32 = 0o666;
+const NEW_FOLDER_MODE: u32 = 0o777;
+
+fn mode(bits: u32) -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::Permissions::from_mode(bits)
+}
+
 /// Writes `bytes` to `path` through an exclusive temporary file beside it, renamed over it.
 /// `flag` names the option or file the path came from, for errors.
 pub fn write_file(path: &Path, bytes: &[u8], flag: &str) -> Result<()> {
@@ -111,6 +129,7 @@ pub fn write_file(path: &Path, bytes: &[u8], flag: &str) -> Result<()> {
     let mut tmp = tempfile::Builder::new()
         .prefix(".bumpyield-")
         .suffix(".tmp")
+        .permissions(mode(NEW_FILE_MODE))
         .tempfile_in(dir)
         .with_context(|| {
             format!(
@@ -122,15 +141,10 @@ pub fn write_file(path: &Path, bytes: &[u8], flag: &str) -> Result<()> {
     tmp.write_all(bytes)
         .and_then(|()| tmp.as_file().sync_all())
         .with_context(|| format!("{flag} {}: cannot write", path.display()))?;
-    // The mode of the file it replaces, else an ordinary file's (temporary files are 0600).
-    let mode = std::fs::metadata(path).map_or(0o644, |m| {
-        use std::os::unix::fs::PermissionsExt;
-        m.permissions().mode() & 0o777
-    });
-    {
-        use std::os::unix::fs::PermissionsExt;
+    // The mode of the file it replaces (a new one has the umask's).
+    if let Ok(previous) = std::fs::metadata(path) {
         tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(mode))
+            .set_permissions(previous.permissions())
             .with_context(|| format!("{flag} {}: cannot write", path.display()))?;
     }
     tmp.persist(path)
@@ -145,6 +159,8 @@ pub struct OutputSet {
     target: PathBuf,
     flag: String,
     staging: tempfile::TempDir,
+    /// Held until the set is committed or dropped.
+    _lock: FolderLock,
 }
 
 impl OutputSet {
@@ -152,6 +168,7 @@ impl OutputSet {
     /// symlink or a folder of other files) and opens a staging folder beside it. Runs before
     /// any simulation, so an unwritable folder is said at once.
     pub fn begin(target: &Path, flag: &str) -> Result<Self> {
+        let name = folder_name(target, flag)?;
         check_set_target(target, flag)?;
         let parent = parent_of(target);
         std::fs::create_dir_all(parent).with_context(|| {
@@ -161,12 +178,10 @@ impl OutputSet {
                 parent.display()
             )
         })?;
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .ok_or_else(|| anyhow!("{flag} {}: expected a folder name", target.display()))?;
+        let lock = FolderLock::take(target, &name, flag)?;
         let staging = tempfile::Builder::new()
-            .prefix(&format!(".{name}.staging-"))
+            .prefix(&staging_prefix(&name))
+            .permissions(mode(NEW_FOLDER_MODE))
             .tempdir_in(parent)
             .with_context(|| {
                 format!(
@@ -180,6 +195,7 @@ impl OutputSet {
             target: target.to_path_buf(),
             flag: flag.to_string(),
             staging,
+            _lock: lock,
         })
     }
 
@@ -197,8 +213,15 @@ impl OutputSet {
         Ok(self)
     }
 
-    /// A new file of the set, created exclusively in the staging folder.
+    /// A new file of the set, created exclusively in the staging folder. Only the names of
+    /// [`KNOWN_OUTPUTS`]: a set of other names could not be replaced by the next run.
     pub fn create(&self, name: &str) -> Result<BufWriter<File>> {
+        if !KNOWN_OUTPUTS.contains(&name) {
+            bail!(
+                "{}: `{name}` is not among the files an output set may hold (a bug of bumpyield's)",
+                self.target.display()
+            );
+        }
         let path = self.staging.path().join(name);
         let file = std::fs::OpenOptions::new()
             .write(true)
@@ -225,12 +248,8 @@ impl OutputSet {
             b"bumpyield output set: replaced as a whole by the next run\n",
         )?;
         sync_folder(self.staging.path())?;
-        {
-            // An ordinary folder's mode (a temporary folder is made 0700).
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(self.staging.path(), std::fs::Permissions::from_mode(0o755))
-                .with_context(|| format!("cannot write {}", self.target.display()))?;
-        }
+        keep_mode_and_group(&self.target, self.staging.path())
+            .with_context(|| format!("cannot write {}", self.target.display()))?;
         let staging = self.staging.keep();
         crate::cancel::unregister_temporary(&staging);
         let failed = |e: std::io::Error| {
@@ -264,6 +283,123 @@ impl OutputSet {
         }
         // `staging` now holds the previous set.
         carry_over(&staging, &self.target)
+    }
+}
+
+/// The folder name of an output set's target; `DIR/.` and `DIR/..` are refused at once, as
+/// `.` is, since no folder can be swapped in for them.
+fn folder_name(target: &Path, flag: &str) -> Result<String> {
+    let text = target.as_os_str().to_string_lossy();
+    let last = text.trim_end_matches('/').rsplit('/').next().unwrap_or("");
+    match target.file_name() {
+        Some(name) if last != "." && last != ".." => Ok(name.to_string_lossy().into_owned()),
+        _ => bail!(
+            "{flag} {}: expected a folder name (not `.` or `..`): a run replaces its output folder as a whole",
+            target.display()
+        ),
+    }
+}
+
+fn staging_prefix(name: &str) -> String {
+    format!(".{name}.staging-")
+}
+
+/// Gives `staging` the mode and group of `target`, the folder it replaces, if there is one
+/// (a new set keeps the mode the umask gave it).
+fn keep_mode_and_group(target: &Path, staging: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(previous) = std::fs::symlink_metadata(target) else {
+        return Ok(());
+    };
+    if !previous.is_dir() {
+        return Ok(());
+    }
+    // Only the owner or root may change a group; a set that cannot keep it keeps the process's.
+    let gid = rustix::fs::Gid::from_raw(previous.gid());
+    let _ = rustix::fs::chown(staging, None, Some(gid));
+    std::fs::set_permissions(staging, previous.permissions())
+}
+
+/// `.NAME.lock` beside an output folder, locked (flock) by the command writing the folder, with
+/// its process id in it; removed when the command is done.
+struct FolderLock {
+    /// Open, it holds the lock.
+    _file: File,
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Takes the lock of `target` (named `name`), or says which process holds it; then removes
+    /// the staging folders of commands that were killed while writing `target`.
+    fn take(target: &Path, name: &str, flag: &str) -> Result<Self> {
+        use rustix::fs::{flock, FlockOperation};
+        use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+        let parent = parent_of(target);
+        let path = parent.join(format!(".{name}.lock"));
+        let cannot = |e: std::io::Error| {
+            anyhow!(
+                "{flag} {}: cannot lock {}: {e}",
+                target.display(),
+                path.display()
+            )
+        };
+        let file = loop {
+            let file = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .mode(NEW_FILE_MODE)
+                .custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32)
+                .open(&path)
+                .map_err(cannot)?;
+            match flock(&file, FlockOperation::NonBlockingLockExclusive) {
+                Ok(()) => {}
+                Err(e) if e == rustix::io::Errno::WOULDBLOCK => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    bail!(
+                        "{flag} {}: another bumpyield (process {}) is writing this folder: wait for it to finish, or choose another folder",
+                        target.display(),
+                        holder.trim()
+                    );
+                }
+                Err(e) => return Err(cannot(e.into())),
+            }
+            // The previous holder removes the file as it lets go: locked, it must still be
+            // the file at `path`, else lock the new one.
+            let held = file.metadata().map_err(cannot)?;
+            let now = std::fs::symlink_metadata(&path);
+            if now.is_ok_and(|m| m.ino() == held.ino() && m.dev() == held.dev()) {
+                break file;
+            }
+        };
+        file.set_len(0)
+            .and_then(|()| (&file).write_all(std::process::id().to_string().as_bytes()))
+            .map_err(cannot)?;
+        remove_stale_staging(parent, name);
+        Ok(Self { _file: file, path })
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        // Removed while still locked: a command waiting for it then sees a new file.
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Staging folders of `name` left in `parent` by commands that were killed (SIGKILL runs no
+/// code): with the folder's lock held, none is in use.
+fn remove_stale_staging(parent: &Path, name: &str) {
+    let prefix = staging_prefix(name);
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let stale = entry.file_name().to_string_lossy().starts_with(&prefix);
+        if stale && entry.file_type().is_ok_and(|t| t.is_dir()) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
     }
 }
 
@@ -379,6 +515,14 @@ pub fn num(x: f64) -> String {
     format!("{}", clean(x))
 }
 
+/// `n` and its noun, singular or plural as `n` asks: "1 replication", "5 replications".
+pub fn count(n: impl Into<u64>, noun: &str) -> String {
+    match n.into() {
+        1 => format!("1 {noun}"),
+        n => format!("{n} {noun}s"),
+    }
+}
+
 /// A float written as [`num`] writes it, for serde rows (CSV).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Num(pub f64);
@@ -450,7 +594,14 @@ mod tests {
         let dir = tempfile::tempdir().expect("temp dir");
         let out = dir.path().join("out");
         let set = OutputSet::begin(&out, "--out").expect("begin");
-        set.write("a.csv", b"1").expect("write");
+        set.write("crossings.csv", b"1").expect("write");
+        let err = set
+            .write("notes.txt", b"2")
+            .expect_err("not a file of a set");
+        assert!(
+            err.to_string().contains("`notes.txt` is not among"),
+            "{err}"
+        );
         drop(set);
         assert_eq!(std::fs::read_dir(dir.path()).expect("list").count(), 0);
     }
@@ -466,6 +617,66 @@ mod tests {
     }
 
     #[test]
+    fn one_command_at_a_time_writes_a_folder() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let out = dir.path().join("out");
+        let first = OutputSet::begin(&out, "--out").expect("begin");
+        let err = OutputSet::begin(&out, "--out")
+            .err()
+            .expect("the second is refused");
+        let said = format!("another bumpyield (process {})", std::process::id());
+        assert!(err.to_string().contains(&said), "{err}");
+        first.commit().expect("commit");
+        // Let go with the commit, and the lock file is gone.
+        OutputSet::begin(&out, "--out").expect("free again");
+        assert!(!dir.path().join(".out.lock").exists());
+    }
+
+    #[test]
+    fn staging_left_by_a_killed_command_is_removed_by_the_next() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let stale = dir.path().join(".out.staging-killed");
+        std::fs::create_dir(&stale).expect("stale staging");
+        std::fs::write(stale.join("crossings.csv"), b"1").expect("write");
+        let other = dir.path().join(".outer.staging-x");
+        std::fs::create_dir(&other).expect("another folder's staging");
+        let set = OutputSet::begin(&dir.path().join("out"), "--out").expect("begin");
+        assert!(!stale.exists(), "stale staging removed");
+        assert!(other.exists(), "another target's staging is not this one's");
+        drop(set);
+    }
+
+    #[test]
+    fn dot_and_dot_dot_are_no_folder_names() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        for name in [".", "..", "./", "../"] {
+            let target = dir.path().join("out").join(name);
+            let err = OutputSet::begin(&target, "--out")
+                .err()
+                .expect("refused at once");
+            assert!(err.to_string().contains("expected a folder name"), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_new_set_keeps_the_mode_and_group_of_the_folder_it_replaces() {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        let dir = tempfile::tempdir().expect("temp dir");
+        let out = dir.path().join("out");
+        OutputSet::begin(&out, "--out")
+            .and_then(OutputSet::commit)
+            .expect("first set");
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o710)).expect("chmod");
+        let gid = std::fs::metadata(&out).expect("meta").gid();
+        OutputSet::begin(&out, "--out")
+            .and_then(OutputSet::commit)
+            .expect("second set");
+        let meta = std::fs::metadata(&out).expect("meta");
+        assert_eq!(meta.permissions().mode() & 0o7777, 0o710);
+        assert_eq!(meta.gid(), gid);
+    }
+
+    #[test]
     fn numbers_serialize_as_they_print() {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.serialize((Num(100.0), Num(0.1), Num(1e-7))).expect("row");
@@ -474,6 +685,8 @@ mod tests {
         assert_eq!(num(85510.18999999999), "85510.19");
         assert_eq!(num(49.550000000000004), "49.55");
         assert_eq!(num(588.2134567890123), "588.213456789");
+        assert_eq!(count(1u32, "replication"), "1 replication");
+        assert_eq!(count(5u32, "replication"), "5 replications");
         let noisy = serde_json::json!({"a": [237.39999999999995, 3], "b": "x"});
         let text = json_text(&noisy).expect("json");
         assert!(text.contains("237.4,") && text.contains("3\n"), "{text}");

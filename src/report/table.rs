@@ -58,8 +58,10 @@ fn kwh(x: Option<f64>) -> String {
 pub fn table(scenario: &Scenario, year: &Year) -> String {
     let years = &year.site_years;
     let mut out = format!(
-        "{} ({}, {} replication(s) per day type)\n",
-        scenario.name, scenario.calendar.year, scenario.replications
+        "{} ({}, {} per day type)\n",
+        scenario.name,
+        scenario.calendar.year,
+        crate::output::count(scenario.replications, "replication")
     );
     let day_types: Vec<String> = scenario.calendar.weights().keys().cloned().collect();
     let mut days = vec![cells(["site", "day type", "vehicles/day", "energy/day"])];

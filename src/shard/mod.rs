@@ -180,6 +180,8 @@ pub struct Manifest {
     /// "complete", "failed" or "interrupted".
     pub status: String,
     pub errors: Vec<String>,
+    /// units.bin's size and SHA-256, which `merge` checks.
+    pub units_file: units_file::FileDigest,
     pub units: Vec<UnitRecord>,
     /// The crossing tables this shard's site-days were served from (merge counts each panel
     /// once, as one run builds it once).

@@ -1,21 +1,82 @@
 //! `units.bin`: a shard's units and their rows, every figure as its exact bits, so that `merge`
 //! hands the writers the very rows the batch made. Little-endian: a magic line, then per unit
-//! its index and row count, then its rows.
+//! its index and row count, then its rows. The writer returns the file's size and SHA-256 for
+//! the shard's manifest; the reader checks both once it has read the last unit, so a file
+//! damaged or edited since (one flipped bit, bytes cut or added) is refused by `merge`.
 
 use crate::batch::{CrossingRow, NotSimulated, Source};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::OdeReason;
-use std::io::{BufRead, Write};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::io::{BufRead, BufReader, Read, Write};
 
 const MAGIC: &[u8; 16] = b"bumpyield-units3";
 
+/// A file's size and SHA-256, as a shard's manifest records them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileDigest {
+    pub bytes: u64,
+    pub sha256: String,
+}
+
+/// The bytes that pass through it, counted and hashed.
+struct Digesting<T> {
+    inner: T,
+    hash: Sha256,
+    bytes: u64,
+}
+
+impl<T> Digesting<T> {
+    fn new(inner: T) -> Self {
+        Self {
+            inner,
+            hash: Sha256::new(),
+            bytes: 0,
+        }
+    }
+
+    fn seen(&mut self, bytes: &[u8]) {
+        self.hash.update(bytes);
+        self.bytes += bytes.len() as u64;
+    }
+
+    fn digest(self) -> FileDigest {
+        FileDigest {
+            bytes: self.bytes,
+            sha256: crate::scenario::hex(&self.hash.finalize()),
+        }
+    }
+}
+
+impl<W: Write> Write for Digesting<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.seen(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl<R: Read> Read for Digesting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.seen(&buf[..n]);
+        Ok(n)
+    }
+}
+
 /// Writes units one after the other.
 pub struct UnitsWriter<W: Write> {
-    out: W,
+    out: Digesting<W>,
 }
 
 impl<W: Write> UnitsWriter<W> {
-    pub fn new(mut out: W) -> Result<Self> {
+    pub fn new(out: W) -> Result<Self> {
+        let mut out = Digesting::new(out);
         out.write_all(MAGIC)?;
         Ok(Self { out })
     }
@@ -52,21 +113,23 @@ impl<W: Write> UnitsWriter<W> {
         Ok(())
     }
 
-    pub fn finish(mut self) -> Result<()> {
+    /// Flushes the file; its size and SHA-256.
+    pub fn finish(mut self) -> Result<FileDigest> {
         self.out.flush()?;
-        Ok(())
+        Ok(self.out.digest())
     }
 }
 
 /// Reads the units back, one at a time.
-pub struct UnitsReader<R: BufRead> {
-    input: R,
+pub struct UnitsReader<R: Read> {
+    input: BufReader<Digesting<R>>,
     name: String,
 }
 
-impl<R: BufRead> UnitsReader<R> {
+impl<R: Read> UnitsReader<R> {
     /// `name` says which file it is, in errors.
-    pub fn new(mut input: R, name: String) -> Result<Self> {
+    pub fn new(input: R, name: String) -> Result<Self> {
+        let mut input = BufReader::new(Digesting::new(input));
         let mut magic = [0u8; 16];
         input
             .read_exact(&mut magic)
@@ -86,6 +149,25 @@ impl<R: BufRead> UnitsReader<R> {
         self.read_unit()
             .map(Some)
             .with_context(|| format!("{name}: cut short or damaged"))
+    }
+
+    /// Checks that the file ends after the units read and is the one its manifest recorded.
+    pub fn finish(mut self, recorded: &FileDigest) -> Result<()> {
+        let name = &self.name;
+        if !self.input.fill_buf()?.is_empty() {
+            bail!("{name}: bytes after its last site-day: damaged, or not this shard's file");
+        }
+        let found = self.input.into_inner().digest();
+        if &found != recorded {
+            bail!(
+                "{name}: {} bytes with SHA-256 {}, where the shard's manifest recorded {} bytes with SHA-256 {}: the file was damaged or changed since the shard wrote it; run the shard again",
+                found.bytes,
+                found.sha256,
+                recorded.bytes,
+                recorded.sha256
+            );
+        }
+        Ok(())
     }
 
     fn read_unit(&mut self) -> Result<(usize, Vec<CrossingRow>)> {

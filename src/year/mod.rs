@@ -183,22 +183,24 @@ impl<'s> YearAccumulator<'s> {
         }
         for ((s, l, day_type), n) in &self.spilled {
             warnings.push(format!(
-                "site `{}` lane `{}` on {day_type}: {n} vehicle(s) over the replications reach the bump after midnight (the day's traffic does not fit its day at this headway); they are counted in that day",
-                self.scenario.sites[*s].id, self.scenario.sites[*s].lanes[*l].id
+                "site `{}` lane `{}` on {day_type}: {} over the replications reach the bump after midnight (the day's traffic does not fit its day at this headway); they are counted in that day",
+                self.scenario.sites[*s].id,
+                self.scenario.sites[*s].lanes[*l].id,
+                crate::output::count(*n as u64, "vehicle")
             ));
         }
         let n = &self.not_simulated;
         if n.stopped_on_the_bump > 0 {
             warnings.push(format!(
-                "{} crossing(s) slower than {} m/s were counted as stopped on the bump, not simulated",
-                n.stopped_on_the_bump,
+                "{} slower than {} m/s counted as stopped on the bump, not simulated",
+                crate::output::count(n.stopped_on_the_bump as u64, "crossing"),
                 crate::units::MIN_CROSSING_SPEED_MPS
             ));
         }
         if n.too_fast > 0 {
             warnings.push(format!(
-                "{} crossing(s) faster than {} m/s were counted, not simulated",
-                n.too_fast,
+                "{} faster than {} m/s counted, not simulated",
+                crate::output::count(n.too_fast as u64, "crossing"),
                 crate::units::MAX_CROSSING_SPEED_MPS
             ));
         }
@@ -230,8 +232,8 @@ fn beyond_validated_warning(scenario: &Scenario, beyond: BeyondValidated) -> Opt
     }
     let unit = scenario.speed_unit;
     Some(format!(
-        "{} simulated crossing(s) faster than {} {} (the fastest {:.1} {}), beyond the speeds the model is validated for (the thesis studies 2 to 20 mph: docs/model.md §9); their figures are extrapolated",
-        beyond.crossings,
+        "{} faster than {} {} (the fastest {:.1} {}), beyond the speeds the model is validated for (the thesis studies 2 to 20 mph: docs/model.md §9); their figures are extrapolated",
+        crate::output::count(beyond.crossings as u64, "simulated crossing"),
         crate::output::num(round_to(crate::units::VALIDATED_MAX_SPEED_MPS / unit.mps(), 2)),
         unit.label(),
         beyond.fastest_mps / unit.mps(),
