@@ -13,7 +13,8 @@
 //! stages; `optimize` searches one site's design keys for the best yearly energy on that site's
 //! own traffic, a batch and a year per candidate.
 //!
-//! `cli` drives the stages; `output` writes safely; `units` parses what users type.
+//! `cli` drives the stages; `output` writes safely; `units` parses what users type; `shell`
+//! quotes the command lines bumpyield writes into scripts or prints to paste.
 
 /// A line on standard error that never panics: a closed or full standard error loses the line,
 /// it does not end the run.
@@ -34,6 +35,7 @@ pub mod report;
 pub mod scan;
 pub mod scenario;
 pub mod shard;
+pub mod shell;
 pub mod sweep;
 pub mod traffic;
 pub mod units;

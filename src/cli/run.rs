@@ -579,17 +579,24 @@ pub fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
     let mut text = String::new();
     let _ = writeln!(text, "network:   {}", prepared.net.display());
     let _ = writeln!(text, "detectors: {}", prepared.detectors.display());
+    // Command lines to paste: every word quoted for bash.
+    use crate::shell::{command_line, quote};
     let _ = writeln!(
         text,
         "SUMO as `run` starts it, per day type, to run in {} (add --remote-port PORT --num-clients N for [sumo] join):",
-        out.display()
+        quote(&out.to_string_lossy())
     );
     for (day_type, sumo_args) in &prepared.sumo_args {
-        let _ = writeln!(text, "  {day_type}: sumo {}", sumo_args.join(" "));
+        let sumo = std::iter::once("sumo").chain(sumo_args.iter().map(String::as_str));
+        let _ = writeln!(text, "  {day_type}: {}", command_line(sumo));
     }
     let _ = writeln!(text, "or with its configuration, to look at it:");
     for (day_type, config) in &prepared.configs {
-        let _ = writeln!(text, "  {day_type}: sumo-gui -c {}", config.display());
+        let _ = writeln!(
+            text,
+            "  {day_type}: sumo-gui -c {}",
+            quote(&config.to_string_lossy())
+        );
     }
     say(&text)?;
     Ok(Outcome::Ok)

@@ -1,25 +1,39 @@
 //! `bumpyield slurm`: a scenario as a Slurm array of shards and a merge that runs once they
 //! all succeeded (`--dependency=afterok`), written as two scripts and optionally submitted.
+//! Every path and value in them is one line (a line break would start a command of its own, and
+//! end the `#SBATCH` lines Slurm reads) and every path is quoted for bash.
 
 use super::run::say;
 use super::{Outcome, SlurmArgs};
 use crate::output::write_file;
 use crate::scenario::Scenario;
 use crate::shard::MAX_SHARDS;
+use crate::shell::{command_line, one_line, quote};
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::Path;
 
-/// A word for bash, in single quotes.
-fn quoted(text: &str) -> String {
-    format!("'{}'", text.replace('\'', r"'\''"))
-}
-
+/// `path` as the scripts name it: absolute, symlinks resolved, UTF-8 and one line.
 fn absolute(path: &Path, what: &str) -> Result<String> {
     let path = std::fs::canonicalize(path)
         .with_context(|| format!("{what} {}: cannot find it", path.display()))?;
-    path.to_str()
-        .map(String::from)
-        .ok_or_else(|| anyhow!("{what} {}: not UTF-8", path.display()))
+    let text = path
+        .to_str()
+        .ok_or_else(|| anyhow!("{what} {}: not UTF-8", path.display()))?;
+    one_line(what, text)?;
+    Ok(text.into())
+}
+
+/// Refuses an output folder that `#SBATCH --output` would not take as it is: Slurm splits its
+/// value at white space, reads quotes, `\` and `#` itself, and expands `%`.
+fn slurm_folder(dir: &str) -> Result<()> {
+    one_line("--out", dir)?;
+    if dir
+        .chars()
+        .any(|c| c.is_whitespace() || "'\"\\#%".contains(c))
+    {
+        bail!("--out {dir}: Slurm's #SBATCH --output cannot take a path with a space, a quote, `\\`, `#` or `%`");
+    }
+    Ok(())
 }
 
 /// The `#SBATCH` lines every job of the run shares: partition, time, memory, the user's own.
@@ -30,13 +44,6 @@ fn shared_lines(args: &SlurmArgs) -> Result<String> {
         ("--time", &args.time),
         ("--mem", &args.mem),
     ];
-    // One line each: a line break would add lines of its own to the script.
-    let one_line = |flag: &str, v: &str| {
-        if v.chars().any(char::is_control) {
-            bail!("{flag} {v:?}: a value of one line expected");
-        }
-        Ok(())
-    };
     for (flag, value) in options {
         if let Some(v) = value {
             one_line(flag, v)?;
@@ -55,9 +62,13 @@ fn scripts(args: &SlurmArgs, scenario: &str, dir: &str) -> Result<(String, Strin
     let exe = std::env::current_exe().context("the path of this bumpyield")?;
     let exe = absolute(&exe, "bumpyield")?;
     let shared = shared_lines(args)?;
-    let sumo_home = std::env::var("SUMO_HOME")
-        .map(|h| format!("export SUMO_HOME={}\n", quoted(&h)))
-        .unwrap_or_default();
+    let sumo_home = match std::env::var("SUMO_HOME") {
+        Ok(home) => {
+            one_line("SUMO_HOME", &home)?;
+            format!("export SUMO_HOME={}\n", quote(&home))
+        }
+        Err(_) => String::new(),
+    };
     let head = format!(
         "#!/bin/bash\n# Written by `bumpyield slurm` ({}): {} in {} shards into {}.\n",
         env!("CARGO_PKG_VERSION"),
@@ -78,17 +89,17 @@ fn scripts(args: &SlurmArgs, scenario: &str, dir: &str) -> Result<(String, Strin
         "{head}#SBATCH --job-name=bumpyield-run\n#SBATCH --array=0-{last}\n#SBATCH --output={logs}/run_%A_%a.out\n{cpus}{shared}{sumo_home}exec {exe} run {scenario_q} --shard auto --shards {n} --out {dir_q} --quiet --crossings {crossings}{seed} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
         last = args.tasks - 1,
         logs = dir_logs(dir),
-        exe = quoted(&exe),
-        scenario_q = quoted(scenario),
+        exe = quote(&exe),
+        scenario_q = quote(scenario),
         n = args.tasks,
-        dir_q = quoted(dir),
+        dir_q = quote(dir),
         crossings = crossings.as_str().unwrap_or("csv"),
     );
     let merge = format!(
         "{head}#SBATCH --job-name=bumpyield-merge\n#SBATCH --output={logs}/merge_%j.out\n{shared}exec {exe} merge {dir_q}\n",
         logs = dir_logs(dir),
-        exe = quoted(&exe),
-        dir_q = quoted(dir),
+        exe = quote(&exe),
+        dir_q = quote(dir),
     );
     Ok((run, merge))
 }
@@ -109,11 +120,13 @@ pub fn slurm(args: &SlurmArgs) -> Result<Outcome> {
         args.scenario.clone()
     };
     let scenario = absolute(&scenario_file, "SCENARIO")?;
+    // Refused before the folder is made, and again as the scripts name it.
+    let wanted =
+        std::path::absolute(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    slurm_folder(&wanted.to_string_lossy())?;
     crate::output::prepare_folder(&args.out, "--out")?;
     let dir = absolute(&args.out, "--out")?;
-    if dir.chars().any(char::is_whitespace) {
-        bail!("--out {dir}: Slurm's #SBATCH --output cannot take a path with spaces");
-    }
+    slurm_folder(&dir)?;
     crate::output::prepare_folder(Path::new(&dir_logs(&dir)), "--out")?;
     let (run, merge) = scripts(args, &scenario, &dir)?;
     let run_script = Path::new(&dir).join("run.sbatch");
@@ -125,8 +138,8 @@ pub fn slurm(args: &SlurmArgs) -> Result<Outcome> {
             "wrote {} and {}; submit them with\n  A=$(sbatch --parsable {})\n  sbatch --dependency=afterok:${{A%%;*}} {}\n",
             run_script.display(),
             merge_script.display(),
-            run_script.display(),
-            merge_script.display()
+            quote(&run_script.to_string_lossy()),
+            quote(&merge_script.to_string_lossy())
         ))?;
         return Ok(Outcome::Ok);
     }
@@ -150,8 +163,8 @@ fn sbatch(args: &[&str]) -> Result<String> {
         .context("cannot start sbatch (is Slurm's client installed and on PATH?)")?;
     if !out.status.success() {
         bail!(
-            "sbatch {}: {}",
-            args.join(" "),
+            "sbatch --parsable {}: {}",
+            command_line(args.iter().copied()),
             String::from_utf8_lossy(&out.stderr).trim()
         );
     }
@@ -165,8 +178,8 @@ fn sbatch(args: &[&str]) -> Result<String> {
         .to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
         bail!(
-            "sbatch {}: no job id in its answer `{}`",
-            args.join(" "),
+            "sbatch --parsable {}: no job id in its answer `{}`",
+            command_line(args.iter().copied()),
             text.trim()
         );
     }
