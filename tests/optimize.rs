@@ -365,3 +365,38 @@ fn an_interrupted_search_keeps_what_it_evaluated_in_dir_partial() {
         "{j}"
     );
 }
+
+/// A start design outside `--vary`'s range (20 Ω against 10..15 Ω, better than anything in
+/// it): the optimum is the best design inside the range, the start reported beside it, and
+/// the sensitivity stays inside the range too (one-sided at its end).
+#[test]
+fn the_optimum_and_the_sensitivity_stay_inside_the_range() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let limits = ["--max-comfort-share", "1", "--max-bottoming-share", "1"];
+    let mut args = vec!["--vary", "r_o=10..15"];
+    args.extend(limits);
+    let run = optimize(&out, &args);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let j = json(&out);
+    assert_eq!(j["start"]["r_o"], 20.0);
+    assert_eq!(j["start_in_range"], false);
+    // The energy grows with the load up to about 130 Ω: the best in range is its end.
+    assert_eq!(j["optimum"]["r_o"], 15.0, "{j}");
+    assert!(j["objective_value"].as_f64() < j["start_value"].as_f64());
+    let sensitivity = &j["sensitivity"][0];
+    assert_eq!(sensitivity["minus_10_percent"]["value"], 13.5);
+    assert_eq!(sensitivity["plus_10_percent"], serde_json::Value::Null);
+    assert_eq!(j["sensitivity_evaluations"], 1);
+    let rows = records(&std::fs::read_to_string(out.join("optimize.csv")).expect("csv"));
+    for row in rows.iter().filter(|r| r["stage"] != "start") {
+        let r_o = row["r_o"].parse::<f64>().expect("r_o");
+        assert!((10.0..=15.0).contains(&r_o), "{row:?}");
+    }
+    assert!(
+        run.stdout
+            .contains("the start design is outside the ranges searched"),
+        "{}",
+        run.stdout
+    );
+}

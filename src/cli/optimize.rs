@@ -7,8 +7,8 @@ use super::{ObjectiveArg, OptimizeArgs, Outcome};
 use crate::cancel::Cancel;
 use crate::optimize::site::{CrossingSettings, SiteEvaluator, SiteFigures};
 use crate::optimize::{
-    parse_vary, percent, Evaluation, Limits, NpvTerms, Objective, Search, SearchOutcome, Vary,
-    MAX_NELDER_MEAD_KEYS, SENSITIVITY_STEP,
+    in_ranges, parse_vary, percent, Evaluation, Limits, NpvTerms, Objective, Search, SearchOutcome,
+    Vary, MAX_NELDER_MEAD_KEYS, SENSITIVITY_STEP,
 };
 use crate::output::{num, partial_of, remove_set, OutputSet};
 use crate::scenario::{CrossingModel, Scenario};
@@ -144,10 +144,16 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
         started.elapsed().as_secs_f64()
     );
     if outcome.optimum.is_none() {
+        let defaulted = args.max_comfort_share.is_none() || args.max_bottoming_share.is_none();
         return Ok(Outcome::CheckFailed(format!(
-            "no design of the {} evaluated keeps the limits ({}); see {}",
+            "of the {} designs evaluated, none inside the ranges keeps the limits ({}{}); see {}",
             outcome.search_evaluations,
             limits_text(&limits, &request.scenario),
+            if defaulted {
+                "; a limit not given is the start design's share: --max-comfort-share and --max-bottoming-share set them"
+            } else {
+                ""
+            },
             out.join("optimize.csv").display()
         )));
     }
@@ -359,6 +365,7 @@ impl Written<'_> {
             "start": self.keys(&start.values),
             "start_value": start.objective,
             "start_feasible": start.feasible,
+            "start_in_range": in_ranges(&request.varied, &start.values),
             "start_figures": figures(Some(self.start)),
             "optimum": optimum.map(|e| self.keys(&e.values)),
             "objective_value": optimum.and_then(|e| e.objective),
@@ -392,7 +399,10 @@ impl Written<'_> {
             return Vec::new();
         };
         let best = o.evaluations[at].objective.unwrap_or(0.0);
-        let side = |i: usize, k: usize| {
+        let side = |i: usize, k: Option<usize>| {
+            let Some(k) = k else {
+                return Value::Null;
+            };
             let e = &o.evaluations[k];
             match e.objective {
                 Some(objective) => json!({
@@ -503,6 +513,12 @@ impl Written<'_> {
         if o.optimum == Some(0) {
             let _ = writeln!(t, "no design the search found does better than the start");
         }
+        if !in_ranges(&request.varied, &start.values) {
+            let _ = writeln!(
+                t,
+                "the start design is outside the ranges searched: shown beside the optimum, never as it"
+            );
+        }
         self.sensitivity_table(&mut t);
         t
     }
@@ -515,7 +531,7 @@ impl Written<'_> {
         let best = o.evaluations[at].objective.unwrap_or(0.0);
         let _ = writeln!(
             t,
-            "\nsensitivity at the optimum, one key at a time (±{:.0} %):",
+            "\nsensitivity at the optimum, one key at a time (±{:.0} %, inside the ranges):",
             100.0 * SENSITIVITY_STEP
         );
         let label = self.request.objective.label();
@@ -524,7 +540,10 @@ impl Written<'_> {
             "{:<12} {:>12} {:>12} {:>10} {:>12} {:>12} {:>10}",
             "key", "-10 %", label, "change", "+10 %", label, "change"
         );
-        let side = |i: usize, k: usize| {
+        let side = |i: usize, k: Option<usize>| {
+            let Some(k) = k else {
+                return format!("{:>12} {:>12} {:>10}", "(range end)", "-", "-");
+            };
             let e = &o.evaluations[k];
             let value = e.objective.map_or("invalid".into(), four_digits);
             let delta = e.objective.map_or("-".into(), |v| {
@@ -538,6 +557,7 @@ impl Written<'_> {
         }
         if o.sensitivity
             .iter()
+            .flatten()
             .flatten()
             .any(|&k| !o.evaluations[k].feasible)
         {

@@ -8,7 +8,9 @@
 //! candidates differ by their design alone. The search runs in a unit cube: each varied key maps
 //! LO..HI onto 0..1, on a log scale where the range spans a decade or more (a load from 10 to
 //! 500 Ω is searched as evenly in 10..50 as in 100..500). A point outside the cube is evaluated
-//! at its nearest point inside, plus a penalty for the distance, so the bounds always hold.
+//! at its nearest point inside, plus a penalty for the distance, so the bounds always hold. The
+//! optimum is the best feasible design inside the ranges (the start design only when it lies in
+//! them), and the sensitivity around it stays inside them too.
 
 pub mod site;
 
@@ -74,6 +76,11 @@ impl Vary {
             self.lo + u * (self.hi - self.lo)
         };
         rounded(x).clamp(self.lo, self.hi)
+    }
+
+    /// Whether `x` lies in LO..HI.
+    pub fn contains(&self, x: f64) -> bool {
+        (self.lo..=self.hi).contains(&x)
     }
 
     pub fn scale(&self) -> &'static str {
@@ -288,8 +295,9 @@ pub struct SearchOutcome {
     pub method: &'static str,
     /// The search stopped at `--max-evaluations`, not because it converged.
     pub hit_budget: bool,
-    /// Per key, at the optimum: the evaluations at −10 % and +10 %.
-    pub sensitivity: Vec<[usize; 2]>,
+    /// Per key, at the optimum: the evaluations at −10 % and +10 % (None for a side the
+    /// optimum, on the range's end, has no room for).
+    pub sensitivity: Vec<[Option<usize>; 2]>,
     pub interrupted: bool,
 }
 
@@ -398,7 +406,7 @@ impl<'a> Search<'a> {
             return Err(error);
         }
         let search_evaluations = log.evaluations.len();
-        let optimum = best(&log.evaluations);
+        let optimum = best(&log.evaluations, self.varied);
         let mut outcome = SearchOutcome {
             evaluations: log.evaluations,
             optimum,
@@ -628,10 +636,19 @@ pub fn percent(share: f64) -> String {
     format!("{:.2} %", 100.0 * share)
 }
 
-/// The best feasible evaluation: the highest objective, the earliest of equals.
-fn best(evaluations: &[Evaluation]) -> Option<usize> {
+/// Whether every varied key's value lies in its range.
+pub fn in_ranges(varied: &[Vary], values: &[f64]) -> bool {
+    varied.iter().zip(values).all(|(v, &x)| v.contains(x))
+}
+
+/// The best feasible evaluation inside the ranges: the highest objective, the earliest of
+/// equals (a start design outside the ranges is never the optimum, however well it does).
+fn best(evaluations: &[Evaluation], varied: &[Vary]) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
     for (i, e) in evaluations.iter().enumerate() {
+        if !in_ranges(varied, &e.values) {
+            continue;
+        }
         if let (true, Some(objective)) = (e.feasible, e.objective) {
             if best.is_none_or(|(_, b)| objective > b) {
                 best = Some((i, objective));
@@ -652,18 +669,22 @@ struct Sensitivity<'a> {
 }
 
 impl Sensitivity<'_> {
-    /// Each key −10 % and +10 % of its value at `at`, the others held (beyond the `--vary`
-    /// range too: the question is how the site answers, not what the search could reach).
+    /// Each key −10 % and +10 % of its value at `at`, the others held, inside its `--vary`
+    /// range: a side past the range's end is evaluated at the end, and not at all when the
+    /// optimum lies on that end.
     fn run(&self, outcome: &mut SearchOutcome, at: usize) -> Result<()> {
         let optimum = outcome.evaluations[at].values.clone();
-        for i in 0..self.varied.len() {
-            let mut pair = [0, 0];
+        for (i, v) in self.varied.iter().enumerate() {
+            let mut pair = [None, None];
             for (slot, factor) in pair
                 .iter_mut()
                 .zip([1.0 - SENSITIVITY_STEP, 1.0 + SENSITIVITY_STEP])
             {
                 let mut values = optimum.clone();
-                values[i] = rounded(values[i] * factor);
+                values[i] = rounded(optimum[i] * factor).clamp(v.lo, v.hi);
+                if values[i] == optimum[i] {
+                    continue;
+                }
                 let made = evaluate(
                     self.evaluator,
                     self.varied,
@@ -676,7 +697,7 @@ impl Sensitivity<'_> {
                     outcome.interrupted = true;
                     return Ok(());
                 };
-                *slot = outcome.evaluations.len();
+                *slot = Some(outcome.evaluations.len());
                 outcome.evaluations.push(e);
                 (self.progress)(
                     outcome.evaluations.len(),
@@ -731,8 +752,19 @@ mod tests {
             feasible,
             note: String::new(),
         };
-        assert_eq!(best(&[e(1.0, true), e(3.0, false), e(2.0, true)]), Some(2));
-        assert_eq!(best(&[e(1.0, false)]), None);
-        assert_eq!(best(&[e(2.0, true), e(2.0, true)]), Some(0));
+        assert_eq!(
+            best(&[e(1.0, true), e(3.0, false), e(2.0, true)], &[]),
+            Some(2)
+        );
+        assert_eq!(best(&[e(1.0, false)], &[]), None);
+        assert_eq!(best(&[e(2.0, true), e(2.0, true)], &[]), Some(0));
+        // A start design outside the range is never the optimum, however well it does.
+        let r_o = [vary("r_o=10..50").expect("r_o")];
+        let at = |r_o: f64, objective: f64| Evaluation {
+            values: vec![r_o],
+            ..e(objective, true)
+        };
+        assert_eq!(best(&[at(103.0, 2.0), at(50.0, 1.0)], &r_o), Some(1));
+        assert_eq!(best(&[at(103.0, 2.0)], &r_o), None);
     }
 }
