@@ -517,3 +517,53 @@ speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }
         "no yearly figures from a partial year, and nothing in the output folder"
     );
 }
+
+/// The default `--balance-tol` follows the scenario's `rtol` over the whole range the key
+/// accepts: campus-lot (one replication) at rtol 1e-3 and 1e-4, a small site at 1e-12; a
+/// tolerance out of the range is refused naming the key and the range, and a balance that
+/// fails names `--balance-tol` and the tolerance used.
+#[test]
+fn every_rtol_the_key_accepts_runs_with_the_default_balance_tolerance() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let campus = std::fs::read_to_string(here().join("scenarios/campus-lot/scenario.toml"))
+        .expect("campus-lot")
+        .replacen("replications = 5", "replications = 1", 1);
+    let with_rtol = |text: &str, from: &str, rtol: &str| {
+        assert!(text.contains(from));
+        let folder = dir.path().join(format!("rtol-{rtol}"));
+        std::fs::create_dir_all(&folder).expect("folder");
+        let text = text.replacen(from, &format!("{from}\nrtol = {rtol}"), 1);
+        std::fs::write(folder.join("scenario.toml"), text).expect("write");
+        folder.to_string_lossy().into_owned()
+    };
+    let run = |folder: &str, extra: &[&str]| {
+        let out = format!("{folder}-out");
+        let mut args = vec!["run", folder, "--out", &out, "--quiet"];
+        args.extend_from_slice(extra);
+        bumpyield(dir.path(), &args)
+    };
+    for rtol in ["1e-3", "1e-4"] {
+        let done = run(&with_rtol(&campus, "seed = 2027", rtol), &[]);
+        assert_eq!(done.code, 0, "rtol {rtol}: {}", done.stderr);
+    }
+    let done = run(&with_rtol(GOOD, "name = \"t\"", "1e-12"), &[]);
+    assert_eq!(done.code, 0, "rtol 1e-12: {}", done.stderr);
+    for rtol in ["1e-2", "1e-13"] {
+        let refused = run(&with_rtol(GOOD, "name = \"t\"", rtol), &[]);
+        assert_eq!(refused.code, 2, "rtol {rtol}: {}", refused.stderr);
+        assert!(
+            refused.stderr.contains("`scenario.rtol`")
+                && refused.stderr.contains("from 1e-12 to 1e-3"),
+            "{}",
+            refused.stderr
+        );
+    }
+    let tight = ["--balance-tol", "1e-12"];
+    let failed = run(&with_rtol(GOOD, "name = \"t\"", "1e-6"), &tight);
+    assert_eq!(failed.code, 1, "{}", failed.stderr);
+    assert!(
+        failed.stderr.contains("(--balance-tol 1e-12)"),
+        "{}",
+        failed.stderr
+    );
+}

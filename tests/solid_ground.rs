@@ -72,9 +72,10 @@ fn small_with_design(design: &str) -> String {
     )
 }
 
-/// SMALL with a solver tolerance so loose that the energy balance cannot close.
+/// SMALL at the loosest solver tolerance the key accepts: its energy balance cannot close to
+/// `--balance-tol 1e-9`.
 fn loose() -> String {
-    SMALL.replace("name = \"small\"", "name = \"small\"\nrtol = 0.9")
+    SMALL.replace("name = \"small\"", "name = \"small\"\nrtol = 1e-3")
 }
 
 #[test]
@@ -83,7 +84,7 @@ fn a_crossing_that_breaks_the_energy_balance_fails_the_run() {
     let d = dir.path();
     // rtol = 0.9 gave +7 % kWh silently.
     write(d, "scenario.toml", &loose());
-    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--balance-tol", "1e-9"]);
     assert_eq!(run.code, 1, "{}", run.stderr);
     for named in [
         "site `a`",
@@ -171,7 +172,7 @@ fn a_failed_run_leaves_the_previous_outputs_whole() {
     run_ok(d, &["run", ".", "--out", "out"]);
     let before = snapshot(&d.join("out"));
     write(d, "scenario.toml", &loose());
-    let run = bumpyield(d, &["run", ".", "--out", "out"]);
+    let run = bumpyield(d, &["run", ".", "--out", "out", "--balance-tol", "1e-9"]);
     assert_eq!(run.code, 1, "{}", run.stderr);
     assert_eq!(
         snapshot(&d.join("out")),
@@ -956,7 +957,17 @@ fn compare_fails_a_check_with_1_and_never_writes_through_a_symlink() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
     write(d, "scenario.toml", &loose());
-    let run = bumpyield(d, &["compare", ".", "--by", "site", "--out", "c"]);
+    let args = [
+        "compare",
+        ".",
+        "--by",
+        "site",
+        "--out",
+        "c",
+        "--balance-tol",
+        "1e-9",
+    ];
+    let run = bumpyield(d, &args);
     assert_eq!(run.code, 1, "{}", run.stderr);
     write(d, "scenario.toml", SMALL);
     std::fs::create_dir(d.join("elsewhere")).expect("dir");

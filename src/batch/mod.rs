@@ -625,7 +625,7 @@ impl Batch<'_> {
             return Ok(());
         }
         Err(UnitFailure::CheckFailed(format!(
-            "{}, vehicle {} ({} at {:.3} m/s) at {} s: energy balance residual {residual:.2e} of the cover work (tolerance {tol:e}), energy to the load {} J",
+            "{}, vehicle {} ({} at {:.3} m/s) at {} s: energy balance residual {residual:.2e} of the cover work (--balance-tol {tol:e}), energy to the load {} J",
             where_(plan, unit),
             row.vehicle_id,
             row.vehicle,

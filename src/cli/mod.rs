@@ -101,8 +101,8 @@ struct ScenarioArgs {
     seed: Option<u64>,
     /// Largest energy-balance residual of a crossing, relative to the work on the cover (else
     /// the run fails with exit 1, naming the crossing). Default: 10 × the scenario's rtol, at
-    /// most 1e-5 (the balance closes to a few rtol: 5.4e-6 for a small car at 60 km/h at the
-    /// run's default rtol of 1e-6).
+    /// least 1e-7 (the balance closes to a few rtol: 5.4e-6 for a small car at 60 km/h at the
+    /// run's default rtol of 1e-6; to about 1e-8 below rtol 1e-8).
     #[arg(long)]
     balance_tol: Option<f64>,
     /// Warnings (a source with no vehicles, traffic past midnight, ...) fail the run (exit 1).

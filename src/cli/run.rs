@@ -25,8 +25,10 @@ pub(super) fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
     PathBuf::from("bumpyield-out").join(format!("{name}{suffix}"))
 }
 
-/// The default balance tolerance of a run: 10 × its solver tolerance, at most 1e-5.
-const MAX_DEFAULT_BALANCE_TOL: f64 = 1e-5;
+/// The default balance tolerance of a run is 10 × its solver tolerance, at least this: the
+/// balance closes to a few rtol, but to no better than about 1e-8 whatever the rtol (campus-lot
+/// at rtol 1e-3 to 1e-12: README, "What `run` writes").
+const MIN_DEFAULT_BALANCE_TOL: f64 = 1e-7;
 
 /// Everything the batch needs from the command line.
 pub(super) struct Context<'a> {
@@ -53,8 +55,8 @@ impl<'a> Context<'a> {
             // Rounded to three digits: 10 × 1e-6 is 1e-5, not 9.999999999999999e-6.
             None => format!("{:.3e}", 10.0 * scenario.options.rtol)
                 .parse::<f64>()
-                .unwrap_or(MAX_DEFAULT_BALANCE_TOL)
-                .min(MAX_DEFAULT_BALANCE_TOL),
+                .unwrap_or(MIN_DEFAULT_BALANCE_TOL)
+                .max(MIN_DEFAULT_BALANCE_TOL),
         };
         let exact = args.exact || scenario.crossing_model == CrossingModel::Exact;
         if let (Some(dir), false) = (&args.table_cache, exact) {

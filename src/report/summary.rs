@@ -45,7 +45,7 @@ pub fn summary(
     let mut defaults = scenario.defaults.clone();
     if settings.balance_tol_defaulted {
         defaults.push(format!(
-            "--balance-tol = {:e} (10 × rtol, at most 1e-5)",
+            "--balance-tol = {:e} (10 × rtol, at least 1e-7)",
             settings.balance_tol
         ));
     }

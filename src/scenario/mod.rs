@@ -217,6 +217,10 @@ const TABLE_TOLS: std::ops::RangeInclusive<f64> = 1e-6..=1e-2;
 
 /// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
 pub const RUN_RTOL: f64 = 1e-6;
+/// Accepted `rtol`: looser than 1e-3 the stops chatter (a pickup at 2.2 m/s on campus-lot at
+/// 3e-3); tighter than 1e-12 buys nothing, the energy balance closing to about 1e-8 whatever
+/// the rtol (README, "What `run` writes").
+const RTOLS: std::ops::RangeInclusive<f64> = 1e-12..=1e-3;
 
 impl Scenario {
     /// `run --with-baseline`: SUMO's runs are compared with a baseline (the scenario's
@@ -341,8 +345,12 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
         default("scenario.rtol", format!("{RUN_RTOL:e}"));
         RUN_RTOL
     });
-    if !(rtol > 0.0 && rtol < 1.0) {
-        bail!("key `scenario.rtol`: expected a tolerance between 0 and 1, got {rtol}");
+    if !RTOLS.contains(&rtol) {
+        bail!(
+            "key `scenario.rtol`: expected a solver tolerance from {:e} to {:e}, got {rtol}",
+            RTOLS.start(),
+            RTOLS.end()
+        );
     }
     let crossing_model = raw.scenario.crossing_model.unwrap_or_else(|| {
         default("scenario.crossing_model", "table".into());
