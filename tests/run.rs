@@ -567,3 +567,99 @@ fn every_rtol_the_key_accepts_runs_with_the_default_balance_tolerance() {
         failed.stderr
     );
 }
+
+/// GOOD with every crossing faster than the speeds the model is validated for: a warning.
+fn too_fast() -> String {
+    GOOD.replace(
+        r#"speed = { mean = "7mph", sd = "1mph", min = "5mph", max = "9mph" }"#,
+        r#"speed = { mean = "24mph", sd = "1mph", min = "22mph", max = "26mph" }"#,
+    )
+}
+
+/// The warnings of a JSON object (summary.json's, compare --json's) that mention `word`.
+fn warnings_with(json: &serde_json::Value, word: &str) -> Vec<String> {
+    json["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains(word))
+        .map(String::from)
+        .collect()
+}
+
+/// `compare` says the warnings `run` says, on standard error, in `--json` and in its report,
+/// and fails under `--strict` writing nothing; by design, a warning every design's year has is
+/// said once, as `run` says it.
+#[test]
+fn compare_says_the_warnings_run_says_and_honours_strict() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    std::fs::write(d.join("scenario.toml"), too_fast()).expect("write");
+    let run = bumpyield(d, &["run", ".", "--out", "run", "--quiet"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&d.join("run"), "summary.json")).expect("json");
+    let said = warnings_with(&summary, "validated");
+    assert_eq!(said.len(), 1, "{said:?}");
+    for by in ["site", "design"] {
+        let out = format!("compare-{by}");
+        let args = ["compare", ".", "--by", by, "--out", &out, "--quiet"];
+        let r = bumpyield(d, &[&args[..], &["--json", "--report"]].concat());
+        assert_eq!(r.code, 0, "{by}: {}", r.stderr);
+        assert!(
+            r.stderr
+                .contains(&format!("bumpyield: warning: {}", said[0])),
+            "{by}: {}",
+            r.stderr
+        );
+        let json: serde_json::Value = serde_json::from_str(&r.stdout).expect("one JSON object");
+        assert_eq!(warnings_with(&json, "validated"), said, "{by}");
+        let page = read(&d.join(&out), &format!("compare-{by}s.html"));
+        assert!(page.contains("<h2>Warnings</h2>"), "{by}");
+        assert!(
+            page.contains("beyond the speeds the model is validated for"),
+            "{by}"
+        );
+        let strict = format!("strict-{by}");
+        let args = [
+            "compare", ".", "--by", by, "--out", &strict, "--quiet", "--strict",
+        ];
+        let r = bumpyield(d, &args);
+        assert_eq!(r.code, 1, "{by}: {}", r.stderr);
+        assert!(
+            r.stderr.contains("--strict: 1 warning"),
+            "{by}: {}",
+            r.stderr
+        );
+        assert!(!d.join(&strict).join(format!("compare-{by}s.csv")).exists());
+    }
+}
+
+/// `merge` says the warnings `run` says and, with `--strict`, fails as `run --strict` does: the
+/// merged set in DIR.partial with the warnings in errors.txt.
+#[test]
+fn merge_says_the_warnings_run_says_and_honours_strict() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    std::fs::write(d.join("scenario.toml"), too_fast()).expect("write");
+    for shard in ["0/2", "1/2"] {
+        let r = bumpyield(
+            d,
+            &["run", ".", "--shard", shard, "--out", "out", "--quiet"],
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let r = bumpyield(d, &["merge", "out", "--strict"]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("--strict: 1 warning"), "{}", r.stderr);
+    assert!(read(&d.join("out.partial"), "errors.txt").contains("validated"));
+    assert!(!d.join("out/summary.json").exists());
+    let r = bumpyield(d, &["merge", "out"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.contains("bumpyield: warning: "), "{}", r.stderr);
+    assert!(
+        !d.join("out.partial").exists(),
+        "a merge that finished removes it"
+    );
+}

@@ -214,3 +214,103 @@ fn tenfold_energies(text: &str) -> String {
     }
     serde_json::to_string(&table).expect("json")
 }
+
+/// A cache file edited with its SHA-256 recomputed (every node's energy × 1.001: ten times
+/// table_tol, which moved the yearly kWh by 6.6e-4 while such a file was trusted) is caught by
+/// the exact crossings a cached panel is checked at: said, naming the file, and rebuilt, so the
+/// run's bytes are those of a fresh build. An untouched cache still serves.
+#[test]
+fn a_cache_file_forged_with_its_hash_recomputed_is_rebuilt() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = dense_street(dir.path());
+    let cache = dir.path().join("cache");
+    let cache_arg = cache.to_str().expect("utf-8");
+    let fresh = run(
+        dir.path(),
+        &scenario,
+        "fresh",
+        &["--table-cache", cache_arg],
+    );
+    let cached = run(
+        dir.path(),
+        &scenario,
+        "cached",
+        &["--table-cache", cache_arg],
+    );
+    let panels = summary(&fresh)["crossing_tables"]["panels"].clone();
+    assert!(panels.as_u64() >= Some(1), "{panels}");
+    assert_eq!(
+        summary(&cached)["crossing_tables"]["panels_from_cache"],
+        panels
+    );
+    let files: Vec<_> = std::fs::read_dir(&cache)
+        .expect("cache")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    for file in &files {
+        let text = std::fs::read_to_string(file).expect("cache file");
+        std::fs::write(file, forged(&text, 1.001)).expect("forge");
+    }
+    let scenario = scenario.to_str().expect("utf-8");
+    let r = bumpyield(
+        dir.path(),
+        &[
+            "run",
+            scenario,
+            "--out",
+            "forged",
+            "--quiet",
+            "--table-cache",
+            cache_arg,
+        ],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let forged_out = dir.path().join("forged");
+    assert_eq!(
+        summary(&forged_out)["crossing_tables"]["panels_from_cache"],
+        0
+    );
+    for file in &files {
+        let name = file.file_name().expect("name").to_string_lossy();
+        assert!(
+            r.stderr.contains("warning: the table cache file") && r.stderr.contains(&*name),
+            "{name}: {}",
+            r.stderr
+        );
+    }
+    for name in ["crossings.csv", "sites_yearly.csv", "site_days.csv"] {
+        let bytes = |out: &Path| std::fs::read(out.join(name)).expect(name);
+        assert!(
+            bytes(&fresh) == bytes(&forged_out),
+            "{name}: fresh vs forged cache"
+        );
+    }
+}
+
+/// A cache file with every node's energy multiplied by `factor` and its `panel_sha256` made to
+/// match (checked first on the file as written: the hash is over the panel's JSON as stored).
+fn forged(text: &str, factor: f64) -> String {
+    use sha2::{Digest, Sha256};
+    let hash = |panel: &Value| {
+        let bytes = serde_json::to_vec(panel).expect("json");
+        format!("{:x}", Sha256::digest(bytes))
+    };
+    let mut table: Value = serde_json::from_str(text).expect("a cached table");
+    assert_eq!(
+        table["panel_sha256"],
+        hash(&table["panel"]),
+        "the hash as kept"
+    );
+    let rows = table["panel"]["rows"].as_array_mut().expect("rows");
+    for leaf in rows
+        .iter_mut()
+        .flat_map(|r| r["leaves"].as_array_mut().expect("leaves"))
+    {
+        for node in leaf["nodes"].as_array_mut().expect("nodes") {
+            let e = node["fig"][0].as_f64().expect("energy");
+            node["fig"][0] = serde_json::json!(factor * e);
+        }
+    }
+    table["panel_sha256"] = serde_json::json!(hash(&table["panel"]));
+    serde_json::to_string(&table).expect("json")
+}

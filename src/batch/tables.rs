@@ -20,13 +20,13 @@ use crate::scenario::{Direction, Scenario};
 use crate::traffic::{LaneTraffic, RecordedCrossing, TrafficPlan};
 use crate::units::{MAX_CROSSING_SPEED_MPS, MIN_CROSSING_SPEED_MPS};
 use anyhow::{Context, Result};
-use bumpyield_core::table::{panel_bounds, panel_of, panels, REST_ENERGY_J};
+use bumpyield_core::table::{panel_bounds, panel_of, panels, MAX_TABLE_U0, REST_ENERGY_J};
 use bumpyield_core::{HarvesterDesign, OdeReason, Panel, TableInputs, Tyre, Vehicle};
 use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 use super::{CrossingRow, Source, Unit};
@@ -419,18 +419,28 @@ fn record(key: &PanelKey, panel: &Panel, cached: bool) -> PanelRecord {
     }
 }
 
-/// Panel `k` of `inputs`, from the cache when it holds it (and true then), else built (and
-/// put in the cache; a cache that cannot take it is said, not fatal).
+/// Panel `k` of `inputs`, from the cache when it holds it and it checks out (and true then),
+/// else built (and put in the cache; a cache that cannot take it is said, not fatal). A cache
+/// file that is there but wrong is said and rebuilt.
 fn panel(
     inputs: &TableInputs,
     k: usize,
     spin: Option<usize>,
     cache: Option<&Path>,
 ) -> Result<(Panel, bool)> {
-    let file = cache.and_then(|dir| cache_file(dir, inputs, k, spin));
-    if let Some(file) = &file {
-        if let Some(panel) = read_cached(file, k) {
-            return Ok((panel, true));
+    // Only with a cache: the key hashes the whole program.
+    let key = cache.and_then(|_| cache_key(inputs, k, spin));
+    let file = cache
+        .zip(key.as_deref())
+        .map(|(dir, key)| dir.join(format!("table-{key}.json")));
+    if let (Some(file), Some(key)) = (&file, &key) {
+        match read_cached(file, inputs, k, key) {
+            Ok(Some(panel)) => return Ok((panel, true)),
+            Ok(None) => {}
+            Err(why) => crate::note!(
+                "bumpyield: warning: the table cache file {} is wrong ({why}): the table is built afresh",
+                file.display()
+            ),
         }
     }
     let panel = inputs.build_panel(k, spin).with_context(|| {
@@ -448,8 +458,8 @@ fn panel(
     Ok((panel, false))
 }
 
-/// A cache file: the panel and the SHA-256 of its serialisation, so that a file edited by hand
-/// (or damaged) is rebuilt, not trusted.
+/// A cache file: the panel and the SHA-256 of its serialisation, so that a damaged file is
+/// rebuilt, not trusted (one edited with its hash recomputed is caught by [`spot_check`]).
 #[derive(Serialize, serde::Deserialize)]
 struct Cached {
     panel_sha256: String,
@@ -485,9 +495,10 @@ fn program_sha256() -> Option<&'static str> {
         .as_deref()
 }
 
-/// DIR/table-<hash>.json, the hash over everything the panel depends on: its inputs, the
-/// panel, its budget and the program that builds it.
-fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: Option<usize>) -> Option<PathBuf> {
+/// The key of a panel in the cache (its file is DIR/table-<key>.json): the hash over
+/// everything the panel depends on, its inputs, the panel, its budget and the program that
+/// builds it.
+fn cache_key(inputs: &TableInputs, k: usize, spin: Option<usize>) -> Option<String> {
     let key = serde_json::json!({
         "program": concat!("bumpyield ", env!("CARGO_PKG_VERSION")),
         "program_sha256": program_sha256()?,
@@ -495,19 +506,86 @@ fn cache_file(dir: &Path, inputs: &TableInputs, k: usize, spin: Option<usize>) -
         "panel": k,
         "spin_budget": spin,
     });
-    Some(dir.join(format!("table-{}.json", sha256(key.to_string().as_bytes()))))
+    Some(sha256(key.to_string().as_bytes()))
 }
 
-/// A cached panel, if the file is a regular file that parses, whose panel matches its hash and
-/// is consistent (anything else is rebuilt).
-fn read_cached(file: &Path, k: usize) -> Option<Panel> {
-    let meta = std::fs::symlink_metadata(file).ok()?;
+/// The cached panel `key` of `inputs` (None when the cache has no such file), if the file is
+/// a regular file that parses, whose panel matches its hash, is consistent and agrees with
+/// exact crossings where [`spot_check`] looks; else what is wrong with it.
+fn read_cached(
+    file: &Path,
+    inputs: &TableInputs,
+    k: usize,
+    key: &str,
+) -> std::result::Result<Option<Panel>, String> {
+    let meta = match std::fs::symlink_metadata(file) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        meta => meta.map_err(|e| e.to_string())?,
+    };
     if !meta.is_file() || meta.len() > 64 << 20 {
-        return None;
+        return Err("not a regular file of at most 64 MiB".into());
     }
-    let cached: Cached = serde_json::from_slice(&std::fs::read(file).ok()?).ok()?;
-    let bytes = serde_json::to_vec(&cached.panel).ok()?;
-    (sha256(&bytes) == cached.panel_sha256 && cached.panel.is_consistent(k)).then_some(cached.panel)
+    let bytes = std::fs::read(file).map_err(|e| e.to_string())?;
+    let cached: Cached =
+        serde_json::from_slice(&bytes).map_err(|e| format!("not a cached table: {e}"))?;
+    let bytes = serde_json::to_vec(&cached.panel).map_err(|e| e.to_string())?;
+    if sha256(&bytes) != cached.panel_sha256 {
+        return Err("its table does not match its SHA-256".into());
+    }
+    if !cached.panel.is_consistent(k) {
+        return Err("its table is not one a build makes".into());
+    }
+    spot_check(&cached.panel, inputs, k, key)?;
+    Ok(Some(cached.panel))
+}
+
+/// Exact crossings a panel read from the cache is checked against before it serves, at points
+/// it serves drawn from its key (so every run checks the same ones): a hash proves no more than
+/// that the file is whole, these that its figures are the physics'.
+const CACHE_CHECKS: usize = 4;
+/// Points drawn at most to find CACHE_CHECKS that the panel serves (half of them from rest,
+/// half with the generator spinning, log-uniform up to MAX_TABLE_U0).
+const CACHE_DRAWS: usize = 64;
+
+/// Whether `panel` agrees with exact crossings to its `table_tol` (peaks to 10 ×) at
+/// CACHE_CHECKS points it serves, drawn from `key`; else where it does not.
+fn spot_check(
+    panel: &Panel,
+    inputs: &TableInputs,
+    k: usize,
+    key: &str,
+) -> std::result::Result<(), String> {
+    let (lo, hi) = panel_bounds(k);
+    // Twice the slowest spin that is not rest, so that no drawn spin is served as rest.
+    let slowest = 2.0 * (2.0 * REST_ENERGY_J / inputs.design.generator_mass()).sqrt();
+    let mut checked = 0;
+    for draw in 0..CACHE_DRAWS {
+        if checked == CACHE_CHECKS {
+            break;
+        }
+        let bits = Sha256::digest(format!("{key}|{draw}").as_bytes());
+        let share = |i: usize| {
+            f64::from(u32::from_le_bytes([0, 1, 2, 3].map(|b| bits[4 * i + b]))) / 2f64.powi(32)
+        };
+        let speed = lo + (hi - lo) * share(0);
+        let u0 = if draw % 2 == 0 || slowest >= MAX_TABLE_U0 {
+            0.0
+        } else {
+            slowest * (MAX_TABLE_U0 / slowest).powf(share(1))
+        };
+        match panel.agrees_with_exact(inputs, speed, u0) {
+            Ok(None) => {}
+            Ok(Some(true)) => checked += 1,
+            Ok(Some(false)) => {
+                return Err(format!(
+                    "at {speed:.4} m/s with the generator at {u0:.4} m/s its figures are not within table_tol = {:e} of the exact crossing",
+                    inputs.table_tol
+                ))
+            }
+            Err(e) => return Err(format!("the exact crossing at {speed:.4} m/s failed: {e}")),
+        }
+    }
+    Ok(())
 }
 
 /// Expected crossings per (combination, panel) over `units`, and those with a spinning

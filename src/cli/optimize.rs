@@ -2,7 +2,7 @@
 //! site's own traffic (src/optimize), written as an output set (optimize.csv, optimize.json)
 //! and said on the terminal: the optimum against the start design and the sensitivity.
 
-use super::run::{default_out, say, Context};
+use super::run::{default_out, say, strict_refusal, warnings, Context};
 use super::{ObjectiveArg, OptimizeArgs, Outcome};
 use crate::cancel::Cancel;
 use crate::optimize::site::{CrossingSettings, SiteEvaluator, SiteFigures};
@@ -77,11 +77,7 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
             Err(_) if cancel.is_cancelled() => return Ok(Searched::Interrupted),
             Err(message) => return Ok(Searched::StartFailed(message)),
         };
-        let mut warnings = scenario.warnings.clone();
-        warnings.extend(start.warnings.iter().cloned());
-        for w in &warnings {
-            crate::note!("bumpyield: warning: {w}");
-        }
+        let warnings = warnings(scenario, &start.warnings);
         if common.strict && !warnings.is_empty() {
             return Ok(Searched::Strict(warnings));
         }
@@ -105,13 +101,7 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
                 "the site's own design failed on its traffic: {message}"
             )))
         }
-        Searched::Strict(warnings) => {
-            return Ok(Outcome::CheckFailed(format!(
-                "--strict: {} warning(s), the first: {}; nothing written",
-                warnings.len(),
-                warnings[0]
-            )))
-        }
+        Searched::Strict(warnings) => return Ok(strict_refusal(&warnings, "nothing written")),
     };
     let written = Written {
         request: &request,

@@ -272,11 +272,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         );
     }
     year.worth = crate::worth::assess(&scenario, &plan.baseline_runs, &mut year.site_years);
-    let mut warnings = scenario.warnings.clone();
-    warnings.extend(year.warnings.iter().cloned());
-    for w in &warnings {
-        crate::note!("bumpyield: warning: {w}");
-    }
+    let warnings = warnings(&scenario, &year.warnings);
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: args.balance_tol.is_none(),
@@ -289,7 +285,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     if run_args.report {
         let ranking = if scenario.designs.len() > 1 {
             match rank_designs(&scenario, &plan, &ctx, Some(&year))? {
-                Ok(ranking) => ranking,
+                Ok((ranking, _)) => ranking,
                 Err(undone) => {
                     return keep_partial(
                         set,
@@ -357,16 +353,33 @@ fn keep_partial(
     )))
 }
 
+/// The warnings of a command, as `run` gathers them: the scenario's, then those its traffic
+/// earned (`year`: a lane without vehicles, traffic past midnight, crossings counted but not
+/// simulated, speeds beyond the validated range), each said on standard error.
+pub(super) fn warnings(scenario: &Scenario, year: &[String]) -> Vec<String> {
+    let mut warnings = scenario.warnings.clone();
+    warnings.extend(year.iter().cloned());
+    for w in &warnings {
+        crate::note!("bumpyield: warning: {w}");
+    }
+    warnings
+}
+
+/// What `--strict` says of a command with `warnings` (not empty), and where its outputs are.
+pub(super) fn strict_refusal(warnings: &[String], outputs: &str) -> Outcome {
+    Outcome::CheckFailed(format!(
+        "--strict: {} warning(s), the first: {}; {outputs}",
+        warnings.len(),
+        warnings[0]
+    ))
+}
+
 /// A run with warnings under `--strict` fails: its outputs go beside the previous set (which
 /// stays as it was), as `DIR.partial` with the warnings in errors.txt.
 pub(super) fn strict_failure(set: OutputSet, warnings: &[String]) -> Result<Outcome> {
     let partial = commit_partial(set, &warnings.join("\n"))?;
-    Ok(Outcome::CheckFailed(format!(
-        "--strict: {} warning(s), the first: {}; the outputs are in {}",
-        warnings.len(),
-        warnings[0],
-        partial.display()
-    )))
+    let outputs = format!("the outputs are in {}", partial.display());
+    Ok(strict_refusal(warnings, &outputs))
 }
 
 /// Swaps `set` in as `DIR.partial` with what `undone` left in errors.txt (a line per failure,
@@ -420,30 +433,50 @@ fn year_of(
     })
 }
 
-/// Every design of the scenario on all its sites with the same traffic, by yearly energy. The
-/// year a run already made (`made`, every site on its own design) stands for the design all its
-/// sites share, if they share one; only the other designs run.
+/// Every design of the scenario on all its sites with the same traffic, by yearly energy, and
+/// the warnings their years earned ([`designs_warnings`]). The year a run already made (`made`,
+/// every site on its own design) stands for the design all its sites share, if they share one;
+/// only the other designs run.
 fn rank_designs(
     scenario: &Scenario,
     plan: &TrafficPlan,
     ctx: &Context<'_>,
     made: Option<&Year>,
-) -> Result<std::result::Result<Vec<Candidate>, Undone>> {
+) -> Result<std::result::Result<(Vec<Candidate>, Vec<String>), Undone>> {
     let shared = scenario.sites[0].design.as_str();
     let made = made.filter(|_| scenario.sites.iter().all(|s| s.design == shared));
     let mut candidates = Vec::new();
+    let mut warnings = Vec::new();
     for (name, design) in &scenario.designs {
         if let (Some(year), true) = (made, name == shared) {
             candidates.push(year.as_candidate(name));
+            warnings.push((name.as_str(), year.warnings.clone()));
             continue;
         }
         let design_of = |_: usize| design.clone();
         match year_of(scenario, plan, &design_of, ctx, &format!("design {name}"))? {
-            Ok(year) => candidates.push(year.as_candidate(name)),
+            Ok(year) => {
+                candidates.push(year.as_candidate(name));
+                warnings.push((name.as_str(), year.warnings));
+            }
             Err(undone) => return Ok(Err(undone)),
         }
     }
-    Ok(Ok(ranked(candidates)))
+    Ok(Ok((ranked(candidates), designs_warnings(&warnings))))
+}
+
+/// The warnings of the years of several designs on the same traffic: one that every design's
+/// year has once, as `run` says it; any other with the design whose year has it.
+fn designs_warnings(by_design: &[(&str, Vec<String>)]) -> Vec<String> {
+    let everyone = |w: &String| by_design.iter().all(|(_, ws)| ws.contains(w));
+    let mut out: Vec<String> = by_design.first().map_or(Vec::new(), |(_, ws)| {
+        ws.iter().filter(|w| everyone(w)).cloned().collect()
+    });
+    for (design, ws) in by_design {
+        let own = ws.iter().filter(|w| !everyone(w));
+        out.extend(own.map(|w| format!("design `{design}`: {w}")));
+    }
+    out
 }
 
 pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
@@ -468,13 +501,15 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let ranking = match args.by {
         CompareBy::Site => {
             let design_of = |site: usize| scenario.site_design(site);
-            year_of(&scenario, &plan, &design_of, &ctx, "sites")?
-                .map(|year| ranked(year.site_years.iter().map(site_candidate).collect()))
+            year_of(&scenario, &plan, &design_of, &ctx, "sites")?.map(|year| {
+                let sites = year.site_years.iter().map(site_candidate).collect();
+                (ranked(sites), year.warnings)
+            })
         }
         CompareBy::Design => rank_designs(&scenario, &plan, &ctx, None)?,
     };
-    let ranking = match ranking {
-        Ok(ranking) => ranking,
+    let (ranking, year_warnings) = match ranking {
+        Ok(ranked) => ranked,
         Err(undone) if undone.interrupted => {
             crate::note!("bumpyield: interrupted");
             return Ok(Outcome::Interrupted);
@@ -487,6 +522,10 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
             )))
         }
     };
+    let warnings = warnings(&scenario, &year_warnings);
+    if run.strict && !warnings.is_empty() {
+        return Ok(strict_refusal(&warnings, "nothing written"));
+    }
     let path = out.join(file);
     write_file(
         &path,
@@ -495,12 +534,12 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     )?;
     let mut written = vec![path];
     if args.report {
-        let html = crate::report::html::render_compare(&scenario, what, &ranking)?;
+        let html = crate::report::html::render_compare(&scenario, what, &ranking, &warnings)?;
         write_file(&out.join(page), html.as_bytes(), "--out")?;
         written.push(out.join(page));
     }
     if args.json {
-        let summary = compare_summary(&scenario, what, &ranking, &written);
+        let summary = compare_summary(&scenario, what, &ranking, &warnings, &written);
         say(&(crate::output::json_text(&summary)? + "\n"))?;
     } else {
         say(&crate::report::table::ranking(&scenario, what, &ranking))?;
@@ -512,11 +551,13 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
-/// `compare --json`: the ranking and the files written, as one JSON object.
+/// `compare --json`: the ranking, the warnings (as summary.json's) and the files written, as
+/// one JSON object.
 fn compare_summary(
     scenario: &Scenario,
     what: &str,
     ranking: &[Candidate],
+    warnings: &[String],
     written: &[PathBuf],
 ) -> serde_json::Value {
     let rows: Vec<serde_json::Value> = ranking
@@ -547,6 +588,7 @@ fn compare_summary(
         "replications": scenario.replications,
         "comfort": scenario.comfort,
         "ranking": rows,
+        "warnings": warnings,
         "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
     })
 }

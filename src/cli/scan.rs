@@ -4,7 +4,7 @@
 //! scan.geojson, summary.json, with `--report` report.html) in one output set.
 
 use super::run::{
-    commit_undone, default_out, say, simulate, strict_failure, timing, Context, Undone,
+    commit_undone, default_out, say, simulate, strict_failure, timing, warnings, Context, Undone,
 };
 use super::shard::ShardJob;
 use super::{Outcome, ScanArgs};
@@ -152,11 +152,7 @@ impl Scan<'_> {
     ) -> Result<Outcome> {
         let (scenario, scanned, year) = (self.scenario, &self.scanned, made.year);
         let rows = rank(&self.candidates, year, made.speeds);
-        let mut warnings = scanned.warnings.clone();
-        warnings.extend(year.warnings.iter().cloned());
-        for w in &warnings {
-            crate::note!("bumpyield: warning: {w}");
-        }
+        let warnings = warnings(scanned, &year.warnings);
         let timing = made.timing.clone();
         let mut record = summary(scanned, made.plan, year, made.settings, &warnings, timing);
         let page = ScanPage {

@@ -379,8 +379,14 @@ fn plotted_charts(
 }
 
 /// `bumpyield compare --report`: the ranking of the sites (`what` = "site") or the designs on
-/// the same traffic, as a table and as bars with their P50–P90 whiskers.
-pub fn render_compare(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> Result<String> {
+/// the same traffic, as a table and as bars with their P50–P90 whiskers, under the warnings
+/// the comparison earned.
+pub fn render_compare(
+    scenario: &Scenario,
+    what: &str,
+    ranking: &[Candidate],
+    warnings: &[String],
+) -> Result<String> {
     let rows: Vec<Ranked<'_>> = ranking
         .iter()
         .map(|c| Ranked {
@@ -404,6 +410,7 @@ pub fn render_compare(scenario: &Scenario, what: &str, ranking: &[Candidate]) ->
             what => what,
             ranking => table,
             chart => chart,
+            warnings => warnings,
             defaults => scenario.defaults,
         },
     )
