@@ -52,6 +52,7 @@ fn harvest(scenario: &Scenario) -> usize {
         table_tol: scenario.table_tol,
         cache: None,
         balance_tol: 1e-5,
+        cancel: &cancel,
     };
     let tables =
         Tables::build(scenario, &plan, &units, &design_of, &table_settings).expect("tables");

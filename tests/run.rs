@@ -188,10 +188,10 @@ fn crossings_beyond_the_validated_speeds_get_one_warning_with_their_count() {
     let every = summary["totals"]["crossings_simulated"]
         .as_u64()
         .expect("count");
-    assert!(every > 0);
+    assert!(every > 1);
     assert!(
         warnings[0].starts_with(&format!(
-            "{every} simulated crossing(s) faster than 20 mph (the fastest 2"
+            "{every} simulated crossings faster than 20 mph (the fastest 2"
         )),
         "{}",
         warnings[0]

@@ -299,9 +299,11 @@ fn an_interrupted_rerun_of_a_finished_shard_leaves_it_whole() {
         before,
         "the finished shard is untouched"
     );
-    let partial = std::fs::read_to_string(d.join("out/shards/0-of-1.partial/manifest.json"))
-        .expect("the interrupted shard beside it");
-    assert!(partial.contains("\"status\": \"interrupted\""), "{partial}");
+    // What it computed, if the interrupt came after its start, is beside it.
+    if let Ok(partial) = std::fs::read_to_string(d.join("out/shards/0-of-1.partial/manifest.json"))
+    {
+        assert!(partial.contains("\"status\": \"interrupted\""), "{partial}");
+    }
     // The finished shard still merges; a shard that finishes again clears the partial one.
     write(d, "scenario.toml", SMALL);
     run_ok(d, &["merge", "out"]);
@@ -1032,4 +1034,60 @@ fn outputs_are_created_with_the_umask() {
     let mode = |p: &Path| std::fs::metadata(p).expect("meta").permissions().mode() & 0o777;
     assert_eq!(mode(&d.join("out")), 0o700, "the folder");
     assert_eq!(mode(&d.join("out/summary.json")), 0o600, "a file");
+}
+
+/// The audit's year: 100 sites of 10 000 vehicles a day, 10 replications (minutes of work).
+fn hundred_busy_sites() -> String {
+    let mut text =
+        String::from("[scenario]\nname = \"big\"\n[calendar]\nyear = 2027\nreplications = 10\n");
+    for i in 0..100 {
+        text.push_str(&format!(
+            "[[site]]\nid = \"s{i}\"\n[[traffic]]\nsite = \"s{i}\"\nday_types = [\"weekday\"]\nvehicles_per_day = 10000\nmix = {{ class-c = 0.7, class-e = 0.3 }}\nspeed = {{ mean = \"7mph\", sd = \"1mph\", min = \"5mph\", max = \"9mph\" }}\n"
+        ));
+    }
+    text
+}
+
+#[test]
+fn every_stage_stops_by_itself_soon_after_an_interrupt() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write(d, "scenario.toml", SMALL);
+    run_ok(d, &["run", ".", "--out", "out"]);
+    let before = snapshot(&d.join("out"));
+    write(d, "scenario.toml", &hundred_busy_sites());
+    for wait_ms in [300, 2000, 5000] {
+        let child = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+            .args(["run", ".", "--out", "out", "--threads", "2"])
+            .current_dir(d)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("starts");
+        std::thread::sleep(Duration::from_millis(wait_ms));
+        let signalled = Instant::now();
+        let status = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(status.success());
+        let out = child.wait_with_output().expect("waits");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{stderr}");
+        // It stopped by itself: the one-second grace did not have to end it.
+        assert!(
+            !stderr.contains("not stopped"),
+            "after {wait_ms} ms: {stderr}"
+        );
+        assert!(
+            signalled.elapsed() < Duration::from_secs(5),
+            "after {wait_ms} ms: stopped in {:?}",
+            signalled.elapsed()
+        );
+        assert_eq!(
+            snapshot(&d.join("out")),
+            before,
+            "the previous set is untouched"
+        );
+    }
 }

@@ -223,6 +223,8 @@ pub struct TableSettings<'a> {
     /// `--table-cache DIR`.
     pub cache: Option<&'a Path>,
     pub balance_tol: f64,
+    /// Interrupts the build between exact crossings (it ends with an error then).
+    pub cancel: &'a crate::cancel::Cancel,
 }
 
 /// Per (traffic group, combination, panel): expected crossings and those among them with a
@@ -350,7 +352,7 @@ impl Tables {
         let builds: Vec<PanelKey> = builds.into_iter().collect();
         let built: Vec<Result<(Panel, bool)>> = builds
             .par_iter()
-            .map(|(combo, k, spin)| panel(&inputs[&combo], *k, *spin, settings.cache))
+            .map(|(combo, k, spin)| panel(&inputs[&combo], *k, *spin, settings))
             .collect();
         let mut tables = Self::none("table", settings.table_tol);
         let mut usable: BTreeMap<PanelKey, Arc<Panel>> = BTreeMap::new();
@@ -426,11 +428,12 @@ fn panel(
     inputs: &TableInputs,
     k: usize,
     spin: Option<usize>,
-    cache: Option<&Path>,
+    settings: &TableSettings<'_>,
 ) -> Result<(Panel, bool)> {
     // Only with a cache: the key hashes the whole program.
-    let key = cache.and_then(|_| cache_key(inputs, k, spin));
-    let file = cache
+    let key = settings.cache.and_then(|_| cache_key(inputs, k, spin));
+    let file = settings
+        .cache
         .zip(key.as_deref())
         .map(|(dir, key)| dir.join(format!("table-{key}.json")));
     if let (Some(file), Some(key)) = (&file, &key) {
@@ -443,7 +446,8 @@ fn panel(
             ),
         }
     }
-    let panel = inputs.build_panel(k, spin).with_context(|| {
+    let stop = || settings.cancel.is_cancelled();
+    let panel = inputs.build_panel_until(k, spin, &stop).with_context(|| {
         let (lo, hi) = panel_bounds(k);
         format!("building the crossing table of {lo:.2}–{hi:.2} m/s")
     })?;

@@ -114,6 +114,7 @@ fn tables(
         table_tol: ctx.table_tol,
         cache: ctx.table_cache.as_deref(),
         balance_tol: ctx.balance_tol,
+        cancel: ctx.cancel,
     };
     ctx.timed("tables", || {
         super::on_threads(ctx.threads, || {
@@ -147,7 +148,11 @@ pub(super) fn simulate_units(
     stage: &str,
     sink: &mut (dyn FnMut(&Unit, &[CrossingRow]) -> Result<()> + Send),
 ) -> Result<(Undone, TableReport)> {
-    let tables = tables(scenario, plan, &batch::units(scenario), design_for, ctx)?;
+    let tables = match tables(scenario, plan, &batch::units(scenario), design_for, ctx) {
+        // Interrupted while building them: no batch (said below).
+        Err(_) if ctx.cancel.is_cancelled() => Tables::none("table", ctx.table_tol),
+        built => built?,
+    };
     let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet);
     let settings = BatchSettings {
         balance_tol: ctx.balance_tol,
@@ -160,7 +165,7 @@ pub(super) fn simulate_units(
         ..Undone::default()
     };
     if ctx.cancel.is_cancelled() {
-        // Interrupted while getting the traffic: no batch.
+        // Interrupted while getting the traffic or building the tables: no batch.
         undone.interrupted = true;
         return Ok((undone, tables.report()));
     }
@@ -433,6 +438,9 @@ fn year_of(
     })
 }
 
+/// The designs ranked, and the warnings their years earned.
+type RankedDesigns = (Vec<Candidate>, Vec<String>);
+
 /// Every design of the scenario on all its sites with the same traffic, by yearly energy, and
 /// the warnings their years earned ([`designs_warnings`]). The year a run already made (`made`,
 /// every site on its own design) stands for the design all its sites share, if they share one;
@@ -442,7 +450,7 @@ fn rank_designs(
     plan: &TrafficPlan,
     ctx: &Context<'_>,
     made: Option<&Year>,
-) -> Result<std::result::Result<(Vec<Candidate>, Vec<String>), Undone>> {
+) -> Result<std::result::Result<RankedDesigns, Undone>> {
     let shared = scenario.sites[0].design.as_str();
     let made = made.filter(|_| scenario.sites.iter().all(|s| s.design == shared));
     let mut candidates = Vec::new();

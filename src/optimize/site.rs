@@ -143,6 +143,7 @@ impl<'a> SiteEvaluator<'a> {
             table_tol: self.crossings.table_tol,
             cache: self.crossings.table_cache.as_deref(),
             balance_tol: self.crossings.balance_tol,
+            cancel: self.cancel,
         };
         Tables::build(self.scenario, self.plan, &self.units, design_for, &settings)
     }
