@@ -423,9 +423,17 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
     let mut sumo_defaults: Vec<(String, String)> = Vec::new();
     let sumo = match &raw.sumo {
         Some(sumo) => {
+            let cover_lengths_m = sites
+                .iter()
+                .map(|s| match designs.get(&s.design) {
+                    Some(d) => Ok(d.profile.length()),
+                    None => Ok(HarvesterDesign::named(&s.design)?.profile.length()),
+                })
+                .collect::<Result<Vec<f64>>>()?;
             let inputs = SumoInputs {
                 raw: sumo,
                 sites: &sumo_placements(&raw.site),
+                cover_lengths_m: &cover_lengths_m,
                 dir,
                 vehicles: &vehicles,
                 replications,

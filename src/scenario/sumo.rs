@@ -11,10 +11,12 @@ use sha2::Digest;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use sumo_bridge::config::read_config;
+use sumo_bridge::config::{read_config, EXIT_OPTIONS};
+use sumo_bridge::confine::{additional_outputs, last_component};
 use sumo_bridge::detectors::{holds_only_detectors, read_loops, UserLoop};
 use sumo_bridge::net::{read_network, Network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
+use sumo_bridge::sumo::OWN_OUTPUT_OPTIONS;
 use sumo_bridge::vtypes::{read_vtypes, VType};
 
 /// A day: SUMO runs until then unless `[sumo] end_s` says otherwise (s); with a `config`, SUMO's
@@ -293,12 +295,15 @@ pub struct SumoSetup {
     pub baseline: Option<Baseline>,
 }
 
-/// Places each site on the network: `sites` gives each site's id and `site[i].sumo`.
+/// Places each site on the network: `sites` gives each site's id and `site[i].sumo`; no two
+/// harvesters may overlap ([`check_overlaps`]).
 fn place_on_network(
     demand: &Demand,
-    sites: &[(String, Option<RawPlacement>)],
+    inputs: &SumoInputs<'_>,
+    bump: Option<Bump>,
     defaults: &mut dyn FnMut(&str, String),
 ) -> Result<Vec<SitePlacement>> {
+    let sites = inputs.sites;
     let net = read_network(&demand.net).context("the network")?;
     let mut placements = Vec::new();
     for (i, (id, placement)) in sites.iter().enumerate() {
@@ -312,7 +317,72 @@ fn place_on_network(
         };
         placements.push(placed.with_context(|| format!("key `{key}`"))?);
     }
+    check_overlaps(&net, &placements, inputs.cover_lengths_m, bump)?;
     Ok(placements)
+}
+
+/// Refuses two harvesters at one place: on a lane, two sites' stretches (each site's bump with
+/// `[sumo] bumps`, else its cover, centred on its position) may touch end to end but not
+/// overlap, or SUMO's vehicles would be counted at both. With bumps, netconvert splits the
+/// whole edge, so bumps on one edge are either the same (sites on its other lanes) or apart.
+fn check_overlaps(
+    net: &Network,
+    placements: &[SitePlacement],
+    cover_lengths_m: &[f64],
+    bump: Option<Bump>,
+) -> Result<()> {
+    // (the edge with bumps, else the lane; position; lane; site) of every lane of every site,
+    // in order along each edge or lane: an overlap anywhere shows between neighbours.
+    let mut spots: Vec<(&str, f64, &str, usize)> = Vec::new();
+    for (i, p) in placements.iter().enumerate() {
+        for lane in &p.lanes {
+            let along = match (bump, net.lanes.get(lane)) {
+                (Some(_), Some(info)) => info.edge.as_str(),
+                _ => lane.as_str(),
+            };
+            spots.push((along, p.pos_m, lane, i));
+        }
+    }
+    spots.sort_by(|a, b| a.0.cmp(b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(b.2)));
+    let length = |i: usize| bump.map_or(cover_lengths_m[i], |b| b.length_m);
+    let what = if bump.is_some() { "bump" } else { "harvester" };
+    for pair in spots.windows(2) {
+        let ((along, pa, lane_a, a), (along_b, pb, lane_b, b)) = (pair[0], pair[1]);
+        let apart = (length(a) + length(b)) / 2.0;
+        let gap = pb - pa;
+        // End to end is apart, to a micrometre.
+        if along != along_b || gap >= apart - 1e-6 {
+            continue;
+        }
+        // Named in the scenario's order.
+        let (first, second) = (a.min(b), a.max(b));
+        let site = |i: usize| (&placements[i].site, metres(placements[i].pos_m));
+        let ((id1, pos1), (id2, pos2)) = (site(first), site(second));
+        if lane_a == lane_b && a == b {
+            bail!("key `site[{a}].sumo`: site `{id1}` names lane `{lane_a}` twice");
+        }
+        if lane_a == lane_b {
+            bail!(
+                "key `site[{second}].sumo`: sites `{id1}` and `{id2}` overlap on lane `{lane_a}`: their {what}s ({} m and {} m long) are centred at {pos1} m and {pos2} m, so a vehicle would be counted at both; put them at least {} m apart (end to end is fine)",
+                metres(length(first)),
+                metres(length(second)),
+                metres(apart)
+            );
+        }
+        if bump.is_some() && gap > 0.0 {
+            bail!(
+                "key `site[{second}].sumo`: the bumps of sites `{id1}` (at {pos1} m) and `{id2}` (at {pos2} m) overlap on edge `{along}` (lanes `{lane_a}` and `{lane_b}`): a bump is written across the whole edge, so sites on one edge are at the same position or at least {} m apart",
+                metres(apart)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A length for messages: to the millimetre, without trailing zeros.
+fn metres(m: f64) -> String {
+    let text = format!("{m:.3}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// The point a placement gives (`x`, `y` or `lon`, `lat`), in network coordinates.
@@ -484,27 +554,45 @@ fn resolve_demand(
     let mut loaded = Vec::new();
     for file in additional {
         if holds_only_detectors(&file)? {
-            // Detectors do not change the traffic; theirs would write beside the scenario.
+            // Detectors do not change the traffic: SUMO runs faster without them.
             defaults(
                 &format!("sumo: additional file {}", shown_path(dir, &file)),
                 "detectors only: read for sites, not loaded into SUMO".into(),
             );
         } else {
+            // Their outputs go into the run's folder: a folder they name must exist, and none
+            // may be a TCP connection.
+            additional_outputs(&file, &mut Default::default()).context("the additional files")?;
             loaded.push(file);
         }
     }
     let mut options: Vec<(String, String)> = Vec::new();
     let mut outputs = Vec::new();
     if let Some(c) = &config {
+        if let Some(o) = c
+            .options
+            .iter()
+            .find(|o| EXIT_OPTIONS.contains(&o.name.as_str()))
+        {
+            bail!(
+                "key `sumo.config`: {}, line {}: <{}> makes SUMO exit without simulating: remove it",
+                c.file.display(),
+                o.line,
+                o.name
+            );
+        }
         for o in c.plain_options() {
             options.push((o.name.clone(), o.value.clone()));
         }
         for o in c.output_options() {
-            // Into the run's folder, under its own name.
-            let name = Path::new(&o.value)
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| o.value.clone());
+            // Into the run's outputs, each file under its own name (SUMO's `--output-prefix`
+            // would need the folders it names inside the run's folder).
+            let names: Vec<&str> = o
+                .value
+                .split(',')
+                .map(|f| last_component(f.trim()))
+                .collect();
+            let name = names.join(",");
             defaults(
                 &format!("sumo: the configuration's {}", o.name),
                 format!("\"{name}\" in the run's folder"),
@@ -522,9 +610,23 @@ fn resolve_demand(
         {
             bail!("key `sumo.options.{name}`: files are given by `config`, `net`, `routes` and `additional`; outputs go into the run's folder");
         }
+        if EXIT_OPTIONS.contains(&name.as_str()) {
+            bail!("key `sumo.options.{name}`: makes SUMO exit without simulating");
+        }
         match options.iter_mut().find(|(n, _)| n == name) {
             Some(o) => o.1 = value,
             None => options.push((name.clone(), value)),
+        }
+    }
+    // bumpyield reads its own outputs with its own output settings (SUMO has one for all).
+    for (name, value) in &options {
+        if let Some((_, own)) = OWN_OUTPUT_OPTIONS.iter().find(|(n, _)| n == name) {
+            if value != own {
+                defaults(
+                    &format!("sumo: SUMO option {name}"),
+                    format!("\"{own}\" in place of \"{value}\": bumpyield reads its detectors and trips with it, and SUMO has one setting for all outputs"),
+                );
+            }
         }
     }
     let number = |name: &str| -> Result<Option<f64>> {
@@ -565,7 +667,9 @@ fn resolve_demand(
     }
     let mut args: Vec<String> = options
         .iter()
-        .filter(|(n, _)| !OWN_OPTIONS.contains(&n.as_str()))
+        .filter(|(n, _)| {
+            !OWN_OPTIONS.contains(&n.as_str()) && OWN_OUTPUT_OPTIONS.iter().all(|(o, _)| o != n)
+        })
         .map(|(n, v)| format!("--{n}={v}"))
         .collect();
     args.extend(outputs.iter().map(|(n, v)| format!("--{n}={v}")));
@@ -599,6 +703,8 @@ fn checked_bump(raw: &RawSumo) -> Result<Option<Bump>> {
 pub struct SumoInputs<'a> {
     pub raw: &'a RawSumo,
     pub sites: &'a [(String, Option<RawPlacement>)],
+    /// Each site's cover length along the lane (its design's), in the order of `sites`.
+    pub cover_lengths_m: &'a [f64],
     pub dir: &'a Path,
     pub vehicles: &'a BTreeMap<String, Vehicle>,
     pub replications: u32,
@@ -629,8 +735,8 @@ pub fn check_sumo(
     let dir = std::fs::canonicalize(inputs.dir)
         .with_context(|| format!("cannot find {}", inputs.dir.display()))?;
     let demand = resolve_demand(raw, &dir, defaults)?;
-    let placements = place_on_network(&demand, inputs.sites, defaults)?;
     let bump = checked_bump(raw)?;
+    let placements = place_on_network(&demand, inputs, bump, defaults)?;
     let join = check_join(raw, &demand, inputs.replications)?;
     let scale_mass = raw.scale_mass.unwrap_or_else(|| {
         defaults("sumo.scale_mass", "false".into());
@@ -809,4 +915,61 @@ fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Optio
         order: join.order,
         day_type: join.day_type.clone(),
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sites on a two-lane edge `e` (100 m): (site, lanes, position).
+    fn overlaps(sites: &[(&str, &[&str], f64)], bump: Option<Bump>) -> Result<()> {
+        let dir = tempfile::tempdir().expect("dir");
+        let file = dir.path().join("two.net.xml");
+        std::fs::write(
+            &file,
+            r#"<net><edge id="e" from="a" to="b"><lane id="e_0" index="0" speed="13.9" length="100"/><lane id="e_1" index="1" speed="13.9" length="100"/></edge></net>"#,
+        )
+        .expect("write");
+        let net = read_network(&file).expect("network");
+        let placements: Vec<SitePlacement> = sites
+            .iter()
+            .map(|(site, lanes, pos_m)| SitePlacement {
+                site: site.to_string(),
+                lanes: lanes.iter().map(|l| l.to_string()).collect(),
+                pos_m: *pos_m,
+            })
+            .collect();
+        check_overlaps(&net, &placements, &vec![0.5; sites.len()], bump)
+    }
+
+    #[test]
+    fn bumps_on_one_edge_are_the_same_or_apart_and_covers_on_one_lane_apart() {
+        let bump = Some(Bump {
+            length_m: 4.0,
+            speed_mps: 3.0,
+        });
+        // One bump edge for sites on both lanes; bumps and covers end to end.
+        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 50.0)], bump).expect("one bump");
+        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 54.0)], bump).expect("end to end");
+        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_0"], 50.5)], None).expect("covers");
+        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 50.2)], None).expect("two lanes");
+        let err = overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 52.0)], bump)
+            .expect_err("bumps overlap across lanes")
+            .to_string();
+        assert!(
+            err.contains("key `site[1].sumo`: the bumps of sites `a` (at 50 m) and `b` (at 52 m) overlap on edge `e`"),
+            "{err}"
+        );
+        let err = overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_0"], 50.25)], None)
+            .expect_err("covers overlap")
+            .to_string();
+        assert!(
+            err.contains("sites `a` and `b` overlap on lane `e_0`: their harvesters (0.5 m and 0.5 m long) are centred at 50 m and 50.25 m"),
+            "{err}"
+        );
+        let err = overlaps(&[("a", &["e_0", "e_1", "e_0"], 50.0)], bump)
+            .expect_err("a lane twice")
+            .to_string();
+        assert!(err.contains("site `a` names lane `e_0` twice"), "{err}");
+    }
 }

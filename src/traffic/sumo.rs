@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use sumo_bridge::detectors::{detectors, e1_file_writing, Detector};
 use sumo_bridge::libsumo::LibsumoSource;
-use sumo_bridge::sumo::{InstantOutputSource, LiveOutputSource, SumoJob, SumoProcess};
+use sumo_bridge::sumo::{output_file, InstantOutputSource, LiveOutputSource, SumoJob, SumoProcess};
 use sumo_bridge::traci::{Timeouts, TraciClient, TraciSource};
 use sumo_bridge::tripinfo::{read_tripinfo, Trip};
 use sumo_bridge::{Crossing, CrossingSource};
@@ -192,21 +192,36 @@ type TripPair = (BTreeMap<String, Trip>, BTreeMap<String, Trip>);
 /// What one SUMO run gives: its crossings, its record, and its trips against the baseline.
 type RunOutcome = (Vec<Crossing>, SumoRunRecord, Option<TripPair>);
 
-/// SUMO's trip file in a run's folder, and the options that make SUMO write it with each
-/// vehicle's fuel and CO2.
-const TRIPINFO_FILE: &str = "bumpyield-tripinfo.xml";
-fn trip_options() -> [OsString; 2] {
-    [
-        format!("--tripinfo-output={TRIPINFO_FILE}").into(),
-        "--device.emissions.probability=1".into(),
-    ]
+/// Makes the job write SUMO's trips with each vehicle's fuel and CO2 (in place of the
+/// scenario's own tripinfo output and emissions device, if any), into the run's outputs
+/// under a name no output of the user's has; returns that name.
+fn write_trips(job: &mut SumoJob) -> Result<String> {
+    let name = job.own_output("bumpyield-tripinfo.xml")?;
+    let own = [
+        ("tripinfo-output", name.as_str()),
+        ("device.emissions.probability", "1"),
+    ];
+    // SUMO refuses an option given twice.
+    job.options.retain(|o| {
+        let o = o.to_string_lossy();
+        !own.iter().any(|(n, _)| {
+            o.strip_prefix("--")
+                .and_then(|o| o.strip_prefix(n))
+                .is_some_and(|v| v.starts_with('='))
+        })
+    });
+    job.options.extend(
+        own.iter()
+            .map(|(n, v)| OsString::from(format!("--{n}={v}"))),
+    );
+    Ok(name)
 }
 
-/// The trips SUMO wrote into `work`.
-fn read_trips(work: &Path) -> Result<BTreeMap<String, Trip>> {
-    let file = work.join(TRIPINFO_FILE);
+/// The trips SUMO wrote into `work` under `name`.
+fn read_trips(work: &Path, name: &str) -> Result<BTreeMap<String, Trip>> {
+    let file = output_file(work, name);
     let reader = std::io::BufReader::new(
-        std::fs::File::open(&file).with_context(|| format!("SUMO wrote no {TRIPINFO_FILE}"))?,
+        std::fs::File::open(&file).with_context(|| format!("SUMO wrote no {name}"))?,
     );
     Ok(read_tripinfo(reader, &file)?)
 }
@@ -223,11 +238,10 @@ fn run_baseline(
     let work = tempfile::tempdir().context("temporary folder for SUMO")?;
     crate::cancel::register_temporary(work.path());
     let mut job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
-    job.options.extend(trip_options());
-    let trips = SumoProcess::start(&job, work.path(), &[], &[], cancel)
-        .and_then(|mut sumo| sumo.wait())
-        .map_err(anyhow::Error::from)
-        .and_then(|()| read_trips(work.path()));
+    let trips = write_trips(&mut job).and_then(|name| {
+        SumoProcess::start(&job, work.path(), &[], &[], cancel)?.wait()?;
+        read_trips(work.path(), &name)
+    });
     crate::cancel::unregister_temporary(work.path());
     trips.with_context(|| format!("the baseline SUMO run on {day_type} (replication {rep})"))
 }
@@ -243,14 +257,15 @@ fn run_one(
     rep: u32,
     cancel: &Cancel,
 ) -> Result<RunOutcome> {
-    let work = tempfile::tempdir().context("temporary folder for SUMO")?;
-    crate::cancel::register_temporary(work.path());
-    // SUMO runs in the run's own temporary folder with its outputs prefixed by it, so no
+    // SUMO runs in the run's own temporary folder with its outputs in a folder of it, so no
     // output lands beside the scenario (sumo-bridge's `SumoJob::command_line`).
     let mut job = sumo_job(setup, net, day_type, setup.seed + u64::from(rep));
-    if baseline_net.is_some() {
-        job.options.extend(trip_options());
-    }
+    let trips_file = match baseline_net {
+        Some(_) => Some(write_trips(&mut job)?),
+        None => None,
+    };
+    let work = tempfile::tempdir().context("temporary folder for SUMO")?;
+    crate::cancel::register_temporary(work.path());
     let record = SumoRunRecord {
         day_type: day_type.to_string(),
         replication: rep,
@@ -320,8 +335,8 @@ fn run_one(
         }
         .crossings(),
     };
-    let trips = match baseline_net {
-        Some(_) if crossings.is_ok() => Some(read_trips(work.path())),
+    let trips = match &trips_file {
+        Some(name) if crossings.is_ok() => Some(read_trips(work.path(), name)),
         _ => None,
     };
     crate::cancel::unregister_temporary(work.path());

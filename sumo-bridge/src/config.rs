@@ -18,15 +18,32 @@ pub const INPUT_FILE_OPTIONS: &[&str] = &[
     "junction-taz",
 ];
 
-/// Whether an option names a file SUMO writes: every `*-output` option, the logs, and the
-/// state and configuration saving options.
+/// Whether an option names a file SUMO writes: every `*-output` and `*.output` option (the
+/// devices'), the logs, the network and state dumps.
 pub fn is_output_option(name: &str) -> bool {
     name.ends_with("-output")
+        || name.ends_with(".output")
         || matches!(
             name,
-            "log" | "message-log" | "error-log" | "save-state.files" | "save-configuration"
+            "log"
+                | "message-log"
+                | "error-log"
+                | "netstate-dump"
+                | "save-state.files"
+                | "save-state.prefix"
+                | "pedestrian.jupedsim.wkt"
+                | "pedestrian.jupedsim.py"
         )
 }
+
+/// Options that make SUMO write a file or print and exit without simulating.
+pub const EXIT_OPTIONS: &[&str] = &[
+    "save-configuration",
+    "save-template",
+    "save-schema",
+    "help",
+    "version",
+];
 
 /// One option as the configuration gives it.
 #[derive(Debug, Clone, PartialEq)]

@@ -21,7 +21,7 @@
 //!   several files, so such paths are refused ([`check_path`]).
 
 use crate::error::{BridgeError, Result};
-use crate::xml::{for_each_element_and_doctype, open};
+use crate::xml::{for_each_element_and_doctype, open, Element};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -64,20 +64,84 @@ fn names_a_device_file(key: &str) -> bool {
 /// external entities, bringing in files this check cannot see).
 pub fn check_route_file(path: &Path) -> Result<()> {
     let mut seen = BTreeSet::new();
-    check_file(path, 0, &mut seen)
+    check_file(path, 0, &mut seen, None)
 }
 
-fn check_file(path: &Path, depth: usize, seen: &mut BTreeSet<PathBuf>) -> Result<()> {
+/// The attributes that name an element's output in an additional file: detectors' and
+/// meandata's `file`, calibrators' `output`, timed events' `dest`.
+const OUTPUT_ATTRIBUTES: &[&str] = &["file", "output", "dest"];
+
+/// Checks an additional file as [`check_route_file`] does, and adds to `outputs` the names
+/// (without folders) of the files its elements and the files it includes write.
+pub fn additional_outputs(path: &Path, outputs: &mut BTreeSet<String>) -> Result<()> {
+    let mut seen = BTreeSet::new();
+    check_file(path, 0, &mut seen, Some(outputs))
+}
+
+/// A path's last component as SUMO splits it (at `/` and `\`).
+pub fn last_component(path: &str) -> &str {
+    path.rsplit(['/', '\\']).next().unwrap_or(path)
+}
+
+/// An additional file's output as SUMO 1.28.0 takes it: `host:port` (a colon past the second
+/// character) is a TCP connection, refused; a file goes into the folder it names, relative to
+/// the additional file, which must exist (SUMO creates none).
+fn check_output(path: &Path, e: &Element, key: &str, file: &str) -> Result<()> {
+    if file.find(':').is_some_and(|colon| colon > 1) {
+        return Err(BridgeError::ScenarioOutput {
+            file: path.to_path_buf(),
+            line: e.line,
+            what: format!(
+                "<{} {key}=\"{file}\"> names a TCP connection (host:port)",
+                e.name
+            ),
+        });
+    }
+    let folder = file.len() - last_component(file).len();
+    let folder = path.parent().unwrap_or(Path::new("")).join(&file[..folder]);
+    if !folder.is_dir() {
+        return Err(crate::xml::xml_error(
+            path,
+            e.line,
+            format!(
+                "<{} {key}=\"{file}\">: there is no folder {} to write it in (SUMO creates none)",
+                e.name,
+                folder.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_file(
+    path: &Path,
+    depth: usize,
+    seen: &mut BTreeSet<PathBuf>,
+    mut outputs: Option<&mut BTreeSet<String>>,
+) -> Result<()> {
     check_path(path)?;
     if !seen.insert(path.to_path_buf()) {
         return Ok(());
     }
     let mut includes: Vec<(PathBuf, usize)> = Vec::new();
+    // Every element when outputs are wanted (any may write one), else the two that matter.
+    let elements: &[&str] = match outputs {
+        Some(_) => &[],
+        None => &["param", "include"],
+    };
     for_each_element_and_doctype(
         open(path)?,
         path,
-        &["param", "include"],
+        elements,
         &mut |e| {
+            if let Some(outputs) = outputs.as_deref_mut() {
+                for key in OUTPUT_ATTRIBUTES {
+                    if let Some(file) = e.get(key) {
+                        check_output(path, e, key, file)?;
+                        outputs.insert(last_component(file).to_string());
+                    }
+                }
+            }
             if e.name == "include" {
                 let href = e.require("href", path)?;
                 let folder = path.parent().unwrap_or(Path::new(""));
@@ -85,7 +149,7 @@ fn check_file(path: &Path, depth: usize, seen: &mut BTreeSet<PathBuf>) -> Result
                 return Ok(());
             }
             let key = e.get("key").unwrap_or_default();
-            if names_a_device_file(key) {
+            if e.name == "param" && names_a_device_file(key) {
                 return Err(BridgeError::ScenarioOutput {
                     file: path.to_path_buf(),
                     line: e.line,
@@ -118,7 +182,7 @@ fn check_file(path: &Path, depth: usize, seen: &mut BTreeSet<PathBuf>) -> Result
                 format!("<include> nested more than {MAX_INCLUDE_DEPTH} deep"),
             ));
         }
-        check_file(&include, depth + 1, seen)?;
+        check_file(&include, depth + 1, seen, outputs.as_deref_mut())?;
     }
     Ok(())
 }

@@ -2,14 +2,17 @@
 //! cancellation and when the caller unwinds), with the tail of its standard error kept for
 //! messages.
 
-use crate::confine::{check_path, check_route_file, check_run_folder};
+use crate::config::is_output_option;
+use crate::confine::{
+    additional_outputs, check_path, check_route_file, check_run_folder, last_component,
+};
 use crate::detectors::{additional_file, Detector};
 use crate::error::{BridgeError, Result};
 use crate::instant::read_instant_output;
 use crate::vtypes::VType;
 use crate::Cancel;
 use crate::{Crossing, CrossingSource};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -32,9 +35,10 @@ pub fn sumo_binary() -> Result<PathBuf> {
 
 /// What to simulate: the network, the route files and SUMO's other options.
 ///
-/// SUMO runs in the run's own folder (`work`, see [`SumoJob::command_line`]) with
-/// `--output-prefix <work>/`, so that a scenario cannot make it write elsewhere (see
-/// [`crate::confine`]): the files are named here, not in `options`.
+/// SUMO runs in the run's own folder (`work`, see [`SumoJob::command_line`]) with an
+/// `--output-prefix` that puts every output into `work/outputs/` ([`SumoJob::output_prefix`]),
+/// so that a scenario cannot make it write elsewhere (see [`crate::confine`]): the files are
+/// named here, not in `options`.
 #[derive(Debug, Clone)]
 pub struct SumoJob {
     /// The folder that relative `net` and `routes` paths are in (the scenario's).
@@ -52,9 +56,9 @@ pub struct SumoJob {
 impl SumoJob {
     /// SUMO's arguments for a run whose files are in `work`: the network, route and additional
     /// files by absolute paths (refused with a comma), the route and additional files checked
-    /// ([`crate::confine::check_route_file`]), the options, `--output-prefix <work>/` and quiet
-    /// logs. `own_additional` are the run's own additional files, named relative to `work`
-    /// without a folder (their outputs then land in `work`), after the user's.
+    /// ([`crate::confine::check_route_file`]), the options, [`OWN_OUTPUT_OPTIONS`], the
+    /// [`SumoJob::output_prefix`] and quiet logs. `own_additional` are the run's own additional
+    /// files (in `work`), after the user's.
     pub fn command_line(&self, work: &Path, own_additional: &[&str]) -> Result<Vec<OsString>> {
         let prefix = self.output_prefix(work)?;
         let net = absolute(&self.dir.join(&self.net))?;
@@ -88,6 +92,11 @@ impl SumoJob {
             args.extend([OsString::from("-a"), additional]);
         }
         args.extend(self.options.iter().cloned());
+        args.extend(
+            OWN_OUTPUT_OPTIONS
+                .iter()
+                .map(|(name, value)| OsString::from(format!("--{name}={value}"))),
+        );
         args.extend([
             OsString::from("--output-prefix"),
             prefix,
@@ -99,15 +108,89 @@ impl SumoJob {
 }
 
 impl SumoJob {
-    /// SUMO's `--output-prefix` for a run in `work`: its absolute path and a separator
-    /// (refused with a comma or `TIME`, [`crate::confine::check_run_folder`]).
+    /// SUMO's `--output-prefix` for a run in `work`: `../` up to the root, then
+    /// `work/outputs/` (the run folder refused with a comma or `TIME`,
+    /// [`crate::confine::check_run_folder`]).
+    ///
+    /// SUMO puts the prefix before the last component of every output path (SUMO 1.28.0):
+    /// `dir/name` becomes `dir/<prefix>name`, where `dir` is the folder of the additional file
+    /// for its elements' outputs (or the absolute folder they name), and SUMO's working
+    /// folder for the options' outputs. Climbing to the root first sends them all, from any
+    /// folder that exists and is at most [`UP_TO_ROOT`] deep, to `work/outputs/name`: a
+    /// configuration's outputs run as they do in SUMO, and none lands outside the run folder.
     pub fn output_prefix(&self, work: &Path) -> Result<OsString> {
         let work = absolute(work)?;
         check_run_folder(&work)?;
-        let mut prefix = work.into_os_string();
-        prefix.push(std::path::MAIN_SEPARATOR_STR);
+        let outputs = work.join(OUTPUTS);
+        let from_root = outputs.strip_prefix("/").unwrap_or(&outputs);
+        let mut prefix = OsString::from("../".repeat(UP_TO_ROOT));
+        prefix.push(from_root);
+        prefix.push("/");
         Ok(prefix)
     }
+
+    /// The name for one of the run's own outputs: `wanted`, or `wanted` numbered
+    /// (`stem-2.ext`, ...) when an output of the user's has that name (an output option, or an
+    /// additional file's `file`, `output` or `dest`): they all land in `work/outputs/`, and
+    /// the run's own must not be written over or mixed with them.
+    pub fn own_output(&self, wanted: &str) -> Result<String> {
+        let mut taken = BTreeSet::new();
+        for option in &self.options {
+            let option = option.to_string_lossy();
+            let named = option.strip_prefix("--").and_then(|o| o.split_once('='));
+            if let Some((_, files)) = named.filter(|(name, _)| is_output_option(name)) {
+                taken.extend(
+                    files
+                        .split(',')
+                        .map(|f| last_component(f.trim()).to_string()),
+                );
+            }
+        }
+        for file in &self.additional {
+            additional_outputs(&absolute(&self.dir.join(file))?, &mut taken)?;
+        }
+        let (stem, extension) = wanted.rsplit_once('.').unwrap_or((wanted, ""));
+        let (mut name, mut n) = (wanted.to_string(), 1);
+        while taken.contains(&name) {
+            n += 1;
+            name = format!("{stem}-{n}.{extension}");
+        }
+        Ok(name)
+    }
+}
+
+/// The folder of a run's folder that SUMO writes its outputs into ([`SumoJob::output_prefix`]).
+pub const OUTPUTS: &str = "outputs";
+
+/// How many folders up [`SumoJob::output_prefix`] climbs: to the root from any folder at most
+/// this deep (a deeper output folder makes SUMO stop: "Could not build output file").
+pub const UP_TO_ROOT: usize = 64;
+
+/// Output options the run's own outputs (detectors, trips) are read with, whatever the
+/// scenario says: SUMO has one setting of each for all outputs. `precision` is the number of
+/// decimals (SUMO's default is 2: speeds to 0.01 m/s); human-readable times and CSV would not
+/// be read; unfinished and undeparted vehicles are not trips.
+pub const OWN_OUTPUT_OPTIONS: &[(&str, &str)] = &[
+    ("precision", "6"),
+    ("human-readable-time", "false"),
+    ("output.format", "xml"),
+    ("output-suffix", ""),
+    ("tripinfo-output.write-unfinished", "false"),
+    ("tripinfo-output.write-undeparted", "false"),
+];
+
+/// Where a run in `work` finds its output `name`.
+pub fn output_file(work: &Path, name: &str) -> PathBuf {
+    work.join(OUTPUTS).join(name)
+}
+
+/// Makes the folder SUMO writes into: it must exist before SUMO starts.
+pub fn make_outputs_folder(work: &Path) -> Result<()> {
+    let folder = work.join(OUTPUTS);
+    std::fs::create_dir_all(&folder).map_err(|source| BridgeError::Write {
+        file: folder,
+        source,
+    })
 }
 
 fn absolute(path: &Path) -> Result<PathBuf> {
@@ -147,6 +230,7 @@ impl SumoProcess {
     ) -> Result<Self> {
         cancel.check()?;
         let args = job.command_line(work, own_additional)?;
+        make_outputs_folder(work)?;
         let stderr_file = work.join(STDERR_FILE);
         let bin = sumo_binary()?;
         let stderr = std::fs::File::create(&stderr_file).map_err(|source| BridgeError::Write {
@@ -276,15 +360,16 @@ pub struct InstantOutputSource {
 
 impl CrossingSource for InstantOutputSource {
     fn crossings(&mut self) -> Result<Vec<Crossing>> {
-        // Both named without a folder: SUMO runs in `work` and prefixes outputs with it.
+        // Named without a folder: SUMO runs in `work`, its outputs go to `work/outputs/`.
         let additional = "bumpyield.det.xml";
-        let output = self.work.join("bumpyield-instant.xml");
+        let name = self.job.own_output("bumpyield-instant.xml")?;
         write(
             &self.work.join(additional),
-            &additional_file(&self.detectors, "bumpyield-instant.xml")?,
+            &additional_file(&self.detectors, &name)?,
         )?;
         let mut sumo = SumoProcess::start(&self.job, &self.work, &[additional], &[], &self.cancel)?;
         sumo.wait()?;
+        let output = output_file(&self.work, &name);
         let file = crate::xml::open(&output)?;
         read_instant_output(file, &output, &self.detectors, &self.vtypes)
     }
@@ -422,7 +507,7 @@ mod tests {
     }
 
     #[test]
-    fn the_command_line_names_files_absolutely_and_prefixes_outputs_with_the_run_folder() {
+    fn the_command_line_names_files_absolutely_and_sends_outputs_into_the_run_folder() {
         let scenario = tempfile::tempdir().expect("dir");
         let work = tempfile::tempdir().expect("dir");
         for r in ["a.rou.xml", "b.rou.xml"] {
@@ -443,8 +528,18 @@ mod tests {
             ),
             "--seed".into(),
             "7".into(),
+            "--precision=6".into(),
+            "--human-readable-time=false".into(),
+            "--output.format=xml".into(),
+            "--output-suffix=".into(),
+            "--tripinfo-output.write-unfinished=false".into(),
+            "--tripinfo-output.write-undeparted=false".into(),
             "--output-prefix".into(),
-            format!("{}/", s(work.path())),
+            format!(
+                "{}{}/outputs/",
+                "../".repeat(UP_TO_ROOT),
+                s(work.path()).trim_start_matches('/')
+            ),
             "--no-step-log".into(),
             "--no-warnings".into(),
         ];
@@ -453,6 +548,27 @@ mod tests {
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
         assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn the_runs_own_outputs_take_names_no_output_of_the_users_has() {
+        let scenario = tempfile::tempdir().expect("dir");
+        std::fs::create_dir(scenario.path().join("sub")).expect("dir");
+        std::fs::write(
+            scenario.path().join("out.add.xml"),
+            "<additional>\n    <edgeData id=\"e\" file=\"sub/own.xml\"/>\n    <include href=\"more.xml\"/>\n</additional>\n",
+        )
+        .expect("write");
+        std::fs::write(
+            scenario.path().join("more.xml"),
+            "<additional><calibrator id=\"c\" output=\"own-2.xml\"/></additional>",
+        )
+        .expect("write");
+        let mut job = job(scenario.path(), &[]);
+        job.additional = vec!["out.add.xml".into()];
+        assert_eq!(job.own_output("free.xml").expect("name"), "free.xml");
+        job.options.push("--summary-output=/x/own-3.xml".into());
+        assert_eq!(job.own_output("own.xml").expect("name"), "own-4.xml");
     }
 
     #[test]

@@ -77,8 +77,8 @@ fn element(start: &BytesStart<'_>, line: usize, file: &Path) -> Result<Element> 
     })
 }
 
-/// Calls `visit` for every element named in `names`, in document order. `file` names the
-/// source in errors.
+/// Calls `visit` for every element named in `names` (every element if `names` is empty), in
+/// document order. `file` names the source in errors.
 pub fn for_each_element<R: BufRead>(
     source: R,
     file: &Path,
@@ -108,7 +108,7 @@ pub fn for_each_element_and_doctype<R: BufRead>(
         match &event {
             Event::Eof => return Ok(()),
             Event::Start(e) | Event::Empty(e)
-                if names.iter().any(|n| n.as_bytes() == e.name().as_ref()) =>
+                if names.is_empty() || names.iter().any(|n| n.as_bytes() == e.name().as_ref()) =>
             {
                 visit(&element(e, line, file)?)?;
             }

@@ -327,8 +327,8 @@ fn a_scenario_cannot_make_sumo_write_outside_the_run_folder() {
     .crossings()
     .expect("a run with an SSM device");
     assert!(
-        work.path().join("ssm_d.xml").is_file(),
-        "the device's output is in the run's folder"
+        work.path().join("outputs/ssm_d.xml").is_file(),
+        "the device's output is in the run's outputs"
     );
     let mut scenario_files: Vec<String> = std::fs::read_dir(scenario.path())
         .expect("dir")

@@ -43,6 +43,7 @@ impl CrossingSource for LibsumoSource {
         crate::confine::check_path(&additional)?;
         crate::sumo::write(&additional, &crate::detectors::e1_file(&self.detectors))?;
         let own = additional.to_string_lossy().into_owned();
+        crate::sumo::make_outputs_folder(&self.work)?;
         let args: Vec<String> = self
             .job
             .command_line(&self.work, &[&own])?
