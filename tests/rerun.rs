@@ -115,5 +115,13 @@ fn campus_lot_sumo_every_command_twice_into_one_folder() {
 #[ignore = "needs SUMO (cargo xtask test)"]
 fn bologna_pasubio_every_command_twice_into_one_folder() {
     need_sumo();
-    twice_into_one_folder("bologna-pasubio", SUMO_COMMANDS);
+    // A city's SUMO runs take long: its scan and design ranking twice are the street grid's.
+    twice_into_one_folder(
+        "bologna-pasubio",
+        &[
+            &["run", "SCENARIO", "--report", "--quiet"],
+            &["compare", "SCENARIO", "--by", "site", "--report", "--quiet"],
+            &["run", "SCENARIO", "--quiet"],
+        ],
+    );
 }
