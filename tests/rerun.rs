@@ -3,19 +3,7 @@
 
 mod common;
 
-use common::{bumpyield, here};
-use std::path::Path;
-
-/// Fails the test unless SUMO_HOME has a SUMO.
-fn need_sumo() {
-    let found =
-        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
-    assert!(
-        found,
-        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
-         eclipse-sumo==1.28.0 and set SUMO_HOME"
-    );
-}
+use common::{bumpyield, here, need_sumo};
 
 /// Runs each command (its words, with `--out` and the folder added) twice into one folder.
 fn twice_into_one_folder(scenario: &str, commands: &[&[&str]]) {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bumpyield, here};
+use common::{bumpyield, here, need_sumo};
 use std::path::Path;
 
 fn read(dir: &Path, name: &str) -> String {
@@ -15,17 +15,6 @@ fn without_timing(summary: &str) -> String {
     let mut v: serde_json::Value = serde_json::from_str(summary).expect("summary.json");
     v.as_object_mut().expect("object").remove("timing");
     serde_json::to_string_pretty(&v).expect("json")
-}
-
-/// Fails the test unless SUMO_HOME has a SUMO.
-fn need_sumo() {
-    let found =
-        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
-    assert!(
-        found,
-        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
-         eclipse-sumo==1.28.0 and set SUMO_HOME"
-    );
 }
 
 fn run(args: &[&str]) {

@@ -5,20 +5,9 @@
 
 mod common;
 
-use common::{bumpyield, here, pasubio_copy, records};
+use common::{bumpyield, here, need_sumo, pasubio_copy, records};
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// Fails the test unless SUMO_HOME has a SUMO.
-fn need_sumo() {
-    let found =
-        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
-    assert!(
-        found,
-        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
-         eclipse-sumo==1.28.0 and set SUMO_HOME"
-    );
-}
 
 /// The shipped campus-lot-sumo with one weekday replication and the given source.
 fn weekday_copy(dir: &Path, source: &str) -> std::path::PathBuf {

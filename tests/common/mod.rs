@@ -68,3 +68,15 @@ pub fn pasubio_copy(dir: &Path) -> std::path::PathBuf {
     }
     folder
 }
+
+/// Fails the test unless SUMO_HOME has a SUMO.
+#[allow(dead_code)] // not every test crate runs SUMO
+pub fn need_sumo() {
+    let found =
+        std::env::var_os("SUMO_HOME").is_some_and(|h| Path::new(&h).join("bin/sumo").is_file());
+    assert!(
+        found,
+        "this test needs SUMO: run `cargo xtask test` (it installs SUMO), or pip install \
+         eclipse-sumo==1.28.0 and set SUMO_HOME"
+    );
+}
