@@ -73,6 +73,7 @@ fn setup() -> Option<Setup> {
             routes: vec![routes.clone()],
             additional: Vec::new(),
             options,
+            hung_after: sumo_bridge::watchdog::HUNG_AFTER,
         },
         detectors: detectors(&placed),
         routes,

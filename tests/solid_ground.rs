@@ -1091,3 +1091,134 @@ fn every_stage_stops_by_itself_soon_after_an_interrupt() {
         );
     }
 }
+
+/// The shipped campus-lot-sumo scenario (no bumps, so no netconvert) copied into `dir`, one
+/// replication, with `extra` added to its `[sumo]` table, and a stand-in SUMO_HOME whose `sumo`
+/// answers `--version` and otherwise writes its PID into `dir/pids` and sleeps: a SUMO that
+/// hangs. Returns that SUMO_HOME.
+fn campus_with_hung_sumo(dir: &Path, extra: &str) -> PathBuf {
+    let shipped = here().join("scenarios/campus-lot-sumo");
+    for entry in std::fs::read_dir(&shipped).expect("scenario") {
+        let path = entry.expect("entry").path();
+        std::fs::copy(&path, dir.join(path.file_name().expect("name"))).expect("copy");
+    }
+    let toml = std::fs::read_to_string(dir.join("scenario.toml")).expect("toml");
+    let toml = toml
+        .replace("replications = 2", "replications = 1")
+        .replace("[sumo]\n", &format!("[sumo]\n{extra}\n"));
+    write(dir, "scenario.toml", &toml);
+    let home = dir.join("sumo-home");
+    std::fs::create_dir_all(home.join("bin")).expect("bin");
+    let sumo = write(
+        &home.join("bin"),
+        "sumo",
+        &format!(
+            "#!/bin/sh\ncase \"$1\" in --version) echo 'Eclipse SUMO sumo Version 1.28.0'; exit 0;; esac\n\
+             echo $$ >> '{}'\nexec sleep 600\n",
+            dir.join("pids").display()
+        ),
+    );
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&sumo, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    home
+}
+
+/// The PIDs the stand-in SUMOs wrote.
+fn sumo_pids(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("pids")).unwrap_or_default();
+    text.lines().map(String::from).collect()
+}
+
+/// Whether a process still runs (a zombie nobody reaps does not).
+fn still_runs(pid: &str) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .is_ok_and(|stat| stat.rsplit(')').next().is_some_and(|s| !s.trim_start().starts_with('Z')))
+}
+
+#[test]
+fn a_hung_sumo_is_ended_after_hung_after_s_with_a_message() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let home = campus_with_hung_sumo(d, "hung_after_s = 2");
+    let started = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(d)
+        .env("SUMO_HOME", &home)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("SUMO did nothing for 2 s (it used no CPU time"),
+        "{stderr}"
+    );
+    // Four day types, a hung SUMO each, two at a time: far less than SUMO's 600 s of sleep.
+    assert!(started.elapsed() < Duration::from_secs(120), "{stderr}");
+    let pids = sumo_pids(d);
+    assert_eq!(pids.len(), 4, "every day type's SUMO started");
+    assert!(!pids.iter().any(|p| still_runs(p)), "every SUMO was ended");
+}
+
+#[test]
+fn a_killed_run_takes_its_sumo_with_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let home = campus_with_hung_sumo(d, "");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(d)
+        .env("SUMO_HOME", &home)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starts");
+    let started = Instant::now();
+    while sumo_pids(d).len() < 2 && started.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let pids = sumo_pids(d);
+    assert_eq!(pids.len(), 2, "two SUMOs run, one per thread");
+    child.kill().expect("SIGKILL");
+    child.wait().expect("reaped");
+    let killed = Instant::now();
+    while pids.iter().any(|p| still_runs(p)) && killed.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        !pids.iter().any(|p| still_runs(p)),
+        "no SUMO outlives a SIGKILLed bumpyield"
+    );
+}
+
+#[test]
+fn joining_a_sumo_that_is_not_there_says_what_it_waits_for_and_gives_up() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // A port nobody listens on: bound, then closed.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("port")
+        .port();
+    let home = campus_with_hung_sumo(
+        d,
+        &format!("hung_after_s = 1\njoin = {{ address = \"127.0.0.1:{port}\", order = 2, day_type = \"weekday\", wait_s = 2 }}"),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(d)
+        .env("SUMO_HOME", &home)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("joining the SUMO at 127.0.0.1:{port} for the weekday traffic as TraCI client 2: waiting up to 2 s")),
+        "{stderr}"
+    );
+    let errors = std::fs::read_to_string(d.join("out.partial/errors.txt")).expect("errors.txt");
+    assert!(
+        errors.contains(&format!("no answer from the TraCI server at 127.0.0.1:{port} within 2 s (waiting for it to accept the connection; the last attempt: Connection refused")),
+        "{errors}"
+    );
+}

@@ -11,6 +11,7 @@ use sha2::Digest;
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 use sumo_bridge::config::{read_config, EXIT_OPTIONS};
 use sumo_bridge::confine::{additional_outputs, last_component};
 use sumo_bridge::detectors::{holds_only_detectors, read_loops, UserLoop};
@@ -18,6 +19,7 @@ use sumo_bridge::net::{read_network, Network, SitePlacement};
 use sumo_bridge::prepare::{prepare_network, Bump};
 use sumo_bridge::sumo::OWN_OUTPUT_OPTIONS;
 use sumo_bridge::vtypes::{read_vtypes, VType};
+use sumo_bridge::watchdog::HUNG_AFTER;
 
 /// A day: SUMO runs until then unless `[sumo] end_s` says otherwise (s); with a `config`, SUMO's
 /// own `end` (or, without one, until the network is empty).
@@ -81,6 +83,8 @@ pub struct RawSumo {
     pub(crate) gui_shapes: BTreeMap<String, String>,
     pub(crate) scale_mass: Option<bool>,
     pub(crate) end_s: Option<f64>,
+    /// How long SUMO may use no CPU time before the run takes it for hung and ends it (s).
+    pub(crate) hung_after_s: Option<f64>,
     pub(crate) bumps: Option<RawBumps>,
     pub(crate) join: Option<RawJoin>,
     /// `true`, or `{ speed, fuel_density_kg_per_l, fuel_heating_value_mj_per_kg }`: see
@@ -170,15 +174,17 @@ impl Baseline {
     }
 }
 
-/// `[sumo] join = { address, order, day_type }`: that day type's traffic comes from a SUMO
-/// someone else runs (with `--remote-port` and `--num-clients`, and the detectors that
-/// `bumpyield sumo prepare` writes), joined over TraCI as client number `order`.
+/// `[sumo] join = { address, order, day_type, wait_s }`: that day type's traffic comes from a
+/// SUMO someone else runs (with `--remote-port` and `--num-clients`, and the detectors that
+/// `bumpyield sumo prepare` writes), joined over TraCI as client number `order`, waiting up to
+/// `wait_s` for it to accept and answer.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawJoin {
     address: String,
     order: i32,
     day_type: String,
+    wait_s: Option<f64>,
 }
 
 /// A checked `[sumo] join`.
@@ -187,6 +193,8 @@ pub(crate) struct Join {
     pub(crate) addr: SocketAddr,
     pub(crate) order: i32,
     pub(crate) day_type: String,
+    /// How long to wait for that SUMO to accept the connection and answer first.
+    pub(crate) wait: Duration,
 }
 
 /// `[sumo] bumps = { length_m, speed }`: write a bump edge into the network at every site.
@@ -289,6 +297,8 @@ pub struct SumoSetup {
     pub(crate) source: Source,
     pub(crate) scale_mass: bool,
     pub(crate) join: Option<Join>,
+    /// `sumo.hung_after_s`: how long SUMO may use no CPU time.
+    pub(crate) hung_after: std::time::Duration,
     pub(crate) replications: u32,
     pub(crate) seed: u64,
     /// What the bumps' cost to traffic is measured against, when asked.
@@ -738,6 +748,7 @@ pub fn check_sumo(
     let bump = checked_bump(raw)?;
     let placements = place_on_network(&demand, inputs, bump, defaults)?;
     let join = check_join(raw, &demand, inputs.replications)?;
+    let hung_after = hung_after(raw, defaults)?;
     let scale_mass = raw.scale_mass.unwrap_or_else(|| {
         defaults("sumo.scale_mass", "false".into());
         false
@@ -802,6 +813,7 @@ pub fn check_sumo(
         source,
         scale_mass,
         join,
+        hung_after,
         replications: inputs.replications,
         seed: inputs.seed,
         baseline,
@@ -891,6 +903,22 @@ impl SumoSetup {
     }
 }
 
+/// `sumo.hung_after_s`: from 1 s to a day; by default [`HUNG_AFTER`].
+fn hung_after(raw: &RawSumo, defaults: &mut dyn FnMut(&str, String)) -> Result<Duration> {
+    let Some(s) = raw.hung_after_s else {
+        defaults("sumo.hung_after_s", format!("{}", HUNG_AFTER.as_secs()));
+        return Ok(HUNG_AFTER);
+    };
+    if !(1.0..=crate::units::DAY_S).contains(&s) {
+        bail!("key `sumo.hung_after_s`: expected seconds from 1 to 86400 that SUMO may use no CPU time before it is taken for hung, got {s}");
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
+/// How long a join waits for its SUMO by default: SUMO answers once every client is there
+/// and it has loaded the network.
+const JOIN_WAIT: Duration = Duration::from_secs(300);
+
 fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Option<Join>> {
     let Some(join) = &raw.join else {
         return Ok(None);
@@ -910,10 +938,16 @@ fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Optio
     if replications != 1 {
         bail!("key `sumo.join`: a joined SUMO is one run of its day type: set calendar.replications = 1 (it is {replications})");
     }
+    let wait = match join.wait_s {
+        None => JOIN_WAIT,
+        Some(s) if (1.0..=crate::units::DAY_S).contains(&s) => Duration::from_secs_f64(s),
+        Some(s) => bail!("key `sumo.join.wait_s`: expected seconds from 1 to 86400 to wait for that SUMO to accept the connection and answer, got {s}"),
+    };
     Ok(Some(Join {
         addr,
         order: join.order,
         day_type: join.day_type.clone(),
+        wait,
     }))
 }
 

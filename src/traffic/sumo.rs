@@ -171,6 +171,15 @@ fn sumo_job(setup: &SumoSetup, net: &Path, day_type: &str, seed: u64) -> SumoJob
         routes: demand.routes[day_type].clone(),
         additional: demand.additional.clone(),
         options,
+        hung_after: setup.hung_after,
+    }
+}
+
+/// TraCI's waits: an answer within `sumo.hung_after_s`.
+fn timeouts(setup: &SumoSetup) -> Timeouts {
+    Timeouts {
+        answer: setup.hung_after,
+        ..Timeouts::default()
     }
 }
 
@@ -291,13 +300,24 @@ fn run_one(
     let joined = setup.join.as_ref().filter(|j| j.day_type == day_type);
     // Stepped sources step until the network is empty when SUMO has no end.
     let end_s = setup.demand.end_s.unwrap_or(f64::INFINITY);
+    if let Some(j) = joined {
+        crate::note!(
+            "bumpyield: joining the SUMO at {} for the {day_type} traffic as TraCI client {}: waiting up to {} s for it to accept and answer (key `sumo.join.wait_s`)",
+            j.addr,
+            j.order,
+            j.wait.as_secs_f64()
+        );
+    }
     let crossings = match (joined, setup.source) {
         (Some(j), _) => TraciClient {
             addr: j.addr,
             order: j.order,
             detectors: dets.to_vec(),
             end_s,
-            timeouts: Timeouts::default(),
+            timeouts: Timeouts {
+                startup: j.wait,
+                ..timeouts(setup)
+            },
             cancel: cancel.clone(),
         }
         .crossings(),
@@ -330,7 +350,7 @@ fn run_one(
             detectors: dets.to_vec(),
             work: work.path().into(),
             end_s,
-            timeouts: Timeouts::default(),
+            timeouts: timeouts(setup),
             cancel: cancel.clone(),
         }
         .crossings(),

@@ -100,6 +100,14 @@ pub enum BridgeError {
         waiting_for: String,
         waited: Duration,
     },
+    /// SUMO used no CPU time for the wait's bound: it waits for something that does not come.
+    #[error(
+        "SUMO did nothing for {} s (it used no CPU time: it waits for something that does not \
+         come, such as an input that is a pipe nobody writes, or it was stopped) and was ended; \
+         its last messages: {stderr_tail}",
+        idle.as_secs()
+    )]
+    Hung { idle: Duration, stderr_tail: String },
     /// The run was cancelled (Ctrl-C); any SUMO it ran was stopped.
     #[error("cancelled; SUMO was stopped")]
     Cancelled,
@@ -197,6 +205,10 @@ mod tests {
                 waiting_for: "the answer to CMD_SIMSTEP (0x02)".into(),
                 waited: Duration::from_secs(60),
             },
+            BridgeError::Hung {
+                idle: Duration::from_secs(60),
+                stderr_tail: "(no output)".into(),
+            },
             BridgeError::Cancelled,
             BridgeError::UnsafePath {
                 path: "a,b.rou.xml".into(),
@@ -230,6 +242,7 @@ mod tests {
             "SUMO speaks TraCI API version 21 (SUMO 1.20.0); this client needs version 22 (SUMO 1.28.0)",
             "SUMO could not listen for TraCI: 5 ports in a row were taken by other processes (the last was 41234)",
             "no answer from SUMO at 127.0.0.1:8813 within 60 s (waiting for the answer to CMD_SIMSTEP (0x02))",
+            "SUMO did nothing for 60 s (it used no CPU time: it waits for something that does not come, such as an input that is a pipe nobody writes, or it was stopped) and was ended; its last messages: (no output)",
             "cancelled; SUMO was stopped",
             "`a,b.rou.xml` contains a comma, and SUMO splits file lists at commas: rename or move it",
             "`gate\\0` contains a NUL byte, which SUMO cannot take",

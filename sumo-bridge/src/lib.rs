@@ -7,7 +7,8 @@
 //! - [`vtypes`]: vehicle types from route files, with SUMO's defaults.
 //! - [`traci`]: a TraCI client (codec and a live co-simulation source). SUMO's TraCI server
 //!   listens on all interfaces; the default source, `sumo-output`, opens no port.
-//! - [`sumo`]: finding and running SUMO, in the run's folder.
+//! - [`sumo`]: finding and running SUMO, in the run's folder; [`watchdog`]: a hung SUMO is
+//!   told from a busy one.
 //! - [`tripinfo`]: vehicles' trips and their fuel and CO2, from `--tripinfo-output`.
 //! - [`confine`]: what a scenario may not make SUMO do (write outside the run's folder).
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
@@ -27,6 +28,7 @@ pub mod sumo;
 pub mod traci;
 pub mod tripinfo;
 pub mod vtypes;
+pub mod watchdog;
 mod xml;
 
 pub use cancel::Cancel;

@@ -10,6 +10,7 @@ use crate::detectors::{additional_file, Detector};
 use crate::error::{BridgeError, Result};
 use crate::instant::read_instant_output;
 use crate::vtypes::VType;
+use crate::watchdog::Watchdog;
 use crate::Cancel;
 use crate::{Crossing, CrossingSource};
 use std::collections::{BTreeMap, BTreeSet};
@@ -51,6 +52,9 @@ pub struct SumoJob {
     pub additional: Vec<PathBuf>,
     /// SUMO's other options, naming no files: e.g. `--seed 7 --begin 0 --end 86400`.
     pub options: Vec<OsString>,
+    /// How long SUMO may use no CPU time before a wait on it ends as hung
+    /// ([`crate::watchdog::HUNG_AFTER`] by default).
+    pub hung_after: Duration,
 }
 
 impl SumoJob {
@@ -214,6 +218,7 @@ pub struct SumoProcess {
     ended: Option<ExitStatus>,
     stderr_file: PathBuf,
     cancel: Cancel,
+    watchdog: Watchdog,
 }
 
 impl SumoProcess {
@@ -237,7 +242,7 @@ impl SumoProcess {
             file: stderr_file.clone(),
             source,
         })?;
-        let child = Command::new(&bin)
+        let child = with_parent_death_signal(&bin)
             .current_dir(work)
             .args(&args)
             .args(extra)
@@ -250,6 +255,7 @@ impl SumoProcess {
                 source,
             })?;
         Ok(Self {
+            watchdog: Watchdog::new(child.id(), job.hung_after),
             child,
             ended: None,
             stderr_file,
@@ -280,10 +286,12 @@ impl SumoProcess {
         }
     }
 
-    /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once.
+    /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once, and
+    /// so does a SUMO that has used no CPU time for the job's `hung_after`.
     pub fn wait(&mut self) -> Result<()> {
         loop {
             self.end_if_cancelled()?;
+            self.end_if_hung()?;
             match self.exited() {
                 Some(status) if status.success() => return Ok(()),
                 Some(status) => return Err(self.failure(status)),
@@ -299,6 +307,25 @@ impl SumoProcess {
             return Err(BridgeError::Cancelled);
         }
         Ok(())
+    }
+
+    /// Once SUMO has used no CPU time for the job's `hung_after`: ends it and says
+    /// [`BridgeError::Hung`]. For waits while SUMO should be at work, not for a SUMO that
+    /// waits for a TraCI client's command.
+    pub fn end_if_hung(&mut self) -> Result<()> {
+        if self.ended.is_some() {
+            return Ok(());
+        }
+        match self.watchdog.hung() {
+            Some(idle) => {
+                self.end();
+                Err(BridgeError::Hung {
+                    idle,
+                    stderr_tail: stderr_tail(&self.stderr_file),
+                })
+            }
+            None => Ok(()),
+        }
     }
 
     /// Kills SUMO (SIGKILL: it ignores SIGTERM while it waits for a TraCI client) and reaps it.
@@ -337,6 +364,24 @@ fn stderr_tail(file: &Path) -> String {
         tail
     }
 }
+
+/// `bin` to be run with SIGKILL as its parent-death signal where util-linux's `setpriv` is
+/// installed (it sets the signal and executes `bin` in its place): a SUMO child then ends with
+/// this process even when it is killed with SIGKILL, which no destructor survives. Without
+/// `setpriv` SUMO runs as it is.
+fn with_parent_death_signal(bin: &Path) -> Command {
+    match SETPRIV.iter().map(Path::new).find(|p| p.is_file()) {
+        Some(setpriv) => {
+            let mut command = Command::new(setpriv);
+            command.args(["--pdeathsig", "KILL", "--"]).arg(bin);
+            command
+        }
+        None => Command::new(bin),
+    }
+}
+
+/// Where util-linux puts `setpriv`.
+const SETPRIV: [&str; 2] = ["/usr/bin/setpriv", "/bin/setpriv"];
 
 impl Drop for SumoProcess {
     fn drop(&mut self) {
@@ -410,6 +455,7 @@ impl CrossingSource for LiveOutputSource {
                 Ok((stream, _)) => break stream,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                     sumo.check_running()?;
+                    sumo.end_if_hung()?;
                     if start.elapsed() > OUTPUT_CONNECT_WAIT {
                         return Err(BridgeError::Timeout {
                             from: "SUMO".into(),
@@ -427,17 +473,20 @@ impl CrossingSource for LiveOutputSource {
             .set_read_timeout(Some(STREAM_POLL))
             .map_err(socket_error(addr))?;
         let name = PathBuf::from(format!("127.0.0.1:{port}"));
-        let reader = CancellableStream {
+        let mut reader = WatchedStream {
             stream,
-            cancel: &self.cancel,
+            sumo: &mut sumo,
+            stopped: None,
         };
         let crossings = read_instant_output(
-            std::io::BufReader::with_capacity(1 << 16, reader),
+            std::io::BufReader::with_capacity(1 << 16, &mut reader),
             &name,
             &self.detectors,
             &self.vtypes,
         );
-        self.cancel.check()?;
+        if let Some(why) = reader.stopped {
+            return Err(why);
+        }
         match crossings {
             Ok(crossings) => {
                 sumo.wait()?;
@@ -455,17 +504,20 @@ impl CrossingSource for LiveOutputSource {
 /// The longest wait for SUMO to connect to the output stream: it connects once it has loaded
 /// the network and the additional files, which takes seconds even for a large city.
 const OUTPUT_CONNECT_WAIT: Duration = Duration::from_secs(300);
-/// How often a read of the output stream looks at the cancellation token.
+/// How often a read of the output stream looks at the cancellation token and at SUMO.
 const STREAM_POLL: Duration = Duration::from_millis(50);
 
 /// The output stream, read with a short timeout so that a cancellation ends a quiet wait
 /// (SUMO writes to it only when a vehicle crosses a loop).
-struct CancellableStream<'c> {
+/// SUMO's output stream, read while its SUMO is watched: a cancellation or a hung SUMO ends
+/// the read (SUMO is stopped, and `stopped` says why).
+struct WatchedStream<'s> {
     stream: std::net::TcpStream,
-    cancel: &'c Cancel,
+    sumo: &'s mut SumoProcess,
+    stopped: Option<BridgeError>,
 }
 
-impl std::io::Read for CancellableStream<'_> {
+impl std::io::Read for WatchedStream<'_> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         loop {
             match self.stream.read(buf) {
@@ -475,8 +527,10 @@ impl std::io::Read for CancellableStream<'_> {
                         std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
                     ) =>
                 {
-                    if self.cancel.is_cancelled() {
-                        return Err(std::io::Error::other("cancelled"));
+                    let watched = self.sumo.end_if_cancelled();
+                    if let Err(why) = watched.and_then(|()| self.sumo.end_if_hung()) {
+                        self.stopped = Some(why);
+                        return Err(std::io::Error::other("SUMO was stopped"));
                     }
                 }
                 other => return other,
@@ -503,6 +557,7 @@ mod tests {
             routes: routes.iter().map(PathBuf::from).collect(),
             additional: Vec::new(),
             options: vec!["--seed".into(), "7".into()],
+            hung_after: crate::watchdog::HUNG_AFTER,
         }
     }
 

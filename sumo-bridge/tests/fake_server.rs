@@ -206,7 +206,10 @@ fn no_server_at_all_is_a_timeout_after_the_startup_wait() {
     let start = Instant::now();
     match Connection::connect(addr, short(300), &Cancel::new(), &mut || Ok(())) {
         Err(BridgeError::Timeout { waiting_for, .. }) => {
-            assert_eq!(waiting_for, "it to accept the connection")
+            assert!(
+                waiting_for.starts_with("it to accept the connection; the last attempt: "),
+                "{waiting_for}"
+            )
         }
         Err(other) => panic!("expected a timeout, got {other:?}"),
         Ok(_) => panic!("connected to nobody"),

@@ -37,6 +37,7 @@ fn job(hours: u32) -> SumoJob {
             .map(OsString::from)
             .chain([OsString::from((hours * 3600).to_string())])
             .collect(),
+        hung_after: sumo_bridge::watchdog::HUNG_AFTER,
     }
 }
 

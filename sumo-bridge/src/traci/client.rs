@@ -87,10 +87,10 @@ impl Connection {
                         sumo: None,
                     });
                 }
-                Err(_) if start.elapsed() > timeouts.startup => {
+                Err(last) if start.elapsed() > timeouts.startup => {
                     return Err(BridgeError::Timeout {
                         from: format!("the TraCI server at {addr}"),
-                        waiting_for: "it to accept the connection".into(),
+                        waiting_for: format!("it to accept the connection; the last attempt: {last}"),
                         waited: timeouts.startup,
                     })
                 }
