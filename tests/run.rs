@@ -366,6 +366,27 @@ fn bad_scenarios_are_refused_naming_the_file_and_key() {
             "[[site]]",
             "[vehicles.q]\nbase = \"thesis-quarter\"\ndriver_x = 0.5\n[[site]]",
         ),
+        ("no day types", "[\"weekday\"]", "[]"),
+        (
+            "a date of no day type",
+            "year = 2027",
+            "year = 2027\ndates = { \"2027-05-21\" = \" \" }",
+        ),
+        (
+            "a year without traffic",
+            "year = 2027",
+            "year = 2027\nmonthly_factors = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]",
+        ),
+        (
+            "a library vehicle replaced",
+            "[[site]]",
+            "[vehicles.class-c]\nbase = \"class-c\"\nm_s = 1400.0\n[[site]]",
+        ),
+        (
+            "a library design replaced",
+            "[[site]]",
+            "[designs.thesis]\nbase = \"thesis\"\nr_o = 60.0\n[[site]]",
+        ),
     ];
     let mut report = String::new();
     for (name, from, to) in cases {
@@ -462,6 +483,10 @@ fn bad_recorded_crossings_name_the_file_and_line() {
         ("time past the day", "86400,gate,in,a,class-d,,2.0\n"),
         ("not a number", "10,gate,in,a,class-d,,fast\n"),
         ("neither vehicle nor vclass", "10,gate,in,a,,,2.0\n"),
+        (
+            "both vehicle and vclass",
+            "10,gate,in,a,class-d,passenger,2.0\n",
+        ),
     ];
     let mut report = String::new();
     for (name, row) in cases {

@@ -460,3 +460,88 @@ fn an_additional_files_output_into_a_missing_folder_or_a_socket_is_refused_at_lo
         assert!(stderr.contains(expected), "{stderr}");
     }
 }
+
+/// `[sumo]` refusals name what the user wrote: `sumo.day_types` for the configuration's day
+/// types, the configuration's line or `sumo.options` for SUMO's `end`; and day types, speed
+/// limits that are no such thing are refused.
+#[test]
+fn sumo_refusals_name_the_keys_the_user_wrote() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pasubio: [(&str, &str, &str, &str); 6] = [
+        (
+            "no day types",
+            "scenario.toml",
+            "day_types = [\"weekday\"]",
+            "day_types = []",
+        ),
+        (
+            "a day type of the configuration the calendar lacks",
+            "scenario.toml",
+            "day_types = [\"weekday\"]",
+            "day_types = [\"weekdays\"]",
+        ),
+        (
+            "an end past the day in the configuration",
+            "sumo/run.sumocfg",
+            "    <input>",
+            "    <time>\n        <end value=\"90000\"/>\n    </time>\n\n    <input>",
+        ),
+        (
+            "a begin that is no number in the configuration",
+            "sumo/run.sumocfg",
+            "    <input>",
+            "    <time>\n        <begin value=\"dawn\"/>\n    </time>\n\n    <input>",
+        ),
+        (
+            "an end past the day in the options",
+            "scenario.toml",
+            "day_types = [\"weekday\"]\n",
+            "day_types = [\"weekday\"]\noptions = { end = \"90000\" }\n",
+        ),
+        (
+            "a step length out of range in the options",
+            "scenario.toml",
+            "day_types = [\"weekday\"]\n",
+            "day_types = [\"weekday\"]\noptions = { \"step-length\" = \"20\" }\n",
+        ),
+    ];
+    let grid: [(&str, &str, &str); 3] = [
+        (
+            "a baseline speed limit of 200 mph",
+            "speed = \"8mph\" }",
+            "speed = \"8mph\" }\nbaseline = { speed = \"200mph\" }",
+        ),
+        (
+            "a bump speed limit of 200 mph",
+            "speed = \"8mph\" }",
+            "speed = \"200mph\" }",
+        ),
+        (
+            "a day type of the routes the calendar lacks",
+            "weekday = \"weekday.rou.xml\"",
+            "weekdays = \"weekday.rou.xml\"",
+        ),
+    ];
+    let mut report = String::new();
+    let mut say = |name: &str, folder: &Path| {
+        let stderr = refused(folder);
+        assert!(
+            !stderr.contains("pip install"),
+            "{name}: refused at load: {stderr}"
+        );
+        let canonical = folder.canonicalize().expect("folder");
+        let stderr = stderr.replace(&canonical.to_string_lossy().into_owned(), "[folder]");
+        report.push_str(&format!("## {name}\n{}\n", stderr.trim_end()));
+    };
+    for (i, (name, file, from, to)) in pasubio.into_iter().enumerate() {
+        let folder = pasubio_copy(&dir.path().join(format!("pasubio-{i}")));
+        edit(&folder.join(file), from, to);
+        say(name, &folder);
+    }
+    for (i, (name, from, to)) in grid.into_iter().enumerate() {
+        let folder = shipped_with(&dir.path().join(format!("grid-{i}")), "street-grid", "");
+        edit(&folder.join("scenario.toml"), from, to);
+        say(name, &folder);
+    }
+    insta::assert_snapshot!(report);
+}

@@ -437,7 +437,7 @@ fn joining_a_sumo_is_checked_before_any_sumo_runs() {
         (
             "day_type = \"weekday\" }",
             "day_type = \"sunday\" }",
-            "key `sumo.join.day_type`: `sunday` has no route file in [sumo.routes]",
+            "key `sumo.join.day_type`: `sunday` has no route file: expected a day type of `sumo.routes` or `sumo.day_types`",
         ),
         (
             "127.0.0.1:8813",

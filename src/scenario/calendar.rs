@@ -40,7 +40,11 @@ impl Calendar {
             add(h, "holiday", "calendar.holidays")?;
         }
         for (date, day_type) in dates {
-            add(date, day_type, &format!("calendar.dates.\"{date}\""))?;
+            let key = format!("calendar.dates.\"{date}\"");
+            if day_type.trim().is_empty() {
+                bail!("key `{key}`: expected the name of a day type, e.g. \"graduation\"");
+            }
+            add(date, day_type, &key)?;
         }
         if let Some((i, f)) = monthly_factors
             .iter()

@@ -19,7 +19,9 @@ use crate::traffic::synthetic::{
 use crate::traffic::LaneTraffic;
 use crate::units::{speed_value, SpeedUnit};
 use anyhow::{anyhow, bail, Context, Result};
-use bumpyield_core::{CrossingOptions, HarvesterDesign, Tyre, Vehicle, VEHICLE_NAMES};
+use bumpyield_core::{
+    CrossingOptions, HarvesterDesign, Tyre, Vehicle, DESIGN_NAMES, VEHICLE_NAMES,
+};
 use calendar::{Calendar, BUILT_IN_DAY_TYPES};
 use inputs::{design_from_table, load_design, load_vehicle, vehicle_from_table};
 use serde::{Deserialize, Serialize};
@@ -400,6 +402,9 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
     {
         bail!("key `calendar.monthly_factors`: expected factors from 0 to {MAX_MONTHLY_FACTOR}, got {bad}");
     }
+    if factors.iter().all(|f| *f == 0.0) {
+        bail!("key `calendar.monthly_factors`: every month's factor is 0, a year without traffic: expected at least one factor above 0");
+    }
     let calendar = Calendar::new(
         raw.calendar.year,
         &raw.calendar.holidays,
@@ -488,15 +493,11 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
     }
     if let Some(setup) = &sumo {
         for day_type in setup.day_types() {
-            check_day_type(
-                &format!("sumo.routes.{day_type}"),
-                day_type,
-                &calendar,
-                &mut warnings,
-            )?;
+            let key = setup.day_type_key(day_type);
+            check_day_type(&key, day_type, &calendar, &mut warnings)?;
             for site in &mut sites {
                 for lane in &mut site.lanes {
-                    let source = format!("SUMO (key `sumo.routes.{day_type}`)");
+                    let source = format!("SUMO (key `{key}`)");
                     lane.sources.insert(day_type.to_string(), source);
                 }
             }
@@ -557,6 +558,9 @@ fn resolve_designs(
     raw.iter()
         .map(|(name, table)| {
             let key = format!("designs.{name}");
+            if DESIGN_NAMES.contains(&name.as_str()) {
+                bail!("{}", library_name(&key, name, "design"));
+            }
             let design = match table.get("file") {
                 Some(toml::Value::String(f)) if table.len() == 1 => {
                     load_design(&dir.join(f).to_string_lossy())?.design
@@ -589,6 +593,9 @@ fn resolve_vehicles(
         if name == ALL_VEHICLES {
             bail!("key `{key}`: `{ALL_VEHICLES}` names the row of all vehicles in site_days.csv: choose another name");
         }
+        if VEHICLE_NAMES.contains(&name.as_str()) {
+            bail!("{}", library_name(&key, name, "vehicle"));
+        }
         let mut vehicle = match table.get("file") {
             Some(toml::Value::String(f)) if table.len() == 1 => {
                 load_vehicle(&dir.join(f).to_string_lossy())?
@@ -604,6 +611,12 @@ fn resolve_vehicles(
         out.insert(name.clone(), vehicle);
     }
     Ok(out)
+}
+
+/// A scenario's own design or vehicle may not take a library name: the library's would be
+/// replaced unseen, for this scenario only.
+fn library_name(key: &str, name: &str, what: &str) -> String {
+    format!("key `{key}`: `{name}` is the name of a library {what}: give yours a name not in the library (`base = \"{name}\"` starts it from the library's)")
 }
 
 fn resolve_site(
@@ -685,6 +698,9 @@ fn attach_traffic(
                 raw.site
             ),
         };
+    if raw.day_types.is_empty() {
+        bail!("key `{key}.day_types`: expected at least one day type, e.g. [\"weekday\"]");
+    }
     for day_type in &raw.day_types {
         check_day_type(&format!("{key}.day_types"), day_type, calendar, warnings)?;
     }

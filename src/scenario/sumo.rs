@@ -3,7 +3,7 @@
 //! runs in the traffic stage (`traffic::sumo`).
 
 use crate::traffic::vehicle_map::VehicleMap;
-use crate::units::speed_value;
+use crate::units::{check_crossing_speed, speed_value};
 use anyhow::{anyhow, bail, Context, Result};
 use bumpyield_core::Vehicle;
 use serde::Deserialize;
@@ -138,11 +138,8 @@ impl Baseline {
         }
         let speed_limit_mps = table
             .get("speed")
-            .map(|v| speed_value("sumo.baseline.speed", v))
+            .map(|v| speed_limit("sumo.baseline.speed", v))
             .transpose()?;
-        if speed_limit_mps.is_some_and(|v| !(v > 0.0 && v.is_finite())) {
-            bail!("key `sumo.baseline.speed`: expected a speed limit above 0");
-        }
         let mut number =
             |key: &str, default: f64, range: std::ops::RangeInclusive<f64>| match table.get(key) {
                 None => {
@@ -508,9 +505,10 @@ fn resolve_demand(
             .iter()
             .map(|f| config_file("route file", f))
             .collect::<Result<Vec<_>>>()?;
-        let day_types = raw.day_types.clone().ok_or_else(|| {
-            anyhow!("key `sumo.day_types`: with a `config`, say which day types its demand stands for, e.g. [\"weekday\"]")
-        })?;
+        let day_types = raw.day_types.clone().unwrap_or_default();
+        if day_types.is_empty() {
+            bail!("key `sumo.day_types`: with a `config`, say which day types its demand stands for, e.g. [\"weekday\"]");
+        }
         for d in day_types {
             routes.insert(d, files.clone());
         }
@@ -639,6 +637,20 @@ fn resolve_demand(
             }
         }
     }
+    // Where the option SUMO runs with was written, for messages: `[sumo] options` over the
+    // configuration.
+    let written = |name: &str| match &config {
+        _ if raw.options.contains_key(name) => format!("key `sumo.options.{name}`"),
+        Some(c) => match c.options.iter().find(|o| o.name == name) {
+            Some(o) => format!(
+                "key `sumo.config`: {}, line {}: <{name}>",
+                shown_path(dir, &c.file),
+                o.line
+            ),
+            None => format!("SUMO option `{name}`"),
+        },
+        None => format!("SUMO option `{name}`"),
+    };
     let number = |name: &str| -> Result<Option<f64>> {
         options
             .iter()
@@ -648,31 +660,37 @@ fn resolve_demand(
                     .parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite())
-                    .ok_or_else(|| anyhow!("SUMO option `{name}` = \"{v}\": expected seconds"))
+                    .ok_or_else(|| anyhow!("{}: expected seconds, got \"{v}\"", written(name)))
             })
             .transpose()
     };
     let begin_s = number("begin")?;
-    let mut end_s = number("end")?;
     if let Some(step) = number("step-length")? {
         if !(0.001..=10.0).contains(&step) {
-            bail!("SUMO option `step-length` = {step}: expected 0.001 to 10 s");
+            bail!(
+                "{}: expected 0.001 to 10 s, got {step}",
+                written("step-length")
+            );
         }
     }
-    if let Some(e) = raw.end_s {
-        end_s = Some(e);
-    } else if config.is_none() {
-        defaults("sumo.end_s", format!("{DEFAULT_END_S}"));
-        end_s = Some(DEFAULT_END_S);
-    } else if end_s.is_none() {
-        defaults(
-            "sumo.end_s",
-            "none: SUMO runs until the network is empty".into(),
-        );
-    }
+    let (end_s, end_key) = match (raw.end_s, number("end")?) {
+        (Some(e), _) => (Some(e), "key `sumo.end_s`".to_string()),
+        (None, Some(e)) => (Some(e), written("end")),
+        (None, None) if config.is_none() => {
+            defaults("sumo.end_s", format!("{DEFAULT_END_S}"));
+            (Some(DEFAULT_END_S), String::new())
+        }
+        (None, None) => {
+            defaults(
+                "sumo.end_s",
+                "none: SUMO runs until the network is empty".into(),
+            );
+            (None, String::new())
+        }
+    };
     if let Some(e) = end_s {
         if !(e > 0.0 && e <= crate::units::DAY_S) {
-            bail!("key `sumo.end_s`: expected seconds from above 0 to 86400 (a day), got {e}");
+            bail!("{end_key}: expected an end from above 0 to 86400 s (a day), got {e}");
         }
     }
     let mut args: Vec<String> = options
@@ -699,14 +717,24 @@ fn checked_bump(raw: &RawSumo) -> Result<Option<Bump>> {
     let Some(bumps) = &raw.bumps else {
         return Ok(None);
     };
-    let bump = Bump {
-        length_m: bumps.length_m,
-        speed_mps: speed_value("sumo.bumps.speed", &bumps.speed)?,
-    };
-    if !(bump.length_m > 0.0 && bump.length_m <= 50.0 && bump.speed_mps > 0.0) {
-        bail!("key `sumo.bumps`: expected a length from above 0 to 50 m and a speed above 0");
+    if !(bumps.length_m > 0.0 && bumps.length_m <= 50.0) {
+        bail!(
+            "key `sumo.bumps.length_m`: expected a length from above 0 to 50 m, got {}",
+            bumps.length_m
+        );
     }
-    Ok(Some(bump))
+    Ok(Some(Bump {
+        length_m: bumps.length_m,
+        speed_mps: speed_limit("sumo.bumps.speed", &bumps.speed)?,
+    }))
+}
+
+/// A bump edge's speed limit (`bumps.speed`, `baseline.speed`): one that vehicles cross the
+/// bump at, so within the crossing speeds the model runs for.
+fn speed_limit(key: &str, value: &toml::Value) -> Result<f64> {
+    let speed_mps = speed_value(key, value)?;
+    check_crossing_speed(speed_mps, &format!("key `{key}` = {value}"))?;
+    Ok(speed_mps)
 }
 
 /// Everything a scenario's SUMO runs need, checked, without running anything.
@@ -887,6 +915,16 @@ impl SumoSetup {
         self.demand.routes.keys().map(String::as_str)
     }
 
+    /// The key that gives a day type its demand, as the scenario writes it: `sumo.routes.NAME`,
+    /// else `sumo.day_types` (the configuration's demand).
+    pub fn day_type_key(&self, day_type: &str) -> String {
+        if self.raw.routes.contains_key(day_type) {
+            format!("sumo.routes.{day_type}")
+        } else {
+            "sumo.day_types".into()
+        }
+    }
+
     /// Where SUMO runs: the sites on the network SUMO runs (the bumps written in when asked,
     /// in `folder`).
     pub(crate) fn network(&self, folder: &Path) -> Result<(PathBuf, Vec<SitePlacement>)> {
@@ -931,7 +969,7 @@ fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Optio
     })?;
     if !demand.routes.contains_key(&join.day_type) {
         bail!(
-            "key `sumo.join.day_type`: `{}` has no route file in [sumo.routes] (its vTypes come from there)",
+            "key `sumo.join.day_type`: `{}` has no route file: expected a day type of `sumo.routes` or `sumo.day_types` (its vTypes come from the route files)",
             join.day_type
         );
     }
@@ -974,6 +1012,30 @@ mod tests {
             })
             .collect();
         check_overlaps(&net, &placements, &vec![0.5; sites.len()], bump)
+    }
+
+    /// `[sumo] options` set SUMO's `end` without a configuration too (it was replaced by the
+    /// default day unseen); one past the day is refused naming the key it was written under.
+    #[test]
+    fn an_end_in_the_options_is_the_runs_end() {
+        let dir = tempfile::tempdir().expect("dir");
+        let dir = dir.path().canonicalize().expect("dir");
+        for file in ["n.net.xml", "r.rou.xml"] {
+            std::fs::write(dir.join(file), "<x/>").expect("write");
+        }
+        let demand = |end: &str| {
+            let raw: RawSumo = toml::from_str(&format!(
+                "net = \"n.net.xml\"\nroutes = {{ weekday = \"r.rou.xml\" }}\noptions = {{ end = \"{end}\" }}"
+            ))
+            .expect("toml");
+            resolve_demand(&raw, &dir, &mut |_, _| {})
+        };
+        assert_eq!(demand("3600").expect("loads").end_s, Some(3600.0));
+        let err = demand("90000").expect_err("past the day").to_string();
+        assert_eq!(
+            err,
+            "key `sumo.options.end`: expected an end from above 0 to 86400 s (a day), got 90000"
+        );
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Recorded crossings as a traffic source: a CSV with time_s, site, lane, vehicle_id, vehicle
-//! (a vehicle of the scenario) or vclass (SUMO's, mapped by MODEL.md §3.1), speed_mps and an
-//! optional mass_kg.
+//! (a vehicle of the scenario) or vclass (SUMO's, mapped by MODEL.md §3.1; a row gives one of
+//! the two), speed_mps and an optional mass_kg.
 
 use crate::traffic::vehicle_map::{by_vclass, Resolved};
 use crate::traffic::RecordedCrossing;
@@ -86,20 +86,27 @@ pub fn read_recorded(
                 row.speed_mps
             )));
         }
-        let Resolved { vehicle, label } = match (&row.vehicle, &row.vclass) {
-            (Some(v), _) if !v.is_empty() => {
+        let vehicle = row.vehicle.as_deref().filter(|v| !v.is_empty());
+        let vclass = row.vclass.as_deref().filter(|c| !c.is_empty());
+        let Resolved { vehicle, label } = match (vehicle, vclass) {
+            (Some(v), Some(c)) => {
+                return Err(at(format!(
+                    "both `vehicle` (`{v}`) and `vclass` (`{c}`) are given: give one, the scenario's vehicle or SUMO's vehicle class"
+                )))
+            }
+            (Some(v), None) => {
                 if !vehicles.contains_key(v) {
                     return Err(at(format!(
                         "vehicle `{v}` is not a vehicle of the scenario"
                     )));
                 }
                 Resolved {
-                    vehicle: Some(v.clone()),
-                    label: v.clone(),
+                    vehicle: Some(v.to_string()),
+                    label: v.to_string(),
                 }
             }
-            (_, Some(c)) if !c.is_empty() => by_vclass(c).map_err(|e| at(e.to_string()))?,
-            _ => return Err(at("expected a `vehicle` or a `vclass`".into())),
+            (None, Some(c)) => by_vclass(c).map_err(|e| at(e.to_string()))?,
+            (None, None) => return Err(at("expected a `vehicle` or a `vclass`".into())),
         };
         if let (Some(mass), Some(v)) = (row.mass_kg, &vehicle) {
             vehicles[v]

@@ -104,7 +104,7 @@ pub fn prepare_files(setup: &SumoSetup, out: &Path) -> Result<PreparedSumo> {
         // SUMO's outputs (a route file's, the detectors') go into the prepared folder.
         let mut args: Vec<String> = sumo_job(setup, &net, day_type, setup.seed)
             .command_line(&out, &[])
-            .with_context(|| format!("key `sumo.routes.{day_type}`"))?
+            .with_context(|| format!("key `{}`", setup.day_type_key(day_type)))?
             .iter()
             .map(|a| a.to_string_lossy().into_owned())
             .collect();
