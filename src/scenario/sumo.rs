@@ -892,13 +892,24 @@ impl SumoSetup {
     }
 }
 
-/// A path for the records: relative to the scenario's folder `dir` (absolute) where it is
-/// inside it, so that the records are the same wherever the scenario lies.
+/// A path for the records, so that they are the same wherever the scenario's folder `dir`
+/// (absolute) lies: relative to it, with `..` for a file beside it (`../shared/city.net.xml`);
+/// absolute only for a file that shares no folder with it but the root (`/data/city.net.xml`).
 pub(crate) fn shown_path(dir: &Path, path: &Path) -> String {
-    path.strip_prefix(dir)
-        .unwrap_or(path)
-        .to_string_lossy()
-        .into_owned()
+    let shared = dir
+        .components()
+        .zip(path.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let below_root = usize::from(dir.has_root());
+    if path.is_relative() || shared <= below_root {
+        return path.to_string_lossy().into_owned();
+    }
+    let up = dir.components().count() - shared;
+    let relative: PathBuf = std::iter::repeat_n(Path::new(".."), up)
+        .chain(path.components().skip(shared).map(|c| Path::new(c.as_os_str())))
+        .collect();
+    relative.to_string_lossy().into_owned()
 }
 
 /// SUMO splits list options at commas: a file name with one would be read as two files.
@@ -1012,6 +1023,15 @@ mod tests {
             })
             .collect();
         check_overlaps(&net, &placements, &vec![0.5; sites.len()], bump)
+    }
+
+    #[test]
+    fn recorded_paths_do_not_depend_on_where_the_scenario_lies() {
+        let dir = Path::new("/home/u/checkout/scenarios/city");
+        let shown = |p: &str| shown_path(dir, Path::new(p));
+        assert_eq!(shown("/home/u/checkout/scenarios/city/sumo/run.sumocfg"), "sumo/run.sumocfg");
+        assert_eq!(shown("/home/u/checkout/shared/city.net.xml"), "../../shared/city.net.xml");
+        assert_eq!(shown("/data/city.net.xml"), "/data/city.net.xml");
     }
 
     /// `[sumo] options` set SUMO's `end` without a configuration too (it was replaced by the
