@@ -188,6 +188,8 @@ pub struct ComfortMeter {
 }
 
 impl ComfortMeter {
+    /// A meter for a signal sampled at `fs` (Hz); the MTVV window is [`MTVV_WINDOW_S`]
+    /// rounded to whole samples.
     pub fn new(fs: f64) -> Self {
         let n = (MTVV_WINDOW_S * fs).round().max(1.0) as usize;
         Self {
@@ -201,6 +203,7 @@ impl ComfortMeter {
         }
     }
 
+    /// Adds the next sample of the Wk-weighted acceleration a_w (m/s²).
     #[inline]
     pub fn push(&mut self, a: f64) {
         let sq = a * a;
@@ -217,6 +220,7 @@ impl ComfortMeter {
         self.max_window_sum = self.max_window_sum.max(self.window_sum);
     }
 
+    /// The figures of the samples pushed so far (docs/model.md §6.1).
     pub fn figures(&self) -> ComfortFigures {
         let tau = self.window.len() as f64 * self.dt;
         ComfortFigures {

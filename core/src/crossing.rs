@@ -96,9 +96,13 @@ pub struct CrossingResult {
     pub energy_gen_j: f64,
     /// Energy delivered to the external load (J), on the same basis.
     pub energy_load_j: f64,
+    /// Largest electrical power generated, P_gen = C_e·u² (W, docs/model.md §2.3).
     pub peak_power_gen_w: f64,
+    /// Largest power to the external load, P_gen·R_o/(R_i + R_o) (W).
     pub peak_power_load_w: f64,
+    /// Deepest the cover went, stroke s measured down from the top stop (m, at most s_max).
     pub max_stroke_m: f64,
+    /// Whether the cover hit the bottom stop (s = s_max) at least once.
     pub bottomed_out: bool,
     /// Kinetic energy lost in stop impacts (J).
     pub impact_loss_j: f64,
@@ -106,16 +110,21 @@ pub struct CrossingResult {
     pub tyre_work_j: f64,
     /// Work of gravity on the cover mass, m_b·g·Δs (J).
     pub gravity_work_j: f64,
+    /// Largest |z̈| of the body at its centre of gravity, heave only (in g = 9.81 m/s²;
+    /// docs/model.md §6).
     pub peak_body_accel_g: f64,
-    /// ISO 2631-1 comfort at the driver's seat (module `comfort`; the seat watched until 1 s
-    /// after the last axle has left the cover): the largest Wk-weighted acceleration (m/s²),
-    /// the maximum transient vibration value (largest 1 s running RMS, m/s²) and the
-    /// vibration dose value (m/s^1.75).
+    /// ISO 2631-1 comfort at the driver's seat (module `comfort`, docs/model.md §6.1; the seat
+    /// watched until 1 s after the last axle has left the cover): the largest Wk-weighted
+    /// acceleration |a_w| (m/s²).
     pub wk_peak_ms2: f64,
+    /// Maximum transient vibration value: the largest 1 s running RMS of a_w (m/s²); the
+    /// report's comfort bands sort crossings by it.
     pub mtvv_ms2: f64,
+    /// Vibration dose value, (∫ a_w⁴ dt)^¼ (m/s^1.75).
     pub vdv_ms175: f64,
     /// Largest tyre force per axle, front first (N).
     pub peak_tyre_force_n: Vec<f64>,
+    /// Whether any tyre left the ground (its force fell to 0, docs/model.md §3).
     pub liftoff: bool,
     /// Simulated time from the front axle at x_0 to the end of the crossing (s).
     pub duration_s: f64,
@@ -130,21 +139,35 @@ pub struct CrossingResult {
     pub inherited_gen_j: f64,
     /// The harvester at the end of the crossing (s = duration_s).
     pub end_state: HarvesterState,
+    /// The integrator's work on this crossing (steps, events), for performance checks.
     pub solver: SolverStats,
 }
 
-/// One sample of a crossing's time history (for `--series`).
+/// One sample of a crossing's time history (for `--series`), in the sign conventions of
+/// docs/model.md §1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CrossingSample {
+    /// Time since the front axle was at x_0, before the cover (s).
     pub t_s: f64,
+    /// Front axle position along the road (m; 0 at the cover's leading edge, + in the driving
+    /// direction).
     pub front_axle_x_m: f64,
+    /// Cover stroke s (m, down +, 0 at the top stop).
     pub stroke_m: f64,
+    /// Cover speed v = ds/dt (m/s, down +).
     pub cover_speed_mps: f64,
+    /// Generator-side speed seen at the rack, u (m/s; ω_gen = n·u/r); with direct drive the
+    /// signed train speed, equal to v (docs/model.md §2).
     pub generator_speed_mps: f64,
+    /// The harvester's mode ([`HarvesterMode::label`]: `free`, `engaged_down`, ...).
     pub mode: &'static str,
+    /// Electrical power generated, C_e·u² (W).
     pub power_gen_w: f64,
+    /// Power to the external load (W).
     pub power_load_w: f64,
+    /// F_cov, the tyre forces on the cover (N, down +).
     pub cover_force_n: f64,
+    /// The body's heave acceleration z̈ at its centre of gravity (g, up +).
     pub body_accel_g: f64,
     /// Bit i set: axle i (front = 0) loads the cover.
     pub axles_on_cover: u8,
@@ -152,6 +175,8 @@ pub struct CrossingSample {
 
 /// Watches a crossing as it is integrated, e.g. to record its time history.
 pub trait CrossingObserver {
+    /// Called in time order with samples: the middle and end of every accepted solver step, and
+    /// every 5 ms at most on flat-road stretches advanced exactly.
     fn on_sample(&mut self, sample: &CrossingSample);
 }
 

@@ -11,7 +11,10 @@ pub enum HarvesterMode {
     /// MMR: cover and generator move apart. Direct drive: the rigid train moves.
     Free,
     /// MMR only: a clutch couples cover and generator, u = σ·v; `down` means σ = +1 (clutch 1).
-    Engaged { down: bool },
+    Engaged {
+        /// true: clutch 1, the down-stroke (σ = +1); false: clutch 2, the up-stroke (σ = −1).
+        down: bool,
+    },
     /// Cover held at the top stop, s = 0, v = 0.
     PinnedTop,
     /// Cover held at the bottom stop, s = s_max, v = 0.
@@ -30,6 +33,7 @@ impl HarvesterMode {
         }
     }
 
+    /// Whether the cover is held at a stop (PINNED(top) or PINNED(bottom), docs/model.md §2.1).
     pub fn is_pinned(self) -> bool {
         matches!(self, HarvesterMode::PinnedTop | HarvesterMode::PinnedBottom)
     }
@@ -39,9 +43,13 @@ impl HarvesterMode {
 /// at the rack u (m/s; with direct drive the signed train speed, equal to v), and the mode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HarvesterState {
+    /// Cover stroke (m, down +, 0 at the top stop, at most s_max).
     pub s: f64,
+    /// Cover speed ds/dt (m/s, down +).
     pub v: f64,
+    /// Generator-side speed seen at the rack, r·ω_shaft (m/s; ≥ 0 with MMR).
     pub u: f64,
+    /// The mode the state is in.
     pub mode: HarvesterMode,
 }
 

@@ -7,6 +7,8 @@
 //! - [`simulate_crossing`]: one crossing (§5) with the results of §6.
 //! - [`SiteState`]: a harvester carried from one crossing to the next.
 
+#![warn(missing_docs)]
+
 pub mod comfort;
 pub mod crossing;
 pub mod design;

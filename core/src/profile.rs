@@ -8,12 +8,31 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Profile {
-    /// Ramp up over l1, flat over l2, ramp down over l3 (m).
-    FlatTop { h: f64, l1: f64, l2: f64, l3: f64 },
+    /// Ramp up over l1, flat over l2, ramp down over l3 (m); L = l1 + l2 + l3.
+    FlatTop {
+        /// Height of the flat top above the road (m; thesis 0.0889).
+        h: f64,
+        /// Length of the leading ramp along the road (m).
+        l1: f64,
+        /// Length of the flat top (m; 0 for a triangular cover).
+        l2: f64,
+        /// Length of the trailing ramp (m).
+        l3: f64,
+    },
     /// Circular arc of chord `l` and rise `h` (m).
-    Circular { h: f64, l: f64 },
+    Circular {
+        /// Rise of the arc above the road (m).
+        h: f64,
+        /// Chord: the cover's length L along the road (m).
+        l: f64,
+    },
     /// Parabola p = 4hξ(l−ξ)/l² (m).
-    Parabolic { h: f64, l: f64 },
+    Parabolic {
+        /// Height at the middle (m).
+        h: f64,
+        /// The cover's length L along the road (m).
+        l: f64,
+    },
 }
 
 impl Profile {
@@ -123,7 +142,10 @@ pub const MAX_VERTICES: usize = 4;
 pub enum CoverShape {
     /// Piecewise linear: `n` vertices (ξ, p), first and last at p = 0, interior ones convex.
     Polyline {
+        /// The corners (ξ along the road, p height above it; m), from the leading edge; only
+        /// the first `n` are used.
         vertices: [(f64, f64); MAX_VERTICES],
+        /// How many corners there are (3 for a triangle, 4 for a flat top).
         n: usize,
     },
     /// Smooth cap shape.
@@ -133,19 +155,26 @@ pub enum CoverShape {
 /// A smooth cap-shaped profile, extended past its ends by its end tangents (negative there).
 #[derive(Debug, Clone, Copy)]
 pub enum Curve {
+    /// p = 4hξ(l−ξ)/l² ([`Profile::Parabolic`]).
     Parabolic {
+        /// Height at the middle (m).
         h: f64,
+        /// Length along the road (m).
         l: f64,
     },
     /// Arc of radius `rho` whose centre is at (l/2, h − rho).
     Circular {
+        /// Rise above the road (m).
         h: f64,
+        /// Chord along the road (m).
         l: f64,
+        /// Arc radius, (l²/4 + h²)/(2h) (m).
         rho: f64,
     },
 }
 
 impl CoverShape {
+    /// The tyre models' form of `profile`: a flat top as a polyline, the others as curves.
     pub fn new(profile: &Profile) -> Self {
         match *profile {
             Profile::FlatTop { h, l1, l2, l3 } => {
@@ -227,6 +256,7 @@ impl CoverShape {
 }
 
 impl Curve {
+    /// Cover length L along the road (m).
     pub fn length(&self) -> f64 {
         match *self {
             Curve::Parabolic { l, .. } | Curve::Circular { l, .. } => l,

@@ -32,6 +32,7 @@ impl SiteState {
         }
     }
 
+    /// The harvester design installed at the site.
     pub fn design(&self) -> &HarvesterDesign {
         &self.design
     }

@@ -56,10 +56,12 @@ impl<W: Copy + PartialEq + Debug> Guards<W> {
         }
     }
 
+    /// How many guards there are.
     pub fn len(&self) -> usize {
         self.len
     }
 
+    /// Whether there are none (the mode has no event to watch for).
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
@@ -154,16 +156,24 @@ pub enum Stop {
 /// Where an integration stopped, and why.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outcome<const D: usize> {
+    /// Why it stopped.
     pub stop: Stop,
+    /// The time it stopped at (the system's time unit; s for a crossing).
     pub t: f64,
+    /// The state there.
     pub y: SVector<f64, D>,
 }
 
 /// Solver settings. The error on component i is held below rtol·(scale_i + |y_i|).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSettings<const D: usize> {
+    /// Relative tolerance of the Dormand–Prince pair's local error.
     pub rtol: f64,
+    /// Per component, a floor added to |y_i| in the tolerance, so that a component near 0 is
+    /// held to rtol·scale_i; in that component's unit (a crossing's: 0.05 m for the stroke,
+    /// 1 m/s for the cover and generator speeds).
     pub scale: SVector<f64, D>,
+    /// The first step tried (time unit of the system); the error control adapts it.
     pub initial_step: f64,
     /// Most events (mode switches) in one integration.
     pub max_switches: usize,
@@ -172,9 +182,13 @@ pub struct SolverSettings<const D: usize> {
 /// What an integration did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct SolverStats {
+    /// Steps whose error was within tolerance.
     pub accepted_steps: usize,
+    /// Steps retried smaller because their error was too large.
     pub rejected_steps: usize,
+    /// Evaluations of the right-hand side (the cost measure: six per step, more at events).
     pub rhs_evaluations: usize,
+    /// Events handled: mode switches, impacts, contact changes (docs/model.md §5).
     pub events: usize,
     /// Stretches the system advanced exactly (see [`HybridSystem::advance_exactly`]).
     pub exact_stretches: usize,
@@ -182,7 +196,9 @@ pub struct SolverStats {
 
 /// One accepted step [t0, t0 + h] and its continuous extension.
 pub struct Step<'a, const D: usize> {
+    /// Start of the step.
     pub t0: f64,
+    /// Its length (up to an event where it was cut there).
     pub h: f64,
     /// The span the continuous extension was built over (h, or more for a step cut at an event).
     dense_h: f64,
@@ -190,6 +206,7 @@ pub struct Step<'a, const D: usize> {
 }
 
 impl<const D: usize> Step<'_, D> {
+    /// End of the step, t0 + h.
     pub fn t1(&self) -> f64 {
         self.t0 + self.h
     }

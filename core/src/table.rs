@@ -15,7 +15,7 @@
 //!   sequence of the two rows bracketing it (where those two differ, the ODE serves). It is
 //!   checked at the middle and the quarters of every cell between two rows, at the ends and the
 //!   middle of every leaf of both, to half the tolerance; a row is added where a check fails or
-//!   the bracketing rows differ, in sweeps of ever closer rows ([`ROW_SHARES`]) while the
+//!   the bracketing rows differ, in sweeps of ever closer rows (`ROW_SHARES`) while the
 //!   panel's budget of exact crossings lasts.
 //! - What cannot be validated (a leaf at the narrowest width, the sliver around an event
 //!   change, a spot that still fails at the closest row spacing, a panel out of its budget of
@@ -40,8 +40,10 @@ use std::collections::BTreeMap;
 /// ([`SLOWEST`]) to [`FASTEST`], the last one cut at FASTEST. Narrow panels keep the rows over
 /// the inherited spin local: a row added where a check fails costs a few dozen crossings.
 pub const PANELS_PER_OCTAVE: f64 = 8.0;
-/// The table's speed range (m/s): the batch's crossing range.
+/// The table's slowest speed (m/s): the slowest crossing the batch simulates, walking pace
+/// (docs/model.md §9).
 pub const SLOWEST: f64 = 0.5;
+/// The table's fastest speed (m/s): the fastest crossing the batch simulates (docs/model.md §9).
 pub const FASTEST: f64 = 40.0;
 /// Number of panels.
 pub fn panels() -> usize {
@@ -103,18 +105,26 @@ const REST_BUDGET: usize = 2_000;
 pub struct TabulatedCrossing {
     /// Energy generated, tail included, inherited tail excluded, as [`CrossingResult`] (J).
     pub energy_gen_j: f64,
+    /// Work of the tyres on the cover, ∫F_cov·v dt (J).
     pub tyre_work_j: f64,
+    /// Largest electrical power generated (W).
     pub peak_power_gen_w: f64,
+    /// Deepest stroke (m, down from the top stop).
     pub max_stroke_m: f64,
+    /// Largest |z̈| of the body at its centre of gravity (g).
     pub peak_body_accel_g: f64,
-    /// ISO 2631-1 comfort at the driver's seat, as [`CrossingResult`] (m/s², m/s², m/s^1.75).
+    /// Largest Wk-weighted acceleration at the driver's seat (m/s², ISO 2631-1, docs/model.md
+    /// §6.1), as [`CrossingResult::wk_peak_ms2`].
     pub wk_peak_ms2: f64,
+    /// Maximum transient vibration value at the seat (m/s²).
     pub mtvv_ms2: f64,
+    /// Vibration dose value at the seat (m/s^1.75).
     pub vdv_ms175: f64,
     /// Generator speed at the moment the harvester is clear (m/s).
     pub u_clear_mps: f64,
     /// As [`CrossingResult::clear_s`] (s).
     pub clear_s: f64,
+    /// Whether the cover hit the bottom stop.
     pub bottomed_out: bool,
 }
 
@@ -249,6 +259,7 @@ pub struct Panel {
     /// ... and whether the cell was left to the ODE whole, not refined to the end for want
     /// of budget.
     unrefined: Vec<bool>,
+    /// What building it cost and how close its checks came.
     pub stats: PanelStats,
 }
 
@@ -258,9 +269,10 @@ pub struct PanelStats {
     /// Exact crossings run (nodes and checks).
     pub exact_crossings: usize,
     /// Largest relative error of an accepted check in the energies, the tyre work and what is
-    /// carried (the generator speed and the clear time; held to table_tol), and in the peaks
-    /// (power, stroke, body acceleration; held to 10 × table_tol).
+    /// carried (the generator speed and the clear time; held to table_tol).
     pub worst_energy_error: f64,
+    /// Largest relative error of an accepted check in the peaks (power, stroke, body
+    /// acceleration; held to 10 × table_tol).
     pub worst_peak_error: f64,
     /// Largest energy-balance residual of the exact crossings, relative to the cover work.
     pub worst_balance: f64,
@@ -269,6 +281,7 @@ pub struct PanelStats {
 /// Where a crossing's figures come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Lookup {
+    /// Interpolated from the table, within its tolerance.
     Served(TabulatedCrossing),
     /// Out of the table's range, or in a spot left to the ODE, and which.
     Exact(OdeReason),
@@ -296,6 +309,8 @@ pub enum OdeReason {
 }
 
 impl OdeReason {
+    /// Every reason, in a fixed order: counts and codes per reason are indexed by it
+    /// ([`OdeReason::index`]).
     pub const ALL: [OdeReason; 7] = [
         OdeReason::NoTable,
         OdeReason::NoSpinRows,
@@ -328,9 +343,13 @@ impl OdeReason {
 /// The exact crossings a table is built from: one vehicle, design, tyre and tolerance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableInputs {
+    /// The harvester design.
     pub design: HarvesterDesign,
+    /// The vehicle model (docs/model.md §3).
     pub vehicle: Vehicle,
+    /// The tyre's ground input (docs/model.md §4).
     pub tyre: Tyre,
+    /// The exact crossings' solver settings.
     pub options: CrossingOptions,
     /// Relative error allowed for energies and tyre work; 10 × for peaks.
     pub table_tol: f64,

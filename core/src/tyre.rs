@@ -20,6 +20,7 @@ pub enum Tyre {
 }
 
 impl Tyre {
+    /// Its name in scenario files and outputs (`point`, `disc`).
     pub fn name(self) -> &'static str {
         match self {
             Tyre::Point => "point",
@@ -42,6 +43,7 @@ pub enum Feature {
 }
 
 impl Feature {
+    /// Whether a contact on this feature loads the cover (every feature but the road).
     pub fn on_cover(self) -> bool {
         self != Feature::Road
     }
@@ -66,10 +68,14 @@ pub enum ContactEdge {
 /// (then ∂g/∂s = −1, the whole cover moving down).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundInput {
+    /// The ground input g_i of docs/model.md §4 (m, up +): the contact point's height for the
+    /// point follower, the wheel centre's rise over its flat-road height for the disc.
     pub g: f64,
+    /// Its slope along the road, ∂g/∂x (dimensionless).
     pub dg_dx: f64,
     /// ∂²g/∂x², for a cover held against the tyre (MODEL.md §4, edge hold).
     pub d2g_dx2: f64,
+    /// Whether the contact is on the cover, so the tyre force goes to it.
     pub on_cover: bool,
 }
 
@@ -83,12 +89,16 @@ const ROAD: GroundInput = GroundInput {
 /// The tyre model on one cover shape, for a wheel of radius `r_w`.
 #[derive(Debug, Clone, Copy)]
 pub struct TyreContact {
+    /// Point follower or disc.
     pub tyre: Tyre,
+    /// The uncompressed cover's shape.
     pub shape: CoverShape,
+    /// Tyre radius R_w (m); the point follower ignores it.
     pub r_w: f64,
 }
 
 impl TyreContact {
+    /// The contact of `tyre`, of radius `r_w` (m), on `shape`.
     pub fn new(tyre: Tyre, shape: CoverShape, r_w: f64) -> Self {
         Self { tyre, shape, r_w }
     }

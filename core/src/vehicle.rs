@@ -15,11 +15,13 @@ pub struct Axle {
     pub a: f64,
     /// Unsprung mass (kg).
     pub m_u: f64,
-    /// Suspension stiffness (N/m) and damping (N·s/m).
+    /// Suspension stiffness, both wheels together (N/m).
     pub k_s: f64,
+    /// Suspension damping, both wheels together (N·s/m).
     pub c_s: f64,
-    /// Tyre stiffness (N/m) and damping (N·s/m).
+    /// Tyre stiffness, both wheels together (N/m).
     pub k_t: f64,
+    /// Tyre damping, both wheels together (N·s/m; 0 in the library, and by default).
     #[serde(default)]
     pub c_t: f64,
 }
@@ -28,6 +30,8 @@ pub struct Axle {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vehicle {
+    /// Its name: a library name ([`VEHICLE_NAMES`]) or the scenario's, for messages and
+    /// outputs.
     pub name: String,
     /// Sprung mass (kg).
     pub m_s: f64,
@@ -36,6 +40,7 @@ pub struct Vehicle {
     pub i_y: f64,
     /// Tyre radius (m).
     pub r_w: f64,
+    /// The axles, front first (1 to [`MAX_AXLES`]).
     pub axles: Vec<Axle>,
     /// Where the driver sits, from the centre of gravity, + forward (m): the seat's vertical
     /// acceleration is z̈ + driver_x·θ̈ (ISO 2631-1 comfort). 0 without it (above the centre

@@ -48,15 +48,20 @@ pub const EXIT_OPTIONS: &[&str] = &[
 /// One option as the configuration gives it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConfigOption {
+    /// SUMO's option name, without dashes (`route-files`, `begin`, `step-length`).
     pub name: String,
+    /// The `value` attribute as written (file lists not yet split or resolved).
     pub value: String,
+    /// The line of the configuration file it is on (1-based), for error messages.
     pub line: usize,
 }
 
 /// A configuration file's options.
 #[derive(Debug, Clone)]
 pub struct SumoConfig {
+    /// The `.sumocfg` read; its folder is the base of relative file names.
     pub file: PathBuf,
+    /// Every option of every section, in file order.
     pub options: Vec<ConfigOption>,
 }
 

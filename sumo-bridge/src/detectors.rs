@@ -11,9 +11,14 @@ use std::path::{Path, PathBuf};
 /// One detector: its id and where it is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Detector {
+    /// The loop's SUMO id, `bump_<site>_<lane>`.
     pub id: String,
+    /// The harvester site it watches.
     pub site: String,
+    /// The SUMO lane id it is on (one harvester unit per lane, docs/model.md §2).
     pub lane: String,
+    /// The site's position along the lane (m from the lane's start): a vehicle is counted when
+    /// its front passes it.
     pub pos_m: f64,
 }
 
@@ -101,11 +106,16 @@ const DETECTOR_ELEMENTS: &[&str] = &[
 /// An induction loop of a user's additional file: where it is, and where it is written.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UserLoop {
+    /// The loop's id in the user's file.
     pub id: String,
+    /// The SUMO lane id it is on.
     pub lane: String,
-    /// As written: negative counts back from the lane's end (SUMO's rule).
+    /// Position along the lane (m), as written: negative counts back from the lane's end
+    /// (SUMO's rule).
     pub pos_m: f64,
+    /// The additional file that declares it.
     pub file: PathBuf,
+    /// Its line in that file (1-based).
     pub line: usize,
 }
 

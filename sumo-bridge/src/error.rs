@@ -6,51 +6,75 @@ use std::path::PathBuf;
 use std::time::Duration;
 use thiserror::Error;
 
+/// What went wrong in the SUMO bridge; its `Display` is the message users see.
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum BridgeError {
     /// A file that could not be read.
     #[error("cannot read {}: {source}", file.display())]
     Read {
+        /// The path that was opened.
         file: PathBuf,
+        /// The operating system's reason (not found, permission denied, ...).
         source: std::io::Error,
     },
     /// A file that could not be written.
     #[error("cannot write {}: {source}", file.display())]
     Write {
+        /// The path that was to be written.
         file: PathBuf,
+        /// The operating system's reason (permission denied, disk full, ...).
         source: std::io::Error,
     },
     /// Malformed or unexpected XML, with the line where it was found.
     #[error("{}, line {line}: {message}", file.display())]
     Xml {
+        /// The XML file.
         file: PathBuf,
+        /// The line (1-based; 0 where the parser gives none).
         line: usize,
+        /// What is wrong and what was expected.
         message: String,
     },
     /// A site that does not fit the network.
     #[error("site `{site}`: {message}")]
-    Site { site: String, message: String },
+    Site {
+        /// The site's name in the scenario.
+        site: String,
+        /// What does not fit (no such lane or edge, a bump past the lane's end, ...).
+        message: String,
+    },
     /// A longitude and latitude could not be put on the network.
     #[error("projection: {message}")]
-    Projection { message: String },
+    Projection {
+        /// The network's PROJ string and the projection's complaint.
+        message: String,
+    },
     /// SUMO is not installed where the bridge looks for it.
     #[error(
         "SUMO not found ({looked}): install it with `pip install eclipse-sumo==1.28.0` and set SUMO_HOME \
          (python -c 'import sumo; print(sumo.SUMO_HOME)')"
     )]
-    SumoMissing { looked: String },
+    SumoMissing {
+        /// Where it was looked for (or that SUMO_HOME is not set).
+        looked: String,
+    },
     /// A SUMO program (sumo, netconvert) is there but could not be started.
     #[error("cannot start {}: {source}", program.display())]
     Spawn {
+        /// The program's path.
         program: PathBuf,
+        /// Why the system would not start it.
         source: std::io::Error,
     },
     /// A SUMO program ended with a failure; the last lines of its standard error.
     #[error("{program} failed ({status}): {stderr_tail}")]
     Exited {
+        /// The program's name (`sumo`, `netconvert`).
         program: String,
+        /// Its exit status as the system reports it.
         status: String,
+        /// Its last lines of standard error, joined.
         stderr_tail: String,
     },
     /// The `libsumo` source was asked for, but this build has no libsumo in it.
@@ -61,30 +85,52 @@ pub enum BridgeError {
     LibsumoNotBuilt,
     /// A libsumo call failed; SUMO's message.
     #[error("libsumo {call} failed: {message}")]
-    Libsumo { call: &'static str, message: String },
+    Libsumo {
+        /// The libsumo call that failed (`load`, `step`, `getSpeed`, ...).
+        call: &'static str,
+        /// SUMO's exception message.
+        message: String,
+    },
     /// The TraCI connection to SUMO could not be made or broke.
     #[error("TraCI connection to SUMO at {addr}: {source}")]
     Connection {
+        /// Where SUMO listens (or was to).
         addr: SocketAddr,
+        /// The socket error.
         source: std::io::Error,
     },
     /// The socket that SUMO streams its output to could not be opened or broke.
     #[error("SUMO's output stream at {addr}: {source}")]
     OutputSocket {
+        /// The loopback address this process listens on for SUMO's output.
         addr: SocketAddr,
+        /// The socket error.
         source: std::io::Error,
     },
     /// Bytes on the TraCI connection that are not what the protocol says should come.
     #[error("TraCI protocol error: expected {expected}, found {found}")]
-    Protocol { expected: String, found: String },
+    Protocol {
+        /// What the protocol says should come there.
+        expected: String,
+        /// What came instead.
+        found: String,
+    },
     /// SUMO answered a TraCI command with an error status.
     #[error("TraCI command {} failed: {message}", crate::traci::constants::describe_command(*command))]
-    Command { command: u8, message: String },
+    Command {
+        /// The command's id (a `CMD_*` or `RESPONSE_*` of [`crate::traci::constants`]).
+        command: u8,
+        /// SUMO's error description.
+        message: String,
+    },
     /// The TraCI API version differs from the one this client speaks.
     #[error("SUMO speaks TraCI API version {found} ({sumo}); this client needs version {expected} (SUMO 1.28.0)")]
     ApiVersion {
+        /// The API version SUMO reports.
         found: i32,
+        /// The version this client speaks ([`crate::traci::constants::TRACI_VERSION`]).
         expected: i32,
+        /// SUMO's name for itself (`SUMO 1.28.0`).
         sumo: String,
     },
     /// Every TraCI port tried for a SUMO of this run was taken by another process first.
@@ -92,12 +138,20 @@ pub enum BridgeError {
         "SUMO could not listen for TraCI: {attempts} ports in a row were taken by other \
          processes (the last was {last_port})"
     )]
-    PortsTaken { attempts: u32, last_port: u16 },
+    PortsTaken {
+        /// How many ports were tried ([`crate::traci::PORT_ATTEMPTS`]).
+        attempts: u32,
+        /// The last port tried.
+        last_port: u16,
+    },
     /// No answer within the wait allowed for it.
     #[error("no answer from {from} within {} s (waiting for {waiting_for})", waited.as_secs_f64())]
     Timeout {
+        /// Who was to answer (`the TraCI server at ADDR`, `SUMO`).
         from: String,
+        /// What was waited for (a command's answer, a connection to be accepted).
         waiting_for: String,
+        /// How long was waited.
         waited: Duration,
     },
     /// SUMO used no CPU time for the wait's bound: it waits for something that does not come.
@@ -107,16 +161,29 @@ pub enum BridgeError {
          its last messages: {stderr_tail}",
         idle.as_secs()
     )]
-    Hung { idle: Duration, stderr_tail: String },
+    Hung {
+        /// How long SUMO used no CPU time.
+        idle: Duration,
+        /// Its last lines of standard error, joined.
+        stderr_tail: String,
+    },
     /// The run was cancelled (Ctrl-C); any SUMO it ran was stopped.
     #[error("cancelled; SUMO was stopped")]
     Cancelled,
     /// A path that SUMO would read as something else.
     #[error("`{}` {reason}: rename or move it", path.display())]
-    UnsafePath { path: PathBuf, reason: &'static str },
+    UnsafePath {
+        /// The path as SUMO would be given it.
+        path: PathBuf,
+        /// What SUMO would misread in it (a comma, `TIME`), and how.
+        reason: &'static str,
+    },
     /// A name or argument with a NUL byte, which SUMO cannot take.
     #[error("`{}` contains a NUL byte, which SUMO cannot take", text.escape_debug())]
-    NulByte { text: String },
+    NulByte {
+        /// The offending text (shown escaped in the message).
+        text: String,
+    },
     /// A scenario file asks SUMO to write outside the run's folder (or to connect anywhere).
     #[error(
         "{}, line {line}: {what}; bumpyield runs SUMO so that a scenario cannot make it write \
@@ -124,12 +191,16 @@ pub enum BridgeError {
         file.display()
     )]
     ScenarioOutput {
+        /// The route, additional or configuration file.
         file: PathBuf,
+        /// Its line (1-based).
         line: usize,
+        /// The element or option that asks for it, and what it names.
         what: String,
     },
 }
 
+/// A result whose error is a [`BridgeError`].
 pub type Result<T> = std::result::Result<T, BridgeError>;
 
 #[cfg(test)]

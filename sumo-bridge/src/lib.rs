@@ -14,6 +14,8 @@
 //! - [`libsumo`]: SUMO in process (feature `libsumo`; the only module with `unsafe` code, in
 //!   its FFI part).
 
+#![warn(missing_docs)]
+
 mod cancel;
 pub mod config;
 pub mod confine;
@@ -38,17 +40,28 @@ pub use error::{BridgeError, Result};
 /// files label them (TraCI times are one step later and are shifted to this clock).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Crossing {
+    /// The harvester site's name (the scenario's `[[site]]`), whose detector saw the vehicle.
     pub site: String,
+    /// The SUMO lane id the vehicle was on when its front reached the site (the first lane, if
+    /// it changed lanes over the loop).
     pub lane: String,
+    /// SUMO's vehicle id.
     pub vehicle_id: String,
+    /// The vehicle's vType id (`DEFAULT_VEHTYPE` where SUMO names none).
     pub vtype: String,
+    /// The vType's SUMO vClass (`passenger`, `bus`, ...): it picks the vehicle model unless the
+    /// scenario maps the vType (docs/model.md §3.1).
     pub vclass: String,
+    /// The vType's `guiShape`, if it sets one (a scenario may map vClass + guiShape to a model).
     pub gui_shape: Option<String>,
     /// The vType's mass, or SUMO's default for its vClass (kg, without the driver).
     pub mass_kg: f64,
+    /// Vehicle length, bumper to bumper (m), as SUMO reports it or from the vType.
     pub length_m: f64,
     /// Speed at the site (m/s).
     pub speed_mps: f64,
+    /// When the vehicle's front reached the site (s of simulation time, SUMO's time interpolated
+    /// between steps).
     pub time_s: f64,
 }
 

@@ -8,16 +8,21 @@ use std::path::Path;
 /// One lane of the network.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LaneInfo {
+    /// SUMO's lane id (`<edge>_<index>`).
     pub id: String,
+    /// The id of the edge it belongs to.
     pub edge: String,
+    /// Lane length along its centre line (m), as SUMO measures positions on it.
     pub length_m: f64,
+    /// The lane's speed limit (m/s; 13.89, SUMO's default, where the file gives none).
     pub speed_mps: f64,
     /// The lane's centre line in network coordinates (m).
     pub shape: Vec<(f64, f64)>,
     /// Whether passenger cars may drive it (its `allow` / `disallow`).
     pub passenger: bool,
-    /// The lane's `allow` and `disallow` (space-separated vClasses), as written.
+    /// The lane's `allow` (space-separated vClasses), as written.
     pub allow: Option<String>,
+    /// The lane's `disallow` (space-separated vClasses), as written.
     pub disallow: Option<String>,
     /// Its edge's `type` (an OSM import's `highway.residential`, say), if it has one.
     pub edge_type: Option<String>,
@@ -60,6 +65,7 @@ impl LaneInfo {
 /// The network's `<location>`: network coordinates are the projection's plus `net_offset`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Location {
+    /// `netOffset`: added to projected coordinates to give network coordinates (x, y in m).
     pub net_offset: (f64, f64),
     /// A PROJ string (`+proj=utm +zone=32 ...`), or `!` for none.
     pub proj: String,
@@ -68,8 +74,12 @@ pub struct Location {
 /// The network's normal (non-internal) lanes by id, and each edge's lanes in index order.
 #[derive(Debug, Clone, Default)]
 pub struct Network {
+    /// Every normal lane, by lane id.
     pub lanes: BTreeMap<String, LaneInfo>,
+    /// Every normal edge's lane ids, by edge id, in file order (SUMO writes
+    /// them by lane index, 0 first).
     pub edges: BTreeMap<String, Vec<String>>,
+    /// The network's `<location>`, if it has one.
     pub location: Option<Location>,
 }
 
@@ -210,8 +220,11 @@ impl Projection {
 /// Where a site's harvesters are: a position on some lanes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SitePlacement {
+    /// The site's name in the scenario.
     pub site: String,
+    /// The SUMO lane ids with a harvester (one unit per lane, docs/model.md §2).
     pub lanes: Vec<String>,
+    /// Position along each of those lanes (m from the lane's start).
     pub pos_m: f64,
 }
 

@@ -13,7 +13,9 @@ use std::process::Command;
 /// The bump as SUMO sees it: a short edge with a speed limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bump {
+    /// Length of the bump edge along the road (m), centred on the site.
     pub length_m: f64,
+    /// Its speed limit (m/s): what SUMO's vehicles slow to over the bump.
     pub speed_mps: f64,
 }
 

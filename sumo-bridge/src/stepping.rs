@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 /// What one step tells.
 #[derive(Debug, Clone, Default)]
 pub struct StepData {
+    /// The simulation time after the step (s).
     pub time: f64,
     /// Vehicles still running or yet to depart; 0 when the day is over.
     pub min_expected: i32,
@@ -20,9 +21,13 @@ pub struct StepData {
 
 /// A simulation that can be stepped and asked about its vehicles.
 pub trait Stepper {
+    /// The simulation step length (s).
     fn delta_t(&mut self) -> Result<f64>;
+    /// Advances one step and tells the clock and the loops' vehicles after it.
     fn step(&mut self) -> Result<StepData>;
+    /// A vehicle's current speed (m/s).
     fn vehicle_speed(&mut self, id: &str) -> Result<f64>;
+    /// A vType's vClass, mass and length as SUMO has them ([`vtype_with_defaults`]).
     fn vtype(&mut self, id: &str) -> Result<VType>;
 }
 

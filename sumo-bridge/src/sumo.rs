@@ -393,8 +393,12 @@ impl Drop for SumoProcess {
 /// and replays their output file (streamed, so a large day needs little memory). SUMO opens no
 /// port and writes only into the run's folder.
 pub struct InstantOutputSource {
+    /// What SUMO runs: network, routes, additional files, options.
     pub job: SumoJob,
+    /// One instant loop per site lane, written to the run's additional file.
     pub detectors: Vec<Detector>,
+    /// The route files' vTypes by id ([`crate::vtypes::read_vtypes`]): they give each
+    /// crossing's vClass, mass and guiShape, which the loop output does not carry.
     pub vtypes: BTreeMap<String, VType>,
     /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional and
     /// output files, SUMO's messages).
@@ -425,8 +429,12 @@ impl CrossingSource for InstantOutputSource {
 /// connect there), and crossings are read as they are written; nothing goes to disk. SUMO
 /// itself opens no listening port.
 pub struct LiveOutputSource {
+    /// What SUMO runs: network, routes, additional files, options.
     pub job: SumoJob,
+    /// One instant loop per site lane, written to the run's additional file.
     pub detectors: Vec<Detector>,
+    /// The route files' vTypes by id ([`crate::vtypes::read_vtypes`]): they give each
+    /// crossing's vClass, mass and guiShape, which the loop output does not carry.
     pub vtypes: BTreeMap<String, VType>,
     /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional file,
     /// SUMO's messages).
@@ -539,6 +547,7 @@ impl std::io::Read for WatchedStream<'_> {
     }
 }
 
+/// Writes `text` to `path`, a failure being a [`BridgeError::Write`] naming the file.
 pub fn write(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|source| BridgeError::Write {
         file: path.to_path_buf(),

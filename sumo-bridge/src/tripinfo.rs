@@ -16,8 +16,9 @@ pub struct Trip {
     pub duration_s: f64,
     /// Seconds lost against driving the route at the desired speed (SUMO's `timeLoss`).
     pub time_loss_s: f64,
-    /// Fuel burnt and CO2 emitted over the trip (mg), when the emissions device ran.
+    /// Fuel burnt over the trip (mg; `fuel_abs`), when the emissions device ran.
     pub fuel_mg: Option<f64>,
+    /// CO2 emitted over the trip (mg; `CO2_abs`), when the emissions device ran.
     pub co2_mg: Option<f64>,
 }
 

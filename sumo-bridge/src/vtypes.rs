@@ -9,10 +9,16 @@ use std::path::Path;
 /// One vehicle type.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VType {
+    /// The vType's id in the route file.
     pub id: String,
+    /// Its SUMO vClass (`passenger` where it gives none): it picks the vehicle model unless a
+    /// scenario maps the vType (docs/model.md §3.1).
     pub vclass: String,
+    /// Its `mass` (kg, without the driver), or the vClass default ([`vclass_defaults`]).
     pub mass_kg: f64,
+    /// Its `length`, bumper to bumper (m), or the vClass default.
     pub length_m: f64,
+    /// Its `guiShape` (`passenger/sedan`, ...), if it sets one.
     pub gui_shape: Option<String>,
 }
 

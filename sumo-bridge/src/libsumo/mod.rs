@@ -19,10 +19,13 @@ pub const BUILT: bool = cfg!(feature = "libsumo");
 
 /// The `libsumo` source: SUMO in this process with an E1 induction loop per site lane.
 pub struct LibsumoSource {
+    /// What SUMO runs: network, routes, additional files, options.
     pub job: SumoJob,
+    /// One E1 loop per site lane, written to the run's additional file.
     pub detectors: Vec<Detector>,
     /// The run's folder (its additional file; SUMO writes nothing elsewhere).
     pub work: PathBuf,
+    /// Simulation end (s): stepping stops there or when no vehicle is left to come.
     pub end_s: f64,
     /// Cancelling it ends the simulation at its next step.
     pub cancel: Cancel,

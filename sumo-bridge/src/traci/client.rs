@@ -232,6 +232,8 @@ impl Connection {
         Ok((r.i32()?, r.string()?))
     }
 
+    /// `CMD_SETORDER`: this client's place among SUMO's `--num-clients` clients (lower first
+    /// within a step); a client joining a shared simulation sends it before anything else.
     pub fn set_order(&mut self, order: i32) -> Result<()> {
         let body = self.exchange(&[(CMD_SETORDER, Content::default().i32(order))])?;
         check_status(&mut Cursor::new(&body), CMD_SETORDER)
@@ -263,6 +265,8 @@ impl Connection {
         get_response(&body, command, var)
     }
 
+    /// `CMD_CLOSE`: ends this client's part in the simulation (SUMO ends once every client has
+    /// closed).
     pub fn close(&mut self) -> Result<()> {
         let body = self.exchange(&[(CMD_CLOSE, Content::default())])?;
         check_status(&mut Cursor::new(&body), CMD_CLOSE)

@@ -7,21 +7,33 @@ use crate::error::{BridgeError, Result};
 
 use super::constants::*;
 
-/// A typed value.
+/// A typed value, one variant per TraCI data type this client reads (the type byte before it
+/// is the `TYPE_*` constant named in the variant's doc). Units are those of the variable it
+/// carries (SUMO's: m, s, m/s, kg).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
+    /// `TYPE_UBYTE`: an unsigned byte.
     UByte(u8),
+    /// `TYPE_BYTE`: a signed byte.
     Byte(i8),
+    /// `TYPE_INTEGER`: a big-endian int32 (counts such as a vehicle number).
     Int(i32),
+    /// `TYPE_DOUBLE`: a big-endian IEEE double (times, speeds, lengths, masses).
     Double(f64),
+    /// `TYPE_STRING`: an int32 byte length, then UTF-8 (ids, vClasses).
     String(String),
+    /// `TYPE_STRINGLIST`: an int32 count, then that many strings.
     StringList(Vec<String>),
+    /// `TYPE_COMPOUND`: an int32 count, then that many typed values (`LAST_STEP_VEHICLE_DATA`).
     Compound(Vec<Value>),
+    /// `TYPE_DOUBLELIST`: an int32 count, then that many doubles.
     DoubleList(Vec<f64>),
+    /// `TYPE_COLOR`: red, green, blue, alpha bytes.
     Color([u8; 4]),
 }
 
 impl Value {
+    /// The value as a number (a `Double`, or an `Int` widened), else a protocol error.
     pub fn as_f64(&self) -> Result<f64> {
         match self {
             Value::Double(d) => Ok(*d),
@@ -29,12 +41,14 @@ impl Value {
             other => Err(protocol("a number", format!("{other:?}"))),
         }
     }
+    /// The value as an `Int`, else a protocol error.
     pub fn as_i32(&self) -> Result<i32> {
         match self {
             Value::Int(i) => Ok(*i),
             other => Err(protocol("an integer", format!("{other:?}"))),
         }
     }
+    /// The value as a `String`, else a protocol error.
     pub fn as_str(&self) -> Result<&str> {
         match self {
             Value::String(s) => Ok(s),
@@ -56,18 +70,22 @@ pub fn protocol(expected: impl Into<String>, found: impl Into<String>) -> Bridge
 pub struct Content(pub Vec<u8>);
 
 impl Content {
+    /// Appends one byte (a variable id, a count, a type byte).
     pub fn u8(mut self, v: u8) -> Self {
         self.0.push(v);
         self
     }
+    /// Appends a big-endian int32.
     pub fn i32(mut self, v: i32) -> Self {
         self.0.extend_from_slice(&v.to_be_bytes());
         self
     }
+    /// Appends a big-endian double (a time in s, for `CMD_SIMSTEP` and subscriptions).
     pub fn f64(mut self, v: f64) -> Self {
         self.0.extend_from_slice(&v.to_be_bytes());
         self
     }
+    /// Appends a TraCI string: its int32 byte length, then its UTF-8 bytes.
     pub fn string(mut self, s: &str) -> Self {
         self.0.extend_from_slice(&(s.len() as i32).to_be_bytes());
         self.0.extend_from_slice(s.as_bytes());
@@ -102,9 +120,11 @@ pub struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
+    /// A cursor at the start of `data`.
     pub fn new(data: &'a [u8]) -> Self {
         Self { data, pos: 0 }
     }
+    /// Whether every byte has been read.
     pub fn is_empty(&self) -> bool {
         self.pos >= self.data.len()
     }
@@ -123,13 +143,16 @@ impl<'a> Cursor<'a> {
         self.pos = end;
         Ok(out)
     }
+    /// Reads one byte.
     pub fn u8(&mut self) -> Result<u8> {
         Ok(self.take(1)?[0])
     }
+    /// Reads a big-endian int32.
     pub fn i32(&mut self) -> Result<i32> {
         let b = self.take(4)?;
         Ok(i32::from_be_bytes([b[0], b[1], b[2], b[3]]))
     }
+    /// Reads a big-endian double.
     pub fn f64(&mut self) -> Result<f64> {
         let b = self.take(8)?;
         let mut a = [0u8; 8];
@@ -148,12 +171,16 @@ impl<'a> Cursor<'a> {
                 )
             })
     }
+    /// Reads a TraCI string (int32 byte length, then UTF-8), refusing a length longer than
+    /// the data or bytes that are not UTF-8.
     pub fn string(&mut self) -> Result<String> {
         let n = self.count()?;
         let bytes = self.take(n)?;
         String::from_utf8(bytes.to_vec())
             .map_err(|_| protocol("a UTF-8 string", format!("{} other bytes", bytes.len())))
     }
+    /// Reads a typed value: its `TYPE_*` byte, then the value; compounds nested at most 16
+    /// deep.
     pub fn value(&mut self) -> Result<Value> {
         self.value_at_depth(0)
     }
@@ -245,11 +272,17 @@ pub fn check_status(cursor: &mut Cursor<'_>, expected: u8) -> Result<()> {
 /// One variable subscription response: object id and (variable, value) pairs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Subscription {
+    /// The response id (`RESPONSE_SUBSCRIBE_*_VARIABLE`): which domain the object is in.
     pub response: u8,
+    /// The object's id (a loop's, a vehicle's; empty for the simulation).
     pub object: String,
+    /// Each subscribed variable's id (`LAST_STEP_VEHICLE_DATA`, `VAR_TIME`, ...) and value.
     pub values: Vec<(u8, Value)>,
 }
 
+/// Decodes one variable subscription response's content (after its response id): object id,
+/// a count, then per variable its id, a status and a typed value; a variable whose status is
+/// not `RTYPE_OK` is a [`BridgeError::Command`] naming it and the object.
 pub fn subscription(response: u8, content: &[u8]) -> Result<Subscription> {
     let mut c = Cursor::new(content);
     let object = c.string()?;

@@ -8,11 +8,16 @@ use crate::error::Result;
 /// One vehicle of an induction loop's `LAST_STEP_VEHICLE_DATA`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopVehicle {
+    /// SUMO's vehicle id.
     pub id: String,
+    /// Vehicle length (m).
     pub length_m: f64,
+    /// When its front reached the loop (s of simulation time; one step later than the
+    /// output files' clock, [`crate::stepping::collect_crossings`] shifts it).
     pub entry_s: f64,
-    /// −1 while the vehicle is still on the loop.
+    /// When its rear left the loop (s); −1 while the vehicle is still on the loop.
     pub leave_s: f64,
+    /// Its vType id.
     pub vtype: String,
 }
 

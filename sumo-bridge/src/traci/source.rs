@@ -22,8 +22,12 @@ use std::path::PathBuf;
 /// other hosts can reach it as far as the firewall allows. The default source,
 /// `sumo-output` ([`crate::sumo::InstantOutputSource`]), opens no port.
 pub struct TraciSource {
+    /// What SUMO runs: network, routes, additional files, options.
     pub job: SumoJob,
+    /// One E1 loop per site lane, written to the run's additional file.
     pub detectors: Vec<Detector>,
+    /// The run's folder: SUMO runs there and writes nothing elsewhere (the additional file,
+    /// SUMO's messages).
     pub work: PathBuf,
     /// Simulation end (s): the client stops there or when no vehicle is left to come.
     pub end_s: f64,
@@ -85,9 +89,13 @@ impl CrossingSource for TraciSource {
 /// `order`: SUMO advances only when every client has stepped. That SUMO listens on all
 /// interfaces (see [`crate::traci`]); `addr` may be another host's.
 pub struct TraciClient {
+    /// Where the shared SUMO listens for TraCI clients.
     pub addr: SocketAddr,
+    /// This client's `CMD_SETORDER` number among SUMO's `--num-clients`.
     pub order: i32,
+    /// The loops to subscribe: they must be in that SUMO's additional files already.
     pub detectors: Vec<Detector>,
+    /// Simulation end (s): the client leaves there or when no vehicle is left to come.
     pub end_s: f64,
     /// How long to wait for SUMO ([`Timeouts::default`]: 300 s to start, 60 s an answer).
     pub timeouts: Timeouts,

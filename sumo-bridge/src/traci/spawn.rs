@@ -36,7 +36,9 @@ pub fn free_port() -> Result<u16> {
 
 /// A SUMO child and the TraCI connection to it, which owns it ([`Connection::own`]).
 pub struct SpawnedSumo {
+    /// The connection, checked to be this run's SUMO; dropping it ends SUMO.
     pub conn: Connection,
+    /// The port SUMO got, and after how many attempts.
     pub port: PortUse,
 }
 
