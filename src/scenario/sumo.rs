@@ -907,7 +907,11 @@ pub(crate) fn shown_path(dir: &Path, path: &Path) -> String {
     }
     let up = dir.components().count() - shared;
     let relative: PathBuf = std::iter::repeat_n(Path::new(".."), up)
-        .chain(path.components().skip(shared).map(|c| Path::new(c.as_os_str())))
+        .chain(
+            path.components()
+                .skip(shared)
+                .map(|c| Path::new(c.as_os_str())),
+        )
         .collect();
     relative.to_string_lossy().into_owned()
 }
@@ -1029,8 +1033,14 @@ mod tests {
     fn recorded_paths_do_not_depend_on_where_the_scenario_lies() {
         let dir = Path::new("/home/u/checkout/scenarios/city");
         let shown = |p: &str| shown_path(dir, Path::new(p));
-        assert_eq!(shown("/home/u/checkout/scenarios/city/sumo/run.sumocfg"), "sumo/run.sumocfg");
-        assert_eq!(shown("/home/u/checkout/shared/city.net.xml"), "../../shared/city.net.xml");
+        assert_eq!(
+            shown("/home/u/checkout/scenarios/city/sumo/run.sumocfg"),
+            "sumo/run.sumocfg"
+        );
+        assert_eq!(
+            shown("/home/u/checkout/shared/city.net.xml"),
+            "../../shared/city.net.xml"
+        );
         assert_eq!(shown("/data/city.net.xml"), "/data/city.net.xml");
     }
 

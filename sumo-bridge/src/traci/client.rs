@@ -90,7 +90,9 @@ impl Connection {
                 Err(last) if start.elapsed() > timeouts.startup => {
                     return Err(BridgeError::Timeout {
                         from: format!("the TraCI server at {addr}"),
-                        waiting_for: format!("it to accept the connection; the last attempt: {last}"),
+                        waiting_for: format!(
+                            "it to accept the connection; the last attempt: {last}"
+                        ),
                         waited: timeouts.startup,
                     })
                 }
