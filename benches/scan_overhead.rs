@@ -1,6 +1,6 @@
 //! `bumpyield scan` against SUMO alone on the same inputs, street-grid and Bologna's Pasubio
 //! peak hour side by side in one run (the goal: scan ≤ 1.2 × SUMO alone). Pin to one
-//! core, as SUMO-NOTES says, so SUMO and the batch share it as they would a busy machine:
+//! core, as docs/sumo-notes.md says, so SUMO and the batch share it as they would a busy machine:
 //!
 //!     SUMO_HOME=... taskset -c 0 cargo bench --bench scan_overhead
 //!

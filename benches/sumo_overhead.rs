@@ -1,5 +1,5 @@
 //! A SUMO day with the harvester attached against SUMO alone, on the street-grid weekday
-//! (3 011 trips, bumps written in at four sites). Pin both to one core, as SUMO-NOTES says:
+//! (3 011 trips, bumps written in at four sites). Pin both to one core, as docs/sumo-notes.md says:
 //!
 //!     SUMO_HOME=... taskset -c 0 cargo bench --bench sumo_overhead
 //!

@@ -316,7 +316,7 @@ fn fixed_inputs(spec: &SweepSpec, outcome: &SweepOutcome) -> String {
     parts.join(", ")
 }
 
-/// The unit of a design key (MODEL.md §2), for axis labels.
+/// The unit of a design key (docs/model.md §2), for axis labels.
 fn design_key_unit(key: &str) -> &'static str {
     match key {
         "m_b" => "kg",

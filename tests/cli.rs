@@ -47,7 +47,7 @@ fn crossing_json_has_every_field_and_a_closed_balance() {
     let residual = json["balance_residual_j"].as_f64().unwrap_or(f64::NAN);
     let work = json["tyre_work_j"].as_f64().unwrap_or(f64::NAN);
     assert!(residual.abs() < 1e-6 * work, "{residual} vs {work}");
-    // MODEL.md §8, class-d at 5 mph with the disc tyre: 588.21 J to the load.
+    // docs/model.md §8, class-d at 5 mph with the disc tyre: 588.21 J to the load.
     let energy = json["energy_load_j"].as_f64().unwrap_or(f64::NAN);
     assert!((energy - 588.21).abs() < 0.6, "{energy}");
 }

@@ -442,7 +442,7 @@ fn recorded_crossings_drive_the_run() {
     let weekday: Vec<&BTreeMap<String, String>> =
         rows.iter().filter(|r| r["day_type"] == "weekday").collect();
     assert_eq!(weekday.len(), 4);
-    // The first car meets a harvester at rest: exactly a single crossing (MODEL.md §8: 588.21 J).
+    // The first car meets a harvester at rest: exactly a single crossing (docs/model.md §8: 588.21 J).
     let single = bumpyield(
         here(),
         &[

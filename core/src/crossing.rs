@@ -1,4 +1,4 @@
-//! One vehicle crossing one harvester (MODEL.md §5–6): the coupled vehicle/harvester system,
+//! One vehicle crossing one harvester (docs/model.md §5–6): the coupled vehicle/harvester system,
 //! its guards and events, and the per-crossing results.
 
 use crate::comfort::ComfortFigures;
@@ -34,25 +34,25 @@ const Q_DAMP: usize = VEHICLE + VEHICLE_DIM;
 const Q_TYRE: usize = Q_DAMP + 1;
 const Q_GUIDE: usize = Q_DAMP + 2;
 
-/// A rebound slower than this (m/s) pins the cover at the stop (MODEL.md §2.1).
+/// A rebound slower than this (m/s) pins the cover at the stop (docs/model.md §2.1).
 const PIN_SPEED: f64 = 1e-6;
 /// A generator slower than this (m/s) counts as at rest, so a cover leaving a stop engages at
-/// once (MODEL.md §2.1: σ = sign(f) where u = v = 0).
+/// once (docs/model.md §2.1: σ = sign(f) where u = v = 0).
 const GENERATOR_AT_REST: f64 = 1e-12;
-/// Oscillation amplitude about s_eq below which a cover without preload is at rest (m, MODEL.md §5).
+/// Oscillation amplitude about s_eq below which a cover without preload is at rest (m, docs/model.md §5).
 const REST_AMPLITUDE: f64 = 1e-6;
-/// Road margin before and after the cover (m, MODEL.md §3 and §5).
+/// Road margin before and after the cover (m, docs/model.md §3 and §5).
 const MARGIN: f64 = 0.05;
-/// Time the body is watched after the last axle has left (s, MODEL.md §5).
+/// Time the body is watched after the last axle has left (s, docs/model.md §5).
 const WATCH_AFTER: f64 = 1.0;
 /// How long a cover may take to settle once the vehicle has gone and been watched (s): a safety
-/// limit on MODEL.md §5's end of a crossing, not a model value (past it: CoverNeverSettles).
+/// limit on docs/model.md §5's end of a crossing, not a model value (past it: CoverNeverSettles).
 const SETTLE_LIMIT: f64 = 300.0;
-/// An edge hold starts when a tyre is this close to the pressed cover's edge (m, MODEL.md §4) ...
+/// An edge hold starts when a tyre is this close to the pressed cover's edge (m, docs/model.md §4) ...
 const HOLD_GAP: f64 = 1e-8;
-/// ... and the edge moves with the cover to within this speed (m/s, MODEL.md §4).
+/// ... and the edge moves with the cover to within this speed (m/s, docs/model.md §4).
 const HOLD_SPEED_MATCH: f64 = 1e-4;
-// The flat-road shortcut's numerics (module flat_road), not MODEL.md values.
+// The flat-road shortcut's numerics (module flat_road), not docs/model.md values.
 /// Longest sample spacing on an exact flat-road stretch (s); the body's peak between samples
 /// comes from a cubic Hermite interpolant (about 1e-4 relative on the ~11 Hz wheel hop).
 const FLAT_SAMPLE_STEP: f64 = 0.005;
@@ -87,7 +87,7 @@ impl Default for CrossingOptions {
     }
 }
 
-/// The results of MODEL.md §6 for one crossing.
+/// The results of docs/model.md §6 for one crossing.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CrossingResult {
     /// Electrical energy generated (J): during the crossing, plus the generator's analytic tail
@@ -131,7 +131,7 @@ pub struct CrossingResult {
     /// Time from the front axle at x_0 until the harvester was clear: the last axle gone and the
     /// cover at rest (s). Another vehicle may arrive from then on.
     pub clear_s: f64,
-    /// Energy balance of MODEL.md §6 over the simulated time; ideally 0 (J).
+    /// Energy balance of docs/model.md §6 over the simulated time; ideally 0 (J).
     pub balance_residual_j: f64,
     /// Generator energy of the analytic tail after the crossing (J), included in energy_gen_j.
     pub tail_gen_j: f64,
@@ -276,7 +276,7 @@ fn state_scale() -> State {
     scale
 }
 
-/// Which physical condition a guard watches (MODEL.md §5's events).
+/// Which physical condition a guard watches (docs/model.md §5's events).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Watch {
     /// Clutch 1 (down-stroke) or 2 (up-stroke) catching up with the generator (§2.1).
@@ -305,7 +305,7 @@ enum Watch {
     },
 }
 
-/// Fixed per-design quantities, seen at the rack (MODEL.md §2).
+/// Fixed per-design quantities, seen at the rack (docs/model.md §2).
 struct Rack {
     m_c: f64,
     m_e: f64,
@@ -360,12 +360,12 @@ impl Rack {
         u * (-self.spin_down_rate * dt).exp()
     }
 
-    /// Generator energy still to come from speed u with nothing else happening (MODEL.md §2.3, T → ∞).
+    /// Generator energy still to come from speed u with nothing else happening (docs/model.md §2.3, T → ∞).
     fn tail_energy(&self, u: f64) -> f64 {
         0.5 * self.m_e * u * u * self.electrical_share()
     }
 
-    /// Oscillation amplitude about s_eq (MODEL.md §5).
+    /// Oscillation amplitude about s_eq (docs/model.md §5).
     fn amplitude(&self, s: f64, v: f64) -> f64 {
         ((s - self.s_eq).powi(2) + self.m_c * v * v / self.k_b).sqrt()
     }
@@ -416,7 +416,7 @@ impl Body {
         b
     }
 
-    /// Suspension force on the body at axle i, up + (MODEL.md §3).
+    /// Suspension force on the body at axle i, up + (docs/model.md §3).
     fn suspension_force(&self, y: &State, i: usize) -> f64 {
         let a = self.a[i];
         -self.k_s[i] * (y[Z] + a * y[TH] - y[W + i])
@@ -431,7 +431,7 @@ impl Body {
     }
 }
 
-/// A cover held against a tyre at its edge (MODEL.md §4): it follows s = c₀(x) of `feature`.
+/// A cover held against a tyre at its edge (docs/model.md §4): it follows s = c₀(x) of `feature`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Hold {
     axle: usize,
@@ -447,7 +447,7 @@ struct Forces {
     /// Tyre force before the lift-off clamp (negative: the tyre would pull on the ground).
     tyre_raw: [f64; MAX_AXLES],
     cover: f64,
-    /// Net force on the cover excluding clutch and stops, down + (MODEL.md §2).
+    /// Net force on the cover excluding clutch and stops, down + (docs/model.md §2).
     net: f64,
     /// The edge hold at this instant, if any.
     hold: Option<Hold>,
@@ -595,7 +595,7 @@ impl<'o> CrossingSystem<'o> {
         f
     }
 
-    /// The ground under axle i and its tyre force before the lift-off clamp (MODEL.md §3–4).
+    /// The ground under axle i and its tyre force before the lift-off clamp (docs/model.md §3–4).
     fn tyre_force(&self, t: f64, y: &State, i: usize) -> (GroundInput, f64) {
         let b = &self.body;
         // A held tyre touches road and cover at once: its height is the road's (g = 0).
@@ -604,14 +604,14 @@ impl<'o> CrossingSystem<'o> {
         } else {
             self.contact.eval(self.feature[i], self.axle_x(t, i), y[S])
         };
-        // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (MODEL.md §4).
+        // ġ = ∂g/∂x·V + ∂g/∂s·v, with ∂g/∂s = −1 on the cover (docs/model.md §4).
         let g_rate = ground.dg_dx * self.speed - if ground.on_cover { y[V] } else { 0.0 };
         let raw =
             b.w_static[i] + b.k_t[i] * (ground.g - y[W + i]) + b.c_t[i] * (g_rate - y[WD + i]);
         (ground, raw)
     }
 
-    /// Clutch force of an engaged clutch (MODEL.md §2.1).
+    /// Clutch force of an engaged clutch (docs/model.md §2.1).
     fn clutch_force(&self, net: f64, u: f64, down: bool) -> f64 {
         let r = &self.rack;
         let sigma = if down { 1.0 } else { -1.0 };
@@ -619,7 +619,7 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// What the guards on the harvester watch in the current mode, in order: the edge hold
-    /// (MODEL.md §4) if there is one, then the clutches and the stops (§2.1).
+    /// (docs/model.md §4) if there is one, then the clutches and the stops (§2.1).
     fn harvester_watches(&self) -> [&'static [Watch]; 2] {
         use Watch::*;
         let hold: &[Watch] = match self.hold {
@@ -641,7 +641,7 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// A guard on the cover's and the generator's motion alone, if `watch` is one: the stops,
-    /// and the clutches catching up with the generator (MODEL.md §2.1).
+    /// and the clutches catching up with the generator (docs/model.md §2.1).
     fn motion_guard(&self, watch: Watch, y: &State) -> Option<f64> {
         let (s, v, u) = (y[S], y[V], y[U]);
         Some(match watch {
@@ -654,7 +654,7 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// A guard on the harvester that needs the forces `f` at that instant: the engaged clutch's
-    /// force, the net force on a pinned cover (MODEL.md §2.1), the edge hold's share (§4).
+    /// force, the net force on a pinned cover (docs/model.md §2.1), the edge hold's share (§4).
     /// 0 for any other watch.
     fn force_guard(&self, watch: Watch, y: &State, f: &Forces) -> f64 {
         let r = &self.rack;
@@ -685,7 +685,7 @@ impl<'o> CrossingSystem<'o> {
         }
     }
 
-    /// The cover hits a stop with speed v (MODEL.md §2.1 impact; §2.2 for direct drive).
+    /// The cover hits a stop with speed v (docs/model.md §2.1 impact; §2.2 for direct drive).
     fn impact(&mut self, t: f64, y: &mut State, bottom: bool) {
         self.end_hold(t, None);
         let r = &self.rack;
@@ -714,7 +714,7 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// The net force has turned against the pin: the cover leaves the stop. A generator at rest
-    /// is caught by the clutch at once, in the direction the force pushes (MODEL.md §2.1).
+    /// is caught by the clutch at once, in the direction the force pushes (docs/model.md §2.1).
     fn release_pin(&mut self, t: f64, y: &State) {
         self.mode = HarvesterMode::Free;
         if self.rack.mmr && y[U] <= GENERATOR_AT_REST {
@@ -743,7 +743,7 @@ impl<'o> CrossingSystem<'o> {
     }
 
     /// Starts an edge hold if the tyre sits at the pressed cover's edge and the edge moves with
-    /// the cover (MODEL.md §4); the small speed difference removed is booked as impact loss.
+    /// the cover (docs/model.md §4); the small speed difference removed is booked as impact loss.
     fn try_hold(&mut self, t: f64, y: &mut State, axle: usize, feature: Feature) {
         if self.hold.is_some() || self.mode.is_pinned() || t <= self.hold_ended {
             return;
@@ -846,7 +846,7 @@ impl<'o> CrossingSystem<'o> {
 
     /// Advances a flat-road stretch exactly (module `flat_road`): the vehicle by its matrix
     /// exponential, sampled for the peaks; the pinned harvester's generator by its exponential
-    /// decay (MODEL.md §2.3). Leaves y alone and returns None where a tyre may lift off.
+    /// decay (docs/model.md §2.3). Leaves y alone and returns None where a tyre may lift off.
     fn ride_flat_road(&mut self, t: f64, y: &mut State) -> Option<f64> {
         let end = self.flat_road_until(t)?;
         let r = &self.rack;
@@ -939,7 +939,7 @@ impl<'o> CrossingSystem<'o> {
             mode: self.mode,
         };
         if !r.preload_holds && !self.mode.is_pinned() {
-            // At rest by MODEL.md §5's amplitude test: carry it as exactly at rest.
+            // At rest by docs/model.md §5's amplitude test: carry it as exactly at rest.
             end_state.s = r.s_eq;
             end_state.v = 0.0;
             if !r.mmr {
@@ -1027,7 +1027,7 @@ impl HybridSystem<DIM> for CrossingSystem<'_> {
                     dy[U] = generator_decay;
                 }
                 HarvesterMode::Free => {
-                    // Direct drive: one rigid train, u mirrors v (MODEL.md §2.2).
+                    // Direct drive: one rigid train, u mirrors v (docs/model.md §2.2).
                     dy[S] = y[V];
                     dy[V] = (f.net - damping * y[V]) / (r.m_c + r.m_e);
                     dy[U] = dy[V];

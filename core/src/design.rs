@@ -1,13 +1,13 @@
-//! The harvester design of MODEL.md §2 and its derived, rack-side quantities.
+//! The harvester design of docs/model.md §2 and its derived, rack-side quantities.
 
 use crate::error::{CoreError, Result};
 use crate::profile::Profile;
 use serde::{Deserialize, Serialize};
 
-/// Standard gravity (MODEL.md: g = 9.81 m/s²).
+/// Standard gravity (docs/model.md: g = 9.81 m/s²).
 pub const G: f64 = 9.81;
 
-/// Every physical parameter of one harvester unit (MODEL.md §2), SI units, names as there.
+/// Every physical parameter of one harvester unit (docs/model.md §2), SI units, names as there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HarvesterDesign {
@@ -55,7 +55,7 @@ pub struct HarvesterDesign {
 pub const DESIGN_NAMES: &[&str] = &["thesis", "thesis-direct"];
 
 impl HarvesterDesign {
-    /// The thesis prototype, MODEL.md §2's default column.
+    /// The thesis prototype, docs/model.md §2's default column.
     pub fn thesis() -> Self {
         Self {
             m_b: 150.0,
@@ -96,7 +96,7 @@ impl HarvesterDesign {
         }
     }
 
-    /// The same design seen by a vehicle driving the other way (MODEL.md §5: l1 and l3 swap).
+    /// The same design seen by a vehicle driving the other way (docs/model.md §5: l1 and l3 swap).
     pub fn mirrored(&self) -> Self {
         Self {
             profile: self.profile.mirrored(),
@@ -104,7 +104,7 @@ impl HarvesterDesign {
         }
     }
 
-    /// Pinion mass seen at the rack, M_p (MODEL.md §2: both pinions with MMR, one for direct drive).
+    /// Pinion mass seen at the rack, M_p (docs/model.md §2: both pinions with MMR, one for direct drive).
     pub fn pinion_mass(&self) -> f64 {
         let pinions = if self.mmr { 2.0 } else { 1.0 };
         pinions * self.i_p / (self.r * self.r)
@@ -125,7 +125,7 @@ impl HarvesterDesign {
         self.k_t * self.k_e * self.n * self.n / (self.r * self.r * (self.r_i + self.r_o))
     }
 
-    /// λ = (C_e + c_g)/M_e, the rate at which a free generator spins down (1/s, MODEL.md §2.3).
+    /// λ = (C_e + c_g)/M_e, the rate at which a free generator spins down (1/s, docs/model.md §2.3).
     pub fn spin_down_rate(&self) -> f64 {
         (self.electrical_damping() + self.c_g) / self.generator_mass()
     }

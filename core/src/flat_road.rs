@@ -1,4 +1,4 @@
-//! The vehicle alone on a flat road, every tyre on the ground: MODEL.md §3 with g_i = 0 is the
+//! The vehicle alone on a flat road, every tyre on the ground: docs/model.md §3 with g_i = 0 is the
 //! linear system ẋ = A·x, so its motion over any stretch is exactly x(t) = e^{A·t}·x(0). A
 //! crossing uses this between axles and after the last one, where the harvester rests and the
 //! cover carries no tyre (the vehicle's ringing would otherwise take most of the solver's steps).
@@ -43,7 +43,7 @@ impl FlatRoad {
             a[(TH, THD)] = 1.0;
         }
         for (i, ax) in v.axles.iter().enumerate() {
-            // F_si = −k_si (z + a_i θ − w_i) − c_si (ż + a_i θ̇ − ẇ_i) (MODEL.md §3).
+            // F_si = −k_si (z + a_i θ − w_i) − c_si (ż + a_i θ̇ − ẇ_i) (docs/model.md §3).
             let mut suspension = Row::zeros();
             suspension[Z] = -ax.k_s;
             suspension[TH] = -ax.k_s * ax.a;

@@ -1,10 +1,10 @@
-//! The harvester's discrete modes and carried state (MODEL.md §2.1–2.2).
+//! The harvester's discrete modes and carried state (docs/model.md §2.1–2.2).
 
 use crate::design::HarvesterDesign;
 use crate::error::{CoreError, Result};
 use serde::{Deserialize, Serialize};
 
-/// Mode of the cover and generator train (MODEL.md §2.1 for MMR, §2.2 for direct drive).
+/// Mode of the cover and generator train (docs/model.md §2.1 for MMR, §2.2 for direct drive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum HarvesterMode {

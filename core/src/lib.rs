@@ -1,7 +1,7 @@
 //! bumpyield-core: the physics of a speed-bump energy harvester crossed by vehicles, as
-//! specified in MODEL.md, and the hybrid ODE solver it runs on. No I/O.
+//! specified in docs/model.md, and the hybrid ODE solver it runs on. No I/O.
 //!
-//! - [`HarvesterDesign`]: the rack, pinions, MMR, gearbox and generator (MODEL.md §2).
+//! - [`HarvesterDesign`]: the rack, pinions, MMR, gearbox and generator (docs/model.md §2).
 //! - [`Vehicle`]: pitch-plane vehicles on N axles and the vehicle library (§3).
 //! - [`Tyre`]: point or disc ground input (§4).
 //! - [`simulate_crossing`]: one crossing (§5) with the results of §6.

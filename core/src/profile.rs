@@ -1,10 +1,10 @@
-//! Cover profiles of MODEL.md §1: their height p(ξ) above the road and the geometry the
+//! Cover profiles of docs/model.md §1: their height p(ξ) above the road and the geometry the
 //! tyre models need (segments, corners, the visible part of a pressed cover).
 
 use crate::error::{CoreError, Result};
 use serde::{Deserialize, Serialize};
 
-/// Shape of the cover, uncompressed, leading edge at ξ = 0 (MODEL.md §1).
+/// Shape of the cover, uncompressed, leading edge at ξ = 0 (docs/model.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Profile {
@@ -36,7 +36,7 @@ pub enum Profile {
 }
 
 impl Profile {
-    /// The thesis prototype: h = 3.5 in, L = 14.5 in, 30° ramps (MODEL.md §1).
+    /// The thesis prototype: h = 3.5 in, L = 14.5 in, 30° ramps (docs/model.md §1).
     pub fn thesis() -> Self {
         let h = 0.0889;
         let ramp = h * 3f64.sqrt(); // h / tan 30°
@@ -65,7 +65,7 @@ impl Profile {
         }
     }
 
-    /// The profile seen driving the other way: l1 and l3 swap (MODEL.md §5).
+    /// The profile seen driving the other way: l1 and l3 swap (docs/model.md §5).
     pub fn mirrored(&self) -> Self {
         match *self {
             Profile::FlatTop { h, l1, l2, l3 } => Profile::FlatTop {
@@ -89,7 +89,7 @@ impl Profile {
             expected,
         };
         // Speed bumps, humps and tables: at most 0.3 m high and 20 m long, the bounds of the
-        // model's road-profile geometry (MODEL.md §3.2) with room to spare.
+        // model's road-profile geometry (docs/model.md §1, §4) with room to spare.
         let height = |key: &str, value: f64| {
             if value > 0.0 && value <= MAX_HEIGHT_M {
                 Ok(())

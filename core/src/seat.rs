@@ -13,7 +13,7 @@ use crate::comfort::{weighted_figures, ComfortFigures, SAMPLE_RATE_HZ};
 use crate::flat_road::{FlatRoad, VehicleState};
 
 /// How long the seat is watched after the last axle has left the cover (s): the second the
-/// crossing watches the body anyway (MODEL.md §5), so the crossing's own steps cover it. Its
+/// crossing watches the body anyway (docs/model.md §5), so the crossing's own steps cover it. Its
 /// fourth power — VDV — has the body's ringing in: watching 8 s instead changes VDV by less
 /// than 3e-4 on the library vehicles (class-f at 1 m/s the most; its heave at 1.7 Hz with 9 %
 /// damping decays slowest), and MTVV's largest second lies earlier, on the bump.

@@ -1,4 +1,4 @@
-//! A harvester carried from one crossing to the next (MODEL.md §5), with the generator's
+//! A harvester carried from one crossing to the next (docs/model.md §5), with the generator's
 //! analytic decay in between (§2.3).
 
 use crate::crossing::{simulate_crossing, CrossingOptions, CrossingResult};
@@ -43,7 +43,7 @@ impl SiteState {
     }
 
     /// The harvester at time `t_s` (at or after the last crossing cleared it): the cover at
-    /// rest and the generator decayed as u₀·e^(−λ(t − t₀)), λ = (C_e + c_g)/M_e (MODEL.md §2.3).
+    /// rest and the generator decayed as u₀·e^(−λ(t − t₀)), λ = (C_e + c_g)/M_e (docs/model.md §2.3).
     pub fn state_at(&self, t_s: f64) -> Result<HarvesterState> {
         if t_s < self.clear_s {
             return Err(CoreError::HarvesterBusy {
@@ -91,7 +91,7 @@ impl SiteState {
     }
 
     /// Generator kinetic energy left at time `t_s` (J); below 1e-9 J with the cover at rest, the
-    /// next crossing is independent of the earlier ones (MODEL.md §5).
+    /// next crossing is independent of the earlier ones (docs/model.md §5).
     pub fn generator_energy_at(&self, t_s: f64) -> Result<f64> {
         Ok(self.state_at(t_s)?.generator_energy(&self.design))
     }

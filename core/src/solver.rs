@@ -21,7 +21,7 @@ pub const MAX_GUARDS: usize = 32;
 /// seconds rather than run for ever.
 pub const MAX_STEPS: usize = 1_000_000;
 
-/// Events are located to this width in time (s): every mode switch of MODEL.md §5 is an event.
+/// Events are located to this width in time (s): every mode switch of docs/model.md §5 is an event.
 pub const EVENT_TIME_TOLERANCE: f64 = 1e-10;
 
 /// The guards of a mode, each a value with what it watches. A guard is positive while the mode

@@ -1,5 +1,5 @@
 //! The crossing table: a crossing that starts with the cover at rest is a function of the speed
-//! and of the generator speed u₀ it inherits alone (MODEL.md §5: once the cover is at rest, the
+//! and of the generator speed u₀ it inherits alone (docs/model.md §5: once the cover is at rest, the
 //! generator's speed is the only state carried to the next vehicle), for one vehicle, design,
 //! tyre and solver tolerance. A [`Panel`] interpolates that function from exact crossings over
 //! an eighth of an octave of speed and is checked against more exact crossings between its
@@ -79,7 +79,7 @@ const START_U0: [f64; 14] = [
     1.0,
     2.0,
 ];
-/// Generator energy under which a crossing counts as starting from rest (J, MODEL.md §5).
+/// Generator energy under which a crossing counts as starting from rest (J, docs/model.md §5).
 pub const REST_ENERGY_J: f64 = 1e-9;
 /// Leaves a piece starts with.
 const START_LEAVES: usize = 1;
@@ -161,7 +161,7 @@ struct Node {
 
 impl Node {
     fn of(r: &CrossingResult, design: &HarvesterDesign) -> Self {
-        // The generator decays analytically from the clear time to the end (MODEL.md §2.3).
+        // The generator decays analytically from the clear time to the end (docs/model.md §2.3).
         let u_clear = if design.mmr {
             r.end_state.u * (design.spin_down_rate() * (r.duration_s - r.clear_s)).exp()
         } else {

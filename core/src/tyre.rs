@@ -1,4 +1,4 @@
-//! The tyre's ground input (MODEL.md §4): a point follower or a rigid disc on G(x, s).
+//! The tyre's ground input (docs/model.md §4): a point follower or a rigid disc on G(x, s).
 //!
 //! The solver keeps, for every axle, the feature of the ground its contact is on (road,
 //! a cover segment, a convex cover corner, a smooth cover curve). Between events the
@@ -8,7 +8,7 @@
 use crate::profile::{CoverShape, Curve};
 use serde::{Deserialize, Serialize};
 
-/// Tyre model (MODEL.md §4). `Disc` is the default.
+/// Tyre model (docs/model.md §4). `Disc` is the default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Tyre {
@@ -73,7 +73,7 @@ pub struct GroundInput {
     pub g: f64,
     /// Its slope along the road, ∂g/∂x (dimensionless).
     pub dg_dx: f64,
-    /// ∂²g/∂x², for a cover held against the tyre (MODEL.md §4, edge hold).
+    /// ∂²g/∂x², for a cover held against the tyre (docs/model.md §4, edge hold).
     pub d2g_dx2: f64,
     /// Whether the contact is on the cover, so the tyre force goes to it.
     pub on_cover: bool,
@@ -255,7 +255,7 @@ impl TyreContact {
         let range = self.shape.visible_range(s);
         if feature == Feature::Road {
             if want(Cover) {
-                // The two-point contact at the concave road/cover edge (MODEL.md §4).
+                // The two-point contact at the concave road/cover edge (docs/model.md §4).
                 let road = self.road_envelope(x, range);
                 let cover = self
                     .best_cover_contact(x, s, range)
@@ -366,7 +366,7 @@ impl TyreContact {
     }
 
     /// Ground height where the road meets the pressed cover's feature, as a function of x:
-    /// the stroke c₀(x) at which the tyre touches both (MODEL.md §4, edge hold), with its
+    /// the stroke c₀(x) at which the tyre touches both (docs/model.md §4, edge hold), with its
     /// first and second derivatives.
     pub fn edge_stroke(&self, feature: Feature, x: f64) -> GroundInput {
         self.eval(feature, x, 0.0)

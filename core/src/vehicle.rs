@@ -1,4 +1,4 @@
-//! Pitch-plane vehicle models on N axles (MODEL.md §3) and the vehicle library of §3.1.
+//! Pitch-plane vehicle models on N axles (docs/model.md §3) and the vehicle library of §3.1.
 
 use crate::design::G;
 use crate::error::{CoreError, Result};
@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 /// Most axles the solver's fixed-size state holds.
 pub const MAX_AXLES: usize = 4;
 
-/// One axle, both wheels lumped (MODEL.md §3).
+/// One axle, both wheels lumped (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Axle {
@@ -49,7 +49,7 @@ pub struct Vehicle {
     pub driver_x: f64,
 }
 
-/// Names of the library vehicles (MODEL.md §3.1).
+/// Names of the library vehicles (docs/model.md §3.1).
 pub const VEHICLE_NAMES: &[&str] = &[
     "thesis-quarter",
     "class-a",
@@ -63,7 +63,7 @@ pub const VEHICLE_NAMES: &[&str] = &[
 ];
 
 /// The driver's seat of a library vehicle, from the centre of gravity, + forward (m). Not
-/// measured values: where the body layout puts the driver's hip point (MODEL.md §3.1).
+/// measured values: where the body layout puts the driver's hip point (docs/model.md §3.1).
 /// - Cars and the pickup: the hip point sits about half the wheelbase behind the front axle,
 ///   the centre of gravity of a front-engined car some 40 % of it: 0.3 m behind the centre of
 ///   gravity on these wheelbases (2.5–3.1 m).
@@ -94,7 +94,7 @@ fn axle(a: f64, m_u: f64, k_s: f64, c_s: f64, k_t: f64) -> Axle {
 }
 
 impl Vehicle {
-    /// A library vehicle by name (MODEL.md §3.1).
+    /// A library vehicle by name (docs/model.md §3.1).
     pub fn named(name: &str) -> Result<Self> {
         let (m_s, i_y, r_w, axles) = match name {
             "thesis-quarter" => (
@@ -208,7 +208,7 @@ impl Vehicle {
     }
 
     /// Static suspension loads P_i (N): P_i = k_si(δ₀ + a_i φ) with ΣP = m_s g and Σ a_i P_i = 0
-    /// (MODEL.md §3; the lever rule for two axles, the spring-weighted split for more).
+    /// (docs/model.md §3; the lever rule for two axles, the spring-weighted split for more).
     pub fn static_suspension_loads(&self) -> Vec<f64> {
         let weight = self.m_s * G;
         if self.axles.len() == 1 {
@@ -420,7 +420,7 @@ mod tests {
     }
 }
 
-/// What a SUMO vehicle class crosses the harvester as (MODEL.md §3.1's default mapping).
+/// What a SUMO vehicle class crosses the harvester as (docs/model.md §3.1's default mapping).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VClassModel {
     /// Simulated as this library vehicle.
@@ -429,7 +429,7 @@ pub enum VClassModel {
     NotSimulated,
 }
 
-/// MODEL.md §3.1: passenger, private, taxi, evehicle, hov → class-c; delivery → pickup; truck,
+/// docs/model.md §3.1: passenger, private, taxi, evehicle, hov → class-c; delivery → pickup; truck,
 /// trailer → class-f; bus, coach → bus; motorcycle, moped → motorcycle; bicycle and pedestrian
 /// are not simulated. None for a vClass the mapping does not know.
 pub fn vclass_model(vclass: &str) -> Option<VClassModel> {
@@ -447,7 +447,7 @@ pub fn vclass_model(vclass: &str) -> Option<VClassModel> {
 
 impl Vehicle {
     /// The same vehicle with m_s and I_y scaled so that its total mass is `total_kg`
-    /// (MODEL.md §3.1: a SUMO vType's mass).
+    /// (docs/model.md §3.1: a SUMO vType's mass).
     pub fn with_total_mass(&self, total_kg: f64) -> Result<Self> {
         let unsprung: f64 = self.axles.iter().map(|a| a.m_u).sum();
         if !(total_kg.is_finite() && total_kg > unsprung) {

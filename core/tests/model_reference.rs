@@ -1,4 +1,4 @@
-//! MODEL.md §8: values from an independent implementation of MODEL.md, to 0.1 % in energy.
+//! docs/model.md §8: values from an independent implementation of docs/model.md, to 0.1 % in energy.
 
 use bumpyield_core::{
     simulate_crossing, CrossingOptions, HarvesterDesign, HarvesterState, Tyre, Vehicle,

@@ -1,5 +1,5 @@
 //! Physics checks of the crossing model: energy balance, closed-form cases, convergence,
-//! carried state, and the thesis behaviours of MODEL.md §7.
+//! carried state, and the thesis behaviours of docs/model.md §7.
 
 use bumpyield_core::{
     simulate_crossing, simulate_crossing_observed, Axle, CoreError, CrossingObserver,
@@ -430,7 +430,7 @@ fn second_car_depends_on_the_carried_state_and_not_after_a_long_gap() {
 
 #[test]
 fn mmr_harvests_far_more_than_direct_drive() {
-    // MODEL.md §7: the thesis reports 3-5x; with ideal stops direct drive loses the generator's
+    // docs/model.md §7: the thesis reports 3-5x; with ideal stops direct drive loses the generator's
     // kinetic energy at every impact, so the ratio here is far larger (measured: 12.3x at 2 mph).
     let mmr = HarvesterDesign::thesis();
     let direct = HarvesterDesign {
@@ -513,7 +513,7 @@ fn power_peaks_on_the_down_stroke_then_smaller_on_the_rebound() {
         up > 0.3 * down && up < down,
         "down-stroke {down} W, rebound {up} W"
     );
-    // The generator keeps producing after the cover bottoms out (MODEL.md §7, Fig. 6-1).
+    // The generator keeps producing after the cover bottoms out (docs/model.md §7, Fig. 6-1).
     let pinned: Vec<&CrossingSample> = samples
         .0
         .iter()
@@ -572,7 +572,7 @@ fn curved_profiles_cross_with_both_tyres() {
 
 #[test]
 fn slow_heavy_truck_finishes_through_the_edge_hold() {
-    // MODEL.md §4: a 24 t truck at 1 mph makes the cover chatter at its edge; without the
+    // docs/model.md §4: a 24 t truck at 1 mph makes the cover chatter at its edge; without the
     // edge hold the crossing exceeds the switch cap.
     let r = cross(&HarvesterDesign::thesis(), "class-f", 1.0 * MPH, Tyre::Disc);
     assert!(r.balance_residual_j.abs() < 1e-6 * r.tyre_work_j);

@@ -23,7 +23,7 @@ pub struct CrossingReport {
     /// Balance residual relative to the work done on the cover.
     pub balance_relative: f64,
     /// Share of the work done on the cover (tyres + gravity) that reaches the load: the figure
-    /// of merit of MODEL.md §7.
+    /// of merit of docs/model.md §7.
     pub load_share_of_cover_work: f64,
 }
 

@@ -1,4 +1,4 @@
-//! Designs and vehicles from the library or from TOML files (MODEL.md names), where a file may
+//! Designs and vehicles from the library or from TOML files (docs/model.md names), where a file may
 //! set only some keys on top of a named base.
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -258,7 +258,7 @@ fn deserialize<T: DeserializeOwned>(value: Value, section: &str, origin: &str) -
         .map_err(|e| anyhow!("{origin}: in [{section}]: {}", e.to_string().trim_end()))
 }
 
-/// Sets `key` (a MODEL.md design name, or `profile.h` and the like) to `value` in a design.
+/// Sets `key` (a docs/model.md design name, or `profile.h` and the like) to `value` in a design.
 pub fn set_design_key(
     design: &HarvesterDesign,
     key: &str,

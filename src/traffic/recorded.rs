@@ -1,5 +1,5 @@
 //! Recorded crossings as a traffic source: a CSV with time_s, site, lane, vehicle_id, vehicle
-//! (a vehicle of the scenario) or vclass (SUMO's, mapped by MODEL.md §3.1; a row gives one of
+//! (a vehicle of the scenario) or vclass (SUMO's, mapped by docs/model.md §3.1; a row gives one of
 //! the two), speed_mps and an optional mass_kg.
 
 use crate::traffic::vehicle_map::{by_vclass, Resolved};

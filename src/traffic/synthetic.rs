@@ -123,7 +123,7 @@ pub struct DailyTraffic {
 /// A vehicle reaching the harvester.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arrival {
-    /// Seconds since midnight at which the front axle is at x_0 (MODEL.md §3).
+    /// Seconds since midnight at which the front axle is at x_0 (docs/model.md §3).
     pub time_s: f64,
     /// Index into the traffic's mix.
     pub class: usize,

@@ -2,7 +2,7 @@
 //! recording or SUMO describes, and which row of the reports it lands in.
 //!
 //! Resolution: the vType id (`[sumo.vtypes]`), else its guiShape (`[sumo.gui_shapes]`, then the
-//! library's own [`GUI_SHAPES`] table), else its vClass (MODEL.md §3.1). A recording names the scenario's vehicle (`vehicle` column) or a
+//! library's own [`GUI_SHAPES`] table), else its vClass (docs/model.md §3.1). A recording names the scenario's vehicle (`vehicle` column) or a
 //! vClass (`vclass` column). The label is the resolved vehicle's key, so the same vehicle lands
 //! in the same row whatever its source; a vehicle that is counted but not simulated (a bicycle,
 //! a pedestrian) is labelled with its vClass.
@@ -117,7 +117,7 @@ const NOT_ROAD_VEHICLES: &[&str] = &[
     "container",
 ];
 
-/// A vClass alone (MODEL.md §3.1).
+/// A vClass alone (docs/model.md §3.1).
 pub fn by_vclass(vclass: &str) -> Result<Resolved> {
     if NOT_ROAD_VEHICLES.contains(&vclass) {
         return Ok(Resolved {

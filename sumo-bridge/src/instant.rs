@@ -1,4 +1,4 @@
-//! Crossings from `instantInductionLoop` output (SUMO-NOTES: one element per event, in event
+//! Crossings from `instantInductionLoop` output (docs/sumo-notes.md: one element per event, in event
 //! order; a lane change on the loop gives a leave without occupancy on the old lane and an enter
 //! at the same time on the new one, with or without a gap).
 

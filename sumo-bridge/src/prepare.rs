@@ -1,5 +1,5 @@
 //! Speed bumps slow traffic: writes each site's bump into the network by splitting its edge
-//! around the site into a short edge with a low speed limit (netconvert, SUMO-NOTES), so that
+//! around the site into a short edge with a low speed limit (netconvert, docs/sumo-notes.md), so that
 //! SUMO's vehicles brake for it and cross at realistic speeds.
 
 use crate::confine::check_path;

@@ -1,5 +1,5 @@
 //! Collecting crossings from a simulation stepped one step at a time (TraCI or libsumo): the
-//! loops' vehicle data after each step, deduplicated as SUMO-NOTES says, on one clock.
+//! loops' vehicle data after each step, deduplicated as docs/sumo-notes.md says, on one clock.
 
 use crate::detectors::Detector;
 use crate::error::Result;
@@ -45,7 +45,7 @@ pub fn vtype_with_defaults(id: &str, vclass: String, mass: f64, length_m: f64) -
 
 /// Steps to the end of the day (or `end_s`) and returns the crossings at the detectors: one per
 /// (site, vehicle, pass), deduplicated by (loop, vehicle, entry time), on the output-file clock
-/// (entry times of stepped clients are one step later, SUMO-NOTES). Stops with
+/// (entry times of stepped clients are one step later, docs/sumo-notes.md). Stops with
 /// [`crate::BridgeError::Cancelled`] at the first step after `cancel` is cancelled.
 ///
 /// Lane changes on a site: SUMO moves a vehicle first and changes its lane after, so its front

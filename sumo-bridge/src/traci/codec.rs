@@ -1,4 +1,4 @@
-//! TraCI's wire format (big-endian; SUMO-NOTES and `traci-capture.txt`): messages of commands,
+//! TraCI's wire format (big-endian; docs/sumo-notes.md and `traci-capture.txt`): messages of commands,
 //! strings, typed values, status and subscription responses, with the bytes named in
 //! [`super::constants`]. Decoding never panics: every malformed input is a
 //! [`BridgeError::Protocol`] saying what was expected.
