@@ -44,7 +44,7 @@ fn copy(dir: &Path, source: &str) -> PathBuf {
 fn harvest(scenario: &Scenario) -> usize {
     let cancel = Cancel::default();
     let plan = materialize(scenario, &cancel).expect("traffic");
-    assert!(plan.failures.is_empty(), "{:?}", plan.failures);
+    assert!(plan.failed_runs.is_empty(), "{:?}", plan.failed_runs);
     let design_of = |site: usize| scenario.site_design(site);
     let units = batch::units(scenario);
     // The crossing tables a run would build for this traffic.

@@ -26,6 +26,23 @@ macro_rules! note {
     }};
 }
 
+/// An error and its causes, `a: b: c`, each said once: a cause its parent's message already
+/// holds (an error written as "cannot read FILE: {source}" that also gives that source as its
+/// cause) is not said again.
+pub fn error_text(error: &anyhow::Error) -> String {
+    let mut text = error.to_string();
+    let mut parent = text.clone();
+    for cause in error.chain().skip(1) {
+        let said = cause.to_string();
+        if !parent.contains(&said) {
+            text.push_str(": ");
+            text.push_str(&said);
+        }
+        parent = said;
+    }
+    text
+}
+
 pub mod batch;
 pub mod cancel;
 pub mod cli;
@@ -41,3 +58,36 @@ pub mod traffic;
 pub mod units;
 pub mod worth;
 pub mod year;
+
+#[cfg(test)]
+mod tests {
+    use super::error_text;
+
+    /// An error whose message holds its source, which it also gives as its cause.
+    #[derive(Debug)]
+    struct CannotRead(std::io::Error);
+
+    impl std::fmt::Display for CannotRead {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "cannot read x.toml: {}", self.0)
+        }
+    }
+
+    impl std::error::Error for CannotRead {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn each_cause_is_said_once() {
+        let missing = std::io::Error::from(std::io::ErrorKind::NotFound);
+        let error = anyhow::Error::new(CannotRead(missing)).context("key `a`");
+        assert_eq!(
+            error_text(&error),
+            "key `a`: cannot read x.toml: entity not found"
+        );
+        let error = anyhow::anyhow!("inner").context("middle").context("outer");
+        assert_eq!(error_text(&error), "outer: middle: inner");
+    }
+}

@@ -114,7 +114,7 @@ fn a_missing_shard_is_named_and_only_it_is_run_again() {
     let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
     assert_eq!(merge.code, 1, "{}", merge.stderr);
     assert!(
-        merge.stderr.contains("missing shard(s) 1 of 3"),
+        merge.stderr.contains("missing shard 1 of 3"),
         "{}",
         merge.stderr
     );
@@ -141,7 +141,7 @@ fn a_missing_shard_is_named_and_only_it_is_run_again() {
     let merge = bumpyield(here(), &["merge", &out.to_string_lossy()]);
     assert_eq!(merge.code, 1, "{}", merge.stderr);
     assert!(
-        merge.stderr.contains("failed shard(s) 0, 2 of 3"),
+        merge.stderr.contains("failed shards 0, 2 of 3"),
         "{}",
         merge.stderr
     );

@@ -173,7 +173,7 @@ fn a_scenario_on_slurm_comes_back_byte_for_byte() {
     let merge = bumpyield(here(), &["merge", &bad.to_string_lossy()]);
     assert_eq!(merge.code, 1, "{}", merge.stderr);
     assert!(
-        merge.stderr.contains("missing shard(s) 1 of 3"),
+        merge.stderr.contains("missing shard 1 of 3"),
         "{}",
         merge.stderr
     );

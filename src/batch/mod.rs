@@ -471,7 +471,7 @@ impl Batch<'_> {
             });
         let (arrivals, unreadable) = match arrivals {
             Ok(arrivals) => (arrivals, None),
-            Err(e) => (Vec::new(), Some(format!("{e:#}"))),
+            Err(e) => (Vec::new(), Some(crate::error_text(&e))),
         };
         let mut stretches: Vec<Vec<RecordedCrossing>> = Vec::new();
         let mut last_time = f64::NEG_INFINITY;

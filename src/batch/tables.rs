@@ -456,7 +456,10 @@ fn panel(
             .map_err(anyhow::Error::from)
             .and_then(|bytes| write_file(file, &bytes, "--table-cache"));
         if let Err(e) = kept {
-            crate::note!("bumpyield: warning: the crossing table is not kept in the cache: {e:#}");
+            crate::note!(
+                "bumpyield: warning: the crossing table is not kept in the cache: {}",
+                crate::error_text(&e)
+            );
         }
     }
     Ok((panel, false))

@@ -145,8 +145,8 @@ fn balance_check(reports: &[&CrossingReport], tol: f64) -> Outcome {
         Outcome::Ok
     } else {
         Outcome::CheckFailed(format!(
-            "energy balance residual above {tol:e} of the cover work in {} crossing(s): {}",
-            over.len(),
+            "energy balance residual above {tol:e} of the cover work in {}: {}",
+            crate::output::count(over.len() as u64, "crossing"),
             over.join("; ")
         ))
     }

@@ -442,7 +442,7 @@ pub fn main() -> ExitCode {
             ExitCode::from(130)
         }
         Err(e) => {
-            crate::note!("bumpyield: error: {e:#}");
+            crate::note!("bumpyield: error: {}", crate::error_text(&e));
             ExitCode::from(2)
         }
     }

@@ -43,10 +43,10 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
         crate::note!("bumpyield: interrupted while making the traffic; nothing written");
         return Ok(Outcome::Interrupted);
     }
-    if let Some(first) = plan.failures.first() {
+    if !plan.failed_runs.is_empty() {
         return Ok(Outcome::CheckFailed(format!(
-            "the traffic of {} site-day(s) failed (first: {first}): the search needs all of the site's",
-            plan.failures.len()
+            "{}: the search needs all of the site's traffic",
+            crate::traffic::failed_runs_said(&plan.failed_runs, plan.sumo_runs_asked())
         )));
     }
     let crossings = CrossingSettings {
@@ -117,8 +117,8 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
         written.write(&set)?;
         set.commit()?;
         crate::note!(
-            "bumpyield: interrupted after {} evaluation(s); what was evaluated is in {}",
-            outcome.evaluations.len(),
+            "bumpyield: interrupted after {}; what was evaluated is in {}",
+            crate::output::count(outcome.evaluations.len() as u64, "evaluation"),
             partial.display()
         );
         return Ok(Outcome::Interrupted);
@@ -161,7 +161,7 @@ enum Searched {
 /// The command line checked against the scenario: site, objective, ranges, limits.
 fn check(args: &OptimizeArgs) -> Result<Request> {
     let common = &args.common;
-    let scenario = Scenario::load(&common.scenario, common.seed)?;
+    let scenario = super::run::load_with_sites(&common.scenario, common.seed)?;
     let site = scenario
         .sites
         .iter()
@@ -210,9 +210,9 @@ fn check(args: &OptimizeArgs) -> Result<Request> {
     };
     if !(least..=MAX_EVALUATIONS).contains(&args.max_evaluations) {
         bail!(
-            "--max-evaluations {}: expected {least} to {MAX_EVALUATIONS} (the start design and the first simplex of {} key(s) need {least})",
+            "--max-evaluations {}: expected {least} to {MAX_EVALUATIONS} (the start design and the first simplex of {} need {least})",
             args.max_evaluations,
-            varied.len()
+            crate::output::count(varied.len() as u64, "key")
         );
     }
     Ok(Request {
@@ -435,10 +435,10 @@ impl Written<'_> {
         );
         let _ = writeln!(
             t,
-            "{} over {} key(s): {} evaluations (the start included), {} for the sensitivity; {}",
+            "{} over {}: {} (the start included), {} for the sensitivity; {}",
             o.method,
-            request.varied.len(),
-            o.search_evaluations,
+            crate::output::count(request.varied.len() as u64, "key"),
+            crate::output::count(o.search_evaluations as u64, "evaluation"),
             o.evaluations.len() - o.search_evaluations,
             match stopped(o) {
                 "converged" => "the search converged",

@@ -1,7 +1,9 @@
 //! Progress of a stage: a named bar with elapsed time, ETA and rate on a terminal, a plain line
 //! every tenth of the way otherwise (with the time elapsed and the ETA), nothing with
-//! `--quiet`.
+//! `--quiet`. Once interrupted a stage counts no more (work that stops would count as done),
+//! and its end says where it stopped.
 
+use crate::cancel::Cancel;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -12,12 +14,22 @@ pub struct Progress {
     unit: &'static str,
     total: usize,
     said: AtomicUsize,
+    /// The most done before an interrupt.
+    done: AtomicUsize,
+    cancel: Cancel,
     started: std::time::Instant,
 }
 
 impl Progress {
-    /// `stage` names the stage ("weekday batch"), `unit` what is counted ("site-days").
-    pub fn new(stage: &str, unit: &'static str, total: usize, quiet: bool) -> Self {
+    /// `stage` names the stage ("weekday batch"), `unit` what is counted ("site-days");
+    /// counting stops at `cancel`.
+    pub fn new(
+        stage: &str,
+        unit: &'static str,
+        total: usize,
+        quiet: bool,
+        cancel: &Cancel,
+    ) -> Self {
         let terminal = !quiet && std::io::stderr().is_terminal();
         let bar = terminal.then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
@@ -36,12 +48,18 @@ impl Progress {
             unit,
             total,
             said: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            cancel: cancel.clone(),
             started: std::time::Instant::now(),
         }
     }
 
-    /// `done` of the total are done.
+    /// `done` of the total are done (not heard once interrupted).
     pub fn set(&self, done: usize) {
+        if self.cancel.is_cancelled() {
+            return;
+        }
+        self.done.fetch_max(done, Ordering::Relaxed);
         if let Some(bar) = &self.bar {
             bar.set_position(done as u64);
             return;
@@ -66,9 +84,28 @@ impl Progress {
         }
     }
 
+    /// The stage's end; interrupted, it says how far the stage got.
     pub fn finish(&self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
+        if let Some(line) = self.stopped() {
+            crate::note!("{line}");
+        }
+    }
+
+    /// How far an interrupted stage got (None when it was not interrupted, or is quiet).
+    fn stopped(&self) -> Option<String> {
+        let shown = self.bar.is_some() || self.plain;
+        (shown && self.cancel.is_cancelled()).then(|| {
+            format!(
+                "{}: stopped at {}/{} {} ({:.1} s elapsed)",
+                self.stage,
+                self.done.load(Ordering::Relaxed),
+                self.total,
+                self.unit,
+                self.started.elapsed().as_secs_f64()
+            )
+        })
     }
 }

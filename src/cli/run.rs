@@ -10,9 +10,9 @@ use crate::output::{partial_of, remove_set, write_file, OutputSet};
 use crate::report::summary::{summary, RunSettings};
 use crate::report::{self, CrossingsFormat, RunWriter};
 use crate::scenario::{CrossingModel, Scenario};
-use crate::traffic::{self, TrafficPlan};
+use crate::traffic::{self, failed_runs_said, FailedRun, TrafficPlan};
 use crate::year::{ranked, Candidate, Year, YearAccumulator};
-use anyhow::Result;
+use anyhow::{bail, Result};
 use bumpyield_core::HarvesterDesign;
 use std::path::{Path, PathBuf};
 
@@ -85,17 +85,48 @@ impl<'a> Context<'a> {
     }
 }
 
-/// What a batch left undone: failed units (one line each) and whether it was interrupted.
+/// What a batch left undone: the SUMO runs that failed (of how many), the failed units (one
+/// line each) and whether it was interrupted.
 #[derive(Default)]
 pub(super) struct Undone {
-    pub(super) failures: Vec<String>,
+    failed_runs: Vec<FailedRun>,
+    sumo_runs: usize,
+    failures: Vec<String>,
     checks_failed: usize,
     pub(super) interrupted: bool,
 }
 
 impl Undone {
     pub(super) fn is_empty(&self) -> bool {
-        self.failures.is_empty() && !self.interrupted
+        self.failed_runs.is_empty() && self.failures.is_empty() && !self.interrupted
+    }
+
+    /// Every failure, a line each: the SUMO runs', then the site-days'.
+    pub(super) fn errors(&self) -> Vec<String> {
+        let runs = self.failed_runs.iter().map(|r| r.error.clone());
+        runs.chain(self.failures.iter().cloned()).collect()
+    }
+
+    /// What failed, of the `units` site-days: "8 of 8 SUMO runs failed, on ... (first: ...)",
+    /// then "2 of 16 site-days failed (first: ...)".
+    pub(super) fn said(&self, units: usize) -> String {
+        let mut said = Vec::new();
+        if !self.failed_runs.is_empty() {
+            said.push(failed_runs_said(&self.failed_runs, self.sumo_runs));
+        }
+        if let Some(first) = self.failures.first() {
+            let what = if self.checks_failed == self.failures.len() {
+                "failed the energy-balance check"
+            } else {
+                "failed"
+            };
+            said.push(format!(
+                "{} of {} {what} (first: {first})",
+                self.failures.len(),
+                crate::output::count(units as u64, "site-day")
+            ));
+        }
+        said.join("; ")
     }
 }
 
@@ -153,7 +184,7 @@ pub(super) fn simulate_units(
         Err(_) if ctx.cancel.is_cancelled() => Tables::none("table", ctx.table_tol),
         built => built?,
     };
-    let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet);
+    let progress = Progress::new(stage, "site-days", units.len(), ctx.quiet, ctx.cancel);
     let settings = BatchSettings {
         balance_tol: ctx.balance_tol,
         cancel: ctx.cancel,
@@ -161,7 +192,8 @@ pub(super) fn simulate_units(
         tables: &tables,
     };
     let mut undone = Undone {
-        failures: plan.failures.clone(),
+        failed_runs: plan.failed_runs.clone(),
+        sumo_runs: plan.sumo_runs_asked(),
         ..Undone::default()
     };
     if ctx.cancel.is_cancelled() {
@@ -211,7 +243,7 @@ pub(super) fn traffic_of(
             .filter(|(d, r)| wanted(d, *r))
             .count()
     });
-    let progress = Progress::new("SUMO", "SUMO runs", runs, ctx.quiet || runs == 0);
+    let progress = Progress::new("SUMO", "SUMO runs", runs, ctx.quiet || runs == 0, cancel);
     let plan = ctx.timed("traffic", || {
         traffic::materialize_runs(scenario, cancel, wanted, &|done| progress.set(done))
     })?;
@@ -234,7 +266,7 @@ pub(super) fn timing(started: std::time::Instant, ctx: &Context<'_>) -> serde_js
 pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let args = &run_args.common;
-    let mut scenario = Scenario::load(&args.scenario, args.seed)?;
+    let mut scenario = load_with_sites(&args.scenario, args.seed)?;
     if run_args.with_baseline {
         scenario.with_baseline()?;
     }
@@ -317,6 +349,19 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
+/// The scenario at `path` for a command that runs its sites: one without a `[[site]]` (which
+/// loads when it has a `[scan]`: its candidates are a scan's sites) is refused.
+pub(super) fn load_with_sites(path: &Path, seed: Option<u64>) -> Result<Scenario> {
+    let scenario = Scenario::load(path, seed)?;
+    if scenario.sites.is_empty() {
+        bail!(
+            "{}: key `site`: expected at least one [[site]] (only `bumpyield scan` takes a scenario without one)",
+            scenario.file.display()
+        );
+    }
+    Ok(scenario)
+}
+
 /// Standard output, an error (not a panic) when it is closed or full.
 pub fn say(text: &str) -> Result<()> {
     use std::io::Write;
@@ -338,11 +383,6 @@ fn keep_partial(
         Ok(partial) => partial,
         Err(interrupted) => return Ok(interrupted),
     };
-    let what = if undone.checks_failed == undone.failures.len() {
-        "failed the energy-balance check"
-    } else {
-        "failed"
-    };
     let kept = match crossings.file() {
         Some(file) => format!(
             "the crossings of the others are in {}, the errors in",
@@ -351,9 +391,8 @@ fn keep_partial(
         None => "the errors are in".to_string(),
     };
     Ok(Outcome::CheckFailed(format!(
-        "{} of {units} site-days {what} (first: {}); {kept} {}",
-        undone.failures.len(),
-        undone.failures[0],
+        "{}; {kept} {}",
+        undone.said(units),
         partial.join("errors.txt").display()
     )))
 }
@@ -373,8 +412,8 @@ pub(super) fn warnings(scenario: &Scenario, year: &[String]) -> Vec<String> {
 /// What `--strict` says of a command with `warnings` (not empty), and where its outputs are.
 pub(super) fn strict_refusal(warnings: &[String], outputs: &str) -> Outcome {
     Outcome::CheckFailed(format!(
-        "--strict: {} warning(s), the first: {}; {outputs}",
-        warnings.len(),
+        "--strict: {}, the first: {}; {outputs}",
+        crate::output::count(warnings.len() as u64, "warning"),
         warnings[0]
     ))
 }
@@ -394,7 +433,7 @@ pub(super) fn commit_undone(
     set: OutputSet,
     undone: &Undone,
 ) -> Result<std::result::Result<PathBuf, Outcome>> {
-    let mut lines = undone.failures.clone();
+    let mut lines = undone.errors();
     if undone.interrupted {
         lines.push("interrupted".into());
     }
@@ -490,7 +529,7 @@ fn designs_warnings(by_design: &[(&str, Vec<String>)]) -> Vec<String> {
 pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let run = &args.run;
-    let scenario = Scenario::load(&run.scenario, run.seed)?;
+    let scenario = load_with_sites(&run.scenario, run.seed)?;
     let ctx = Context::new(run, &scenario, cancel)?;
     let (what, file, page) = match args.by {
         CompareBy::Site => ("site", "compare-sites.csv", "compare-sites.html"),
@@ -524,9 +563,8 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
         }
         Err(undone) => {
             return Ok(Outcome::CheckFailed(format!(
-                "compare: {} site-days failed (first: {})",
-                undone.failures.len(),
-                undone.failures[0]
+                "compare: {}",
+                undone.said(batch::units(&scenario).len())
             )))
         }
     };
@@ -617,7 +655,7 @@ pub fn sumo_prepare(args: &PrepareArgs) -> Result<Outcome> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.scenario, "-sumo"));
-    let scenario = Scenario::load(&args.scenario, args.seed)?;
+    let scenario = load_with_sites(&args.scenario, args.seed)?;
     let setup = scenario.sumo.as_ref().ok_or_else(|| {
         anyhow::anyhow!("{}: no [sumo] table to prepare", scenario.file.display())
     })?;

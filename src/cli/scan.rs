@@ -37,6 +37,12 @@ impl<'s> Scan<'s> {
     pub(super) fn of(scenario: &'s Scenario, top: Option<usize>) -> Result<Self> {
         let mut defaults = scenario.defaults.clone();
         defaults.extend(scenario.scan.defaults.iter().cloned());
+        if scenario.sites.is_empty() {
+            defaults.push(
+                "the candidates' design = \"thesis\", tyre = \"disc\" (no [[site]] names one)"
+                    .into(),
+            );
+        }
         let top = match top.or(scenario.scan.top) {
             Some(n) if !(1..=MAX_TOP).contains(&n) => bail!("--top {n}: expected 1 to {MAX_TOP}"),
             Some(n) => n,
@@ -101,7 +107,7 @@ pub fn scan(args: &ScanArgs, cancel: &Cancel) -> Result<Outcome> {
     )?;
     let (set, year) = writer.finish()?;
     if !undone.is_empty() {
-        return keep_partial(set, &undone);
+        return keep_partial(set, &undone, crate::batch::units(scanned).len());
     }
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
@@ -249,15 +255,14 @@ fn map_of(network: &ScanNetwork, candidates: &[Candidate], rows: &[ScanRow], top
 
 /// What a scan that did not finish leaves: errors.txt in `DIR.partial` (no ranking of some
 /// candidates only); the previous complete set in `DIR` stays as it was.
-fn keep_partial(set: OutputSet, undone: &Undone) -> Result<Outcome> {
+fn keep_partial(set: OutputSet, undone: &Undone, units: usize) -> Result<Outcome> {
     let partial = match commit_undone(set, undone)? {
         Ok(partial) => partial,
         Err(interrupted) => return Ok(interrupted),
     };
     Ok(Outcome::CheckFailed(format!(
-        "{} failure(s) (first: {}); no ranking was written, the errors are in {}",
-        undone.failures.len(),
-        undone.failures[0],
+        "{}; no ranking was written, the errors are in {}",
+        undone.said(units),
         partial.join("errors.txt").display()
     )))
 }

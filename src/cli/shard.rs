@@ -112,7 +112,7 @@ pub(super) fn run_shard(
         },
     )?;
     let units_file = rows_file.finish()?;
-    let status = match (undone.interrupted, undone.failures.is_empty()) {
+    let status = match (undone.interrupted, undone.is_empty()) {
         (true, _) => "interrupted",
         (false, false) => "failed",
         (false, true) => "complete",
@@ -136,7 +136,7 @@ pub(super) fn run_shard(
         shards: shard.count,
         settings: settings_of(job, ctx, scenario),
         status: status.to_string(),
-        errors: undone.failures.clone(),
+        errors: undone.errors(),
         units_file,
         units: mine
             .iter()
@@ -171,10 +171,9 @@ pub(super) fn run_shard(
             Ok(Outcome::Interrupted)
         }
         "failed" => Ok(Outcome::CheckFailed(format!(
-            "shard {}: {} site-days failed (first: {}); see {}",
+            "shard {}: {}; see {}",
             shard.folder(),
-            undone.failures.len(),
-            undone.failures[0],
+            undone.said(mine.len()),
             written.join(MANIFEST).display()
         ))),
         _ => {
@@ -267,6 +266,34 @@ fn identity(m: &Manifest) -> serde_json::Value {
     })
 }
 
+/// Where a shard's identity (`theirs`) differs from the first's (`mine`), a field each, named
+/// by its path in the manifest: "`seed` = 2 (not 1)", "`settings.crossings` = ...".
+fn differences(
+    mine: &serde_json::Value,
+    theirs: &serde_json::Value,
+    path: &str,
+    out: &mut Vec<String>,
+) {
+    match (mine, theirs) {
+        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+            let keys: BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+            for key in keys {
+                let path = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
+                let value = |o: &serde_json::Map<String, serde_json::Value>| {
+                    o.get(key).cloned().unwrap_or_default()
+                };
+                differences(&value(a), &value(b), &path, out);
+            }
+        }
+        _ if mine != theirs => out.push(format!("`{path}` = {theirs} (not {mine})")),
+        _ => {}
+    }
+}
+
 /// The shards of one run, complete, one per index; or why not (bad input: shards of another
 /// run, exit 2; missing or failed shards: a failed check, exit 1, naming them).
 fn checked_shards(
@@ -287,23 +314,18 @@ fn checked_shards(
     let reference = identity(first);
     let others: Vec<String> = with
         .iter()
-        .filter(|(_, m)| identity(m) != reference)
-        .map(|(folder, m)| {
-            format!(
-                "shards/{folder} ({} of {}, {}, scenario sha256 {})",
-                m.shard, m.shards, m.program, m.scenario_sha256
-            )
+        .filter_map(|(folder, m)| {
+            let mut differ = Vec::new();
+            differences(&reference, &identity(m), "", &mut differ);
+            (!differ.is_empty()).then(|| format!("shards/{folder} has {}", differ.join(", ")))
         })
         .collect();
     if !others.is_empty() {
         bail!(
-            "{}: shards of another run than shards/{first_folder} ({}, {} shards, {}, scenario sha256 {}): {}; remove them or merge them apart",
+            "{}: shards of another run than shards/{first_folder} (of {}), by their {MANIFEST}: {}; remove them or merge them apart",
             dir.display(),
             first.scenario,
-            first.shards,
-            first.program,
-            first.scenario_sha256,
-            others.join(", ")
+            others.join("; ")
         );
     }
     let n = first.shards;
@@ -355,13 +377,15 @@ fn checked_shards(
     let mut why = Vec::new();
     if !missing.is_empty() {
         why.push(format!(
-            "missing shard(s) {} of {n}",
+            "missing {} {} of {n}",
+            crate::output::plural(missing.len() as u64, "shard"),
             list(&mut missing.iter().copied())
         ));
     }
     if !failed.is_empty() {
         why.push(format!(
-            "failed shard(s) {} of {n}",
+            "failed {} {} of {n}",
+            crate::output::plural(failed.len() as u64, "shard"),
             list(&mut failed.iter().copied())
         ));
     }

@@ -6,7 +6,6 @@
 use super::run::say;
 use super::{Outcome, SlurmArgs};
 use crate::output::write_file;
-use crate::scenario::Scenario;
 use crate::shard::MAX_SHARDS;
 use crate::shell::{command_line, one_line, quote};
 use anyhow::{anyhow, bail, Context, Result};
@@ -113,7 +112,7 @@ pub fn slurm(args: &SlurmArgs) -> Result<Outcome> {
         bail!("--tasks {}: expected 1 to {MAX_SHARDS}", args.tasks);
     }
     // Bad input is said here, not in every task.
-    Scenario::load(&args.scenario, args.seed)?;
+    super::run::load_with_sites(&args.scenario, args.seed)?;
     let scenario_file = if args.scenario.is_dir() {
         args.scenario.join("scenario.toml")
     } else {

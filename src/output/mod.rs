@@ -517,9 +517,15 @@ pub fn num(x: f64) -> String {
 
 /// `n` and its noun, singular or plural as `n` asks: "1 replication", "5 replications".
 pub fn count(n: impl Into<u64>, noun: &str) -> String {
+    let n = n.into();
+    format!("{n} {}", plural(n, noun))
+}
+
+/// The noun alone, singular or plural as `n` asks: "shard 1", "shards 0, 2".
+pub fn plural(n: impl Into<u64>, noun: &str) -> String {
     match n.into() {
-        1 => format!("1 {noun}"),
-        n => format!("{n} {noun}s"),
+        1 => noun.to_string(),
+        _ => format!("{noun}s"),
     }
 }
 

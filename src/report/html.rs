@@ -435,7 +435,8 @@ fn comfort_bands(classes: &BTreeMap<String, crate::year::Tally>) -> Vec<minijinj
 /// The scenario as the templates show it.
 fn scenario_context(scenario: &Scenario) -> minijinja::Value {
     minijinja::context! {
-        name => scenario.name, year => scenario.calendar.year, replications => scenario.replications,
+        name => scenario.name, year => scenario.calendar.year,
+        replications => crate::output::count(scenario.replications, "replication"),
         seed => scenario.seed, rtol => format!("{:e}", scenario.options.rtol), file => scenario.file.display().to_string(),
         hash => scenario.hash, program => format!("bumpyield {}", env!("CARGO_PKG_VERSION")),
         comfort_threshold => scenario.comfort.threshold_label(),

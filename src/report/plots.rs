@@ -625,7 +625,8 @@ fn panel_notes(what: &str, series: &[Series], y: Axis) -> Vec<String> {
         .count();
     if hidden > 0 {
         notes.push(format!(
-            "{what}: {hidden} point(s) at zero or below, not drawn on the logarithmic axis"
+            "{what}: {} at zero or below, not drawn on the logarithmic axis",
+            crate::output::count(hidden as u64, "point")
         ));
     }
     notes
@@ -1206,7 +1207,7 @@ mod tests {
             panel_notes("peak power", &peak, y),
             [
                 "peak power: mmr=false lies on mmr=true",
-                "peak power: 1 point(s) at zero or below, not drawn on the logarithmic axis"
+                "peak power: 1 point at zero or below, not drawn on the logarithmic axis"
             ]
         );
         let linear = Axis::linear(peak.iter().flat_map(|s| s.points.iter().map(|q| q.1)), true);

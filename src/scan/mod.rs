@@ -139,7 +139,15 @@ fn passes(lane: &sumo_bridge::net::LaneInfo, s: &ScanSettings) -> bool {
 /// design and tyre every site of the scenario shares, on the network as given: no bumps are
 /// written in for a scan, and the scenario's own sites are not used.
 pub fn scan_scenario(scenario: &Scenario, candidates: &[Candidate]) -> Result<Scenario> {
-    let first = &scenario.sites[0];
+    // Without a [[site]], the library's thesis design on disc tyres.
+    let thesis = Site {
+        id: String::new(),
+        name: String::new(),
+        design: "thesis".into(),
+        tyre: bumpyield_core::Tyre::Disc,
+        lanes: Vec::new(),
+    };
+    let first = scenario.sites.first().unwrap_or(&thesis);
     if let Some(other) = scenario
         .sites
         .iter()
@@ -157,6 +165,10 @@ pub fn scan_scenario(scenario: &Scenario, candidates: &[Candidate]) -> Result<Sc
         );
     }
     let mut scanned = scenario.clone();
+    if !scanned.designs.contains_key(&first.design) {
+        let design = bumpyield_core::HarvesterDesign::named(&first.design)?;
+        scanned.designs.insert(first.design.clone(), design);
+    }
     scanned.sites = candidates
         .iter()
         .map(|c| Site {

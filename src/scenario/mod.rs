@@ -455,6 +455,10 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
                     .iter()
                     .map(|l| Lane::new(l.clone(), Direction::Forward))
                     .collect();
+                let lanes: Vec<String> = placement.lanes.iter().map(|l| format!("{l:?}")).collect();
+                let noun = crate::output::plural(lanes.len() as u64, "SUMO lane");
+                let said = format!("{noun} {}, forward (from site[{i}].sumo)", lanes.join(", "));
+                default(&format!("site[{i}].lanes"), said);
             }
             Some(setup)
         }
@@ -465,7 +469,8 @@ fn resolve(mut raw: RawScenario, file: &Path, dir: &Path, hash: String) -> Resul
             None
         }
     };
-    if sites.is_empty() {
+    // A scan's candidates are its sites: `bumpyield scan` needs no [[site]] (the others do).
+    if sites.is_empty() && raw.scan.is_none() {
         bail!("key `site`: expected at least one [[site]]");
     }
     let baseline = sumo.as_ref().is_some_and(|s| s.baseline.is_some());
@@ -643,6 +648,8 @@ fn resolve_site(
         Tyre::Disc
     });
     let lanes = match &raw.lanes {
+        // A SUMO site's lanes are the network's, said where it is placed.
+        None if raw.sumo.is_some() => vec![],
         None => {
             default(&format!("{key}.lanes"), "one lane \"1\", forward".into());
             vec![Lane::new("1".into(), Direction::Forward)]

@@ -92,9 +92,8 @@ pub type LaneDayKey = (usize, usize, String);
 #[derive(Default)]
 pub struct TrafficPlan {
     pub lanes: BTreeMap<LaneDayKey, LaneTraffic>,
-    /// Traffic that could not be had (a SUMO run that failed): those days have no vehicles,
-    /// and a run reports them as failures.
-    pub failures: Vec<String>,
+    /// SUMO runs that failed: their days have no vehicles, and a run reports them as failures.
+    pub failed_runs: Vec<FailedRun>,
     /// What SUMO ran, for the record (`summary.json`: `sumo_runs`).
     pub sumo_runs: Vec<sumo::SumoRunRecord>,
     /// `sumo --version`'s first line, when SUMO ran.
@@ -107,6 +106,54 @@ impl TrafficPlan {
     pub fn lane_day(&self, site: usize, lane: usize, day_type: &str) -> Option<&LaneTraffic> {
         self.lanes.get(&(site, lane, day_type.to_string()))
     }
+
+    /// The SUMO runs this plan asked for: those that ran and those that failed.
+    pub fn sumo_runs_asked(&self) -> usize {
+        self.sumo_runs.len() + self.failed_runs.len()
+    }
+}
+
+/// A SUMO run that gave no traffic: its day type and replication, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailedRun {
+    pub day_type: String,
+    pub replication: u32,
+    pub error: String,
+}
+
+/// "2 of 8 SUMO runs failed, on weekday (replications 0, 1) (first: ...)": how many of the
+/// `asked`, which (by day type, in the order they ran) and the first one's error.
+pub fn failed_runs_said(failed: &[FailedRun], asked: usize) -> String {
+    let mut by_day: Vec<(&str, Vec<String>)> = Vec::new();
+    for run in failed {
+        let replication = run.replication.to_string();
+        match by_day.iter_mut().find(|(day, _)| *day == run.day_type) {
+            Some((_, replications)) => replications.push(replication),
+            None => by_day.push((&run.day_type, vec![replication])),
+        }
+    }
+    let replications = |r: &[String]| {
+        let noun = crate::output::plural(r.len() as u64, "replication");
+        format!("{noun} {}", r.join(", "))
+    };
+    // Every day type in the same replications (all of them, often): those said once.
+    let which = match by_day.first() {
+        Some((_, first)) if by_day.iter().all(|(_, r)| r == first) => {
+            let days: Vec<&str> = by_day.iter().map(|(day, _)| *day).collect();
+            format!("{} ({})", days.join(", "), replications(first))
+        }
+        _ => by_day
+            .iter()
+            .map(|(day, r)| format!("{day} ({})", replications(r)))
+            .collect::<Vec<_>>()
+            .join(", "),
+    };
+    format!(
+        "{} of {} failed, on {which} (first: {})",
+        failed.len(),
+        crate::output::count(asked as u64, "SUMO run"),
+        failed.first().map_or("", |r| r.error.as_str())
+    )
 }
 
 /// Every lane-day's traffic: the scenario's synthetic and recorded sources as they are, and

@@ -382,7 +382,7 @@ fn run_one(
 
 /// Runs SUMO for every day type of `[sumo.routes]` and replication, in parallel, and gives
 /// each site lane its crossings per day type in `plan`. A run that fails leaves its days
-/// without vehicles and says why in `plan.failures`. Only the runs `wanted` picks run;
+/// without vehicles and says why in `plan.failed_runs`. Only the runs `wanted` picks run;
 /// `progress` hears how many are done as each ends.
 pub fn run_sumo(
     scenario: &Scenario,
@@ -458,7 +458,11 @@ pub fn run_sumo(
                 run.lane_days.into_iter().map(Some).collect()
             }
             Err(e) => {
-                plan.failures.push(format!("{e:#}"));
+                plan.failed_runs.push(super::FailedRun {
+                    day_type: day_type.clone(),
+                    replication: *rep,
+                    error: crate::error_text(&e),
+                });
                 vec![None; lanes.len()]
             }
         };
