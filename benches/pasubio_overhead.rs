@@ -1,6 +1,6 @@
 //! A SUMO user's own scenario, Bologna's Pasubio peak hour (`scenarios/bologna-pasubio`, its
 //! `run.sumocfg` as published), run by bumpyield against SUMO alone on the same configuration,
-//! measured side by side in one run. Pin to one core, as SUMO-NOTES says:
+//! measured side by side in one run. Pin to one core, as docs/sumo-notes.md says:
 //!
 //!     SUMO_HOME=... taskset -c 0 cargo bench --bench pasubio_overhead
 //!

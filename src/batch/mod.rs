@@ -1,9 +1,9 @@
 //! Stage 3, the batch: every (site, lane, day type, replication) is one time-ordered sequence of
-//! crossings with the harvester carried between them (MODEL.md §5), run in parallel; results
+//! crossings with the harvester carried between them (docs/model.md §5), run in parallel; results
 //! go to the caller's sink in a fixed order, a window of units at a time, so they do not depend
 //! on the thread count and memory is bounded by the window, not by the year.
 //!
-//! Every crossing is checked as it is made: its energy balance (MODEL.md §6) within
+//! Every crossing is checked as it is made: its energy balance (docs/model.md §6) within
 //! `balance_tol` of the work on the cover, and every figure finite. A crossing that fails the
 //! check fails its unit, naming site, lane, day type, vehicle and time.
 
@@ -36,7 +36,7 @@ pub struct Unit {
 /// Why a crossing was counted and not simulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NotSimulated {
-    /// Too light to move the cover (a bicycle, a pedestrian: MODEL.md §3.1).
+    /// Too light to move the cover (a bicycle, a pedestrian: docs/model.md §3.1).
     TooLight,
     /// Slower than the model's crossing range: stopped on the bump (a queue).
     Stopped,
@@ -294,7 +294,7 @@ pub fn units(scenario: &Scenario) -> Vec<Unit> {
 }
 
 /// Arrivals at least this far apart (s) split a unit into stretches that run at the same time,
-/// each from a harvester at rest: MODEL.md §5 makes a crossing independent of the earlier ones
+/// each from a harvester at rest: docs/model.md §5 makes a crossing independent of the earlier ones
 /// once the cover is at rest and the generator holds under 1e-9 J, which a minute of spin-down
 /// gives almost always (the thesis design needs about 22 s from a generator at 2 m/s: §2.3's
 /// λ = C_e/M_e = 0.65 /s). Each such gap is
@@ -609,7 +609,7 @@ impl Batch<'_> {
         Ok((rows, harvester))
     }
 
-    /// The crossing's energy balance (MODEL.md §6) within the tolerance of the work on the
+    /// The crossing's energy balance (docs/model.md §6) within the tolerance of the work on the
     /// cover, and every figure that reaches an output finite.
     fn check(
         &self,
@@ -752,7 +752,7 @@ mod tests {
     fn a_stretch_after_a_long_gap_matches_carrying_the_harvester_throughout() {
         let dir = tempfile::tempdir().expect("temp dir");
         // The thesis load: a minute later the generator holds far less than 1e-9 J, so the last
-        // stretch runs from rest, as MODEL.md §5 allows.
+        // stretch runs from rest, as docs/model.md §5 allows.
         let (batch, carried) = batch_and_carried(&scenario(dir.path(), 103.0));
         for (b, c) in batch.iter().zip(&carried) {
             assert!((b - c).abs() < 1e-9, "{b} vs {c} J");

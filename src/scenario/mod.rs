@@ -109,7 +109,7 @@ struct RawLane {
     direction: Option<Direction>,
 }
 
-/// Direction of travel over a lane's harvester: `reverse` sees the profile mirrored (MODEL.md §5).
+/// Direction of travel over a lane's harvester: `reverse` sees the profile mirrored (docs/model.md §5).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Direction {

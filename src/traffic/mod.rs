@@ -23,7 +23,7 @@ use synthetic::DailyTraffic;
 /// A vehicle reaching a harvester, from a recording, from SUMO or drawn from a recipe.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordedCrossing {
-    /// Seconds since midnight at which the front axle is at x_0 (MODEL.md §3).
+    /// Seconds since midnight at which the front axle is at x_0 (docs/model.md §3).
     pub time_s: f64,
     pub vehicle_id: String,
     /// Key into the scenario's vehicle set; None for a vehicle that is counted, not simulated.
