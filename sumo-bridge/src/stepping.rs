@@ -45,7 +45,8 @@ pub fn vtype_with_defaults(id: &str, vclass: String, mass: f64, length_m: f64) -
 
 /// Steps to the end of the day (or `end_s`) and returns the crossings at the detectors: one per
 /// (site, vehicle, pass), deduplicated by (loop, vehicle, entry time), on the output-file clock
-/// (entry times of stepped clients are one step later, docs/sumo-notes.md). Stops with
+/// (entry times of stepped clients are one step later, docs/sumo-notes.md, except a lane
+/// change onto a loop: SUMO gives that one at the step's start, the file's time). Stops with
 /// [`crate::BridgeError::Cancelled`] at the first step after `cancel` is cancelled.
 ///
 /// Lane changes on a site: SUMO moves a vehicle first and changes its lane after, so its front
@@ -79,8 +80,11 @@ pub fn collect_crossings(
                     .map(move |v| (d.site.as_str(), v.id.as_str(), d.id.as_str()))
             })
             .collect();
+        // On the loop at the step's start: moved onto its lane there (a lane change), not
+        // driven onto the loop during the step. SUMO gives that entry on the output-file clock.
+        let on_at_start = |v: &LoopVehicle| (v.entry_s - (data.time - step)).abs() < 1e-9;
         let lane_change = |detector: &Detector, v: &LoopVehicle| {
-            (v.entry_s - (data.time - step)).abs() < 1e-9
+            on_at_start(v)
                 && left_now.iter().any(|&(site, id, other)| {
                     site == detector.site && id == v.id && other != detector.id
                 })
@@ -99,7 +103,11 @@ pub fn collect_crossings(
             }
         }
         for (detector, v) in found {
-            let time_s = v.entry_s - step;
+            let time_s = if on_at_start(&v) {
+                v.entry_s
+            } else {
+                v.entry_s - step
+            };
             let speed_mps = sim.vehicle_speed(&v.id)?;
             if !vtypes.contains_key(&v.vtype) {
                 let vt = sim.vtype(&v.vtype)?;
@@ -159,6 +167,66 @@ mod tests {
         fn vtype(&mut self, id: &str) -> Result<VType> {
             Ok(vtype_with_defaults(id, "passenger".into(), 0.0, 5.0))
         }
+    }
+
+    /// Steps through recorded loop data, one entry a step.
+    struct Recorded(Vec<StepData>);
+
+    impl Stepper for Recorded {
+        fn delta_t(&mut self) -> Result<f64> {
+            Ok(1.0)
+        }
+        fn step(&mut self) -> Result<StepData> {
+            Ok(self.0.remove(0))
+        }
+        fn vehicle_speed(&mut self, _: &str) -> Result<f64> {
+            Ok(9.313433)
+        }
+        fn vtype(&mut self, id: &str) -> Result<VType> {
+            Ok(vtype_with_defaults(id, "passenger".into(), 0.0, 5.0))
+        }
+    }
+
+    /// A car of the Bologna Pasubio scenario (seed 42) that changes from lane 8_3 to 8_2 while
+    /// it stands on both lanes' loops (sites of their own): SUMO's instant loops say enter
+    /// 1236.881102 on 8_3, then leave 8_3 and enter 8_2 at 1237.0.
+    #[test]
+    fn a_lane_change_onto_a_site_is_on_the_loops_clock() {
+        let car = |entry_s, leave_s| LoopVehicle {
+            id: "Pertini_22_393".into(),
+            length_m: 5.0,
+            entry_s,
+            leave_s,
+            vtype: "passenger3".into(),
+        };
+        let step = |time, loops| StepData {
+            time,
+            min_expected: 1,
+            loops,
+        };
+        let mut sim = Recorded(vec![
+            step(
+                1238.0,
+                vec![
+                    ("l2".into(), vec![car(1237.0, -1.0)]),
+                    ("l3".into(), vec![car(1237.881102, 1238.0)]),
+                ],
+            ),
+            step(1239.0, vec![("l2".into(), vec![car(1237.0, 1238.325186)])]),
+        ]);
+        let site = |lane: &str| Detector {
+            id: lane.into(),
+            site: lane.into(),
+            lane: lane.into(),
+            pos_m: 1.7,
+        };
+        let got = collect_crossings(&mut sim, &[site("l2"), site("l3")], 1239.0, &Cancel::new())
+            .expect("crossings");
+        let times: Vec<(&str, f64)> = got.iter().map(|c| (c.site.as_str(), c.time_s)).collect();
+        assert_eq!(times.len(), 2, "{times:?}");
+        assert_eq!(times[0].0, "l3");
+        assert!((times[0].1 - 1236.881102).abs() < 1e-9, "{times:?}");
+        assert_eq!(times[1], ("l2", 1237.0));
     }
 
     #[test]

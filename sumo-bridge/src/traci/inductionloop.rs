@@ -13,7 +13,8 @@ pub struct LoopVehicle {
     /// Vehicle length (m).
     pub length_m: f64,
     /// When its front reached the loop (s of simulation time; one step later than the
-    /// output files' clock, [`crate::stepping::collect_crossings`] shifts it).
+    /// output files' clock but for a lane change onto the loop,
+    /// [`crate::stepping::collect_crossings`] shifts it).
     pub entry_s: f64,
     /// When its rear left the loop (s); −1 while the vehicle is still on the loop.
     pub leave_s: f64,
