@@ -286,11 +286,11 @@ fn check_ticks(figure: &str, svg: &str) {
     assert!(count > 10, "{figure}: only {count} tick labels");
 }
 
-/// The `bumpyield sweep` command lines of the README and scenarios/README.md, without the
-/// program's name and the comments.
+/// The `bumpyield sweep` command lines of the README, docs/guide.md and scenarios/README.md,
+/// without the program's name and the comments.
 fn readme_sweeps() -> Vec<Vec<String>> {
     let mut out = Vec::new();
-    for file in ["README.md", "scenarios/README.md"] {
+    for file in ["README.md", "docs/guide.md", "scenarios/README.md"] {
         let text = std::fs::read_to_string(here().join(file)).expect("README");
         for line in text.lines().map(str::trim) {
             if let Some(command) = line.strip_prefix("bumpyield sweep ") {

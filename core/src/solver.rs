@@ -17,8 +17,8 @@ use std::fmt::Debug;
 pub const MAX_GUARDS: usize = 32;
 
 /// Most steps of one integration (accepted and rejected): a crossing takes about 140 at the
-/// run's tolerance (README, callgrind figures), so a million is a model gone wrong, stopped in
-/// seconds rather than run for ever.
+/// run's tolerance (docs/performance.md, instruction counts), so a million is a model gone
+/// wrong, stopped in seconds rather than run for ever.
 pub const MAX_STEPS: usize = 1_000_000;
 
 /// Events are located to this width in time (s): every mode switch of docs/model.md §5 is an event.

@@ -27,7 +27,7 @@ pub(super) fn default_out(scenario: &Path, suffix: &str) -> PathBuf {
 
 /// The default balance tolerance of a run is 10 × its solver tolerance, at least this: the
 /// balance closes to a few rtol, but to no better than about 1e-8 whatever the rtol (campus-lot
-/// at rtol 1e-3 to 1e-12: README, "What `run` writes").
+/// at rtol 1e-3 to 1e-12: docs/performance.md, "Energy balance and rtol").
 const MIN_DEFAULT_BALANCE_TOL: f64 = 1e-7;
 
 /// Everything the batch needs from the command line.

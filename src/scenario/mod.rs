@@ -217,11 +217,12 @@ pub const DEFAULT_TABLE_TOL: f64 = 1e-4;
 /// Accepted `table_tol`: no tighter than the ODE's own convergence, no looser than 1 %.
 const TABLE_TOLS: std::ops::RangeInclusive<f64> = 1e-6..=1e-2;
 
-/// Default solver tolerance of a run: energies converged to about 1e-7 (see README).
+/// Default solver tolerance of a run: energies converged to about 1e-7 (scenarios/README.md,
+/// `rtol`).
 pub const RUN_RTOL: f64 = 1e-6;
 /// Accepted `rtol`: looser than 1e-3 the stops chatter (a pickup at 2.2 m/s on campus-lot at
 /// 3e-3); tighter than 1e-12 buys nothing, the energy balance closing to about 1e-8 whatever
-/// the rtol (README, "What `run` writes").
+/// the rtol (docs/performance.md, "Energy balance and rtol").
 const RTOLS: std::ops::RangeInclusive<f64> = 1e-12..=1e-3;
 
 impl Scenario {
