@@ -77,7 +77,7 @@ pub fn optimize(args: &OptimizeArgs, cancel: &Cancel) -> Result<Outcome> {
             Err(_) if cancel.is_cancelled() => return Ok(Searched::Interrupted),
             Err(message) => return Ok(Searched::StartFailed(message)),
         };
-        let warnings = warnings(scenario, &start.warnings);
+        let warnings = warnings(scenario, &plan, &start.warnings);
         if common.strict && !warnings.is_empty() {
             return Ok(Searched::Strict(warnings));
         }

@@ -309,7 +309,7 @@ pub fn run(run_args: &RunArgs, cancel: &Cancel) -> Result<Outcome> {
         );
     }
     year.worth = crate::worth::assess(&scenario, &plan.baseline_runs, &mut year.site_years);
-    let warnings = warnings(&scenario, &year.warnings);
+    let warnings = warnings(&scenario, &plan, &year.warnings);
     let settings = RunSettings {
         balance_tol: ctx.balance_tol,
         balance_tol_defaulted: args.balance_tol.is_none(),
@@ -397,11 +397,15 @@ fn keep_partial(
     )))
 }
 
-/// The warnings of a command, as `run` gathers them: the scenario's, then those its traffic
-/// earned (`year`: a lane without vehicles, traffic past midnight, crossings counted but not
-/// simulated, speeds beyond the validated range), each said on standard error.
-pub(super) fn warnings(scenario: &Scenario, year: &[String]) -> Vec<String> {
+/// The warnings of a command, as `run` gathers them: the scenario's, a SUMO other than the one
+/// tested (from `plan`), then those its traffic earned (`year`: a lane without vehicles,
+/// traffic past midnight, crossings counted but not simulated, speeds beyond the validated
+/// range), each said on standard error.
+pub(super) fn warnings(scenario: &Scenario, plan: &TrafficPlan, year: &[String]) -> Vec<String> {
     let mut warnings = scenario.warnings.clone();
+    warnings.extend(crate::traffic::sumo::version_warning(
+        plan.sumo_version.as_deref(),
+    ));
     warnings.extend(year.iter().cloned());
     for w in &warnings {
         crate::note!("bumpyield: warning: {w}");
@@ -568,7 +572,7 @@ pub fn compare(args: &CompareArgs, cancel: &Cancel) -> Result<Outcome> {
             )))
         }
     };
-    let warnings = warnings(&scenario, &year_warnings);
+    let warnings = warnings(&scenario, &plan, &year_warnings);
     if run.strict && !warnings.is_empty() {
         return Ok(strict_refusal(&warnings, "nothing written"));
     }

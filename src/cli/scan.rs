@@ -158,7 +158,7 @@ impl Scan<'_> {
     ) -> Result<Outcome> {
         let (scenario, scanned, year) = (self.scenario, &self.scanned, made.year);
         let rows = rank(&self.candidates, year, made.speeds);
-        let warnings = warnings(scanned, &year.warnings);
+        let warnings = warnings(scanned, made.plan, &year.warnings);
         let timing = made.timing.clone();
         let mut record = summary(scanned, made.plan, year, made.settings, &warnings, timing);
         let page = ScanPage {

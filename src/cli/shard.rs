@@ -564,7 +564,7 @@ fn merge_into(
         };
         return scan.write(set, &made, &ending, &adjust);
     }
-    let warnings = warnings(scenario, &year.warnings);
+    let warnings = warnings(scenario, &plan, &year.warnings);
     let mut record = summary(scenario, &plan, &year, &run_settings, &warnings, timing);
     adjust(&mut record);
     report::write_year(&set, scenario, &year, &record)?;

@@ -183,6 +183,17 @@ fn timeouts(setup: &SumoSetup) -> Timeouts {
     }
 }
 
+/// A warning when SUMO's version line (`Eclipse SUMO sumo 1.28.0`) is not of the release
+/// bumpyield is tested with: its traffic and its output files may differ.
+pub fn version_warning(version: Option<&str>) -> Option<String> {
+    let tested = sumo_bridge::sumo::TESTED_VERSION;
+    let version = version?;
+    let found = version.split_whitespace().last().unwrap_or(version);
+    (found != tested).then(|| {
+        format!("SUMO_HOME's SUMO is {found} (`{version}`); bumpyield is tested with SUMO {tested} (pip install eclipse-sumo=={tested}): its traffic may differ")
+    })
+}
+
 /// SUMO's version line ("Eclipse SUMO sumo Version 1.28.0"), for the record.
 fn sumo_version(sumo: &Path) -> Option<String> {
     let out = std::process::Command::new(sumo)
@@ -594,4 +605,19 @@ fn to_recorded(c: &Crossing, setup: &SumoSetup) -> Result<RecordedCrossing> {
         speed_mps: c.speed_mps,
         mass_kg: setup.scale_mass.then_some(c.mass_kg),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sumo_other_than_the_tested_one_is_a_warning_naming_both() {
+        assert_eq!(version_warning(Some("Eclipse SUMO sumo 1.28.0")), None);
+        assert_eq!(version_warning(None), None);
+        assert_eq!(
+            version_warning(Some("Eclipse SUMO sumo 1.27.1")).as_deref(),
+            Some("SUMO_HOME's SUMO is 1.27.1 (`Eclipse SUMO sumo 1.27.1`); bumpyield is tested with SUMO 1.28.0 (pip install eclipse-sumo==1.28.0): its traffic may differ")
+        );
+    }
 }

@@ -19,6 +19,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+/// The SUMO release bumpyield is tested with (its byte layouts, clocks and defaults are
+/// docs/sumo-notes.md's).
+pub const TESTED_VERSION: &str = "1.28.0";
+
 /// The `sumo` binary: `$SUMO_HOME/bin/sumo` (the real binary, not PyPI's Python wrapper).
 pub fn sumo_binary() -> Result<PathBuf> {
     let home = std::env::var_os("SUMO_HOME").ok_or_else(|| BridgeError::SumoMissing {
