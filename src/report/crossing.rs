@@ -1,6 +1,7 @@
 //! What a crossing reports: the JSON object of `bumpyield crossing --json`, the readable table,
 //! and the flat CSV row of `bumpyield sweep`.
 
+use crate::report::style::percent;
 use crate::units::{KMH, MPH};
 use bumpyield_core::{CrossingOptions, CrossingResult, HarvesterDesign, Tyre, Vehicle};
 use serde::Serialize;
@@ -92,7 +93,7 @@ impl CrossingReport {
             ("work of tyres on cover", format!("{:.2} J", r.tyre_work_j)),
             (
                 "share reaching the load",
-                format!("{:.1} %", 100.0 * self.load_share_of_cover_work),
+                percent(self.load_share_of_cover_work),
             ),
             ("impact loss", format!("{:.2} J", r.impact_loss_j)),
             (

@@ -3,95 +3,17 @@
 //! calendar of day types. Each `<svg>` carries the `id` the report's readers and tests find it
 //! by.
 
+use crate::report::style::{
+    escape, figure, step_decimals, tick_label, tick_step, Colour, BLUE, DAY_TYPES, FONT, INK,
+    SKY_BLUE,
+};
 use crate::scenario::calendar::Calendar;
 use chrono::Datelike;
 use std::fmt::Write;
 
-const FONT: &str = "DejaVu Sans, Verdana, sans-serif";
-/// Okabe–Ito blue (bars), and a darker ink for whiskers and axes.
-const BAR: &str = "#0072b2";
-const YEAR_BAR: &str = "#56b4e9";
-const INK: &str = "#111";
-/// Day types' colours (Okabe–Ito): weekday, saturday, sunday, holiday (the built-in day types,
-/// from light to dark), then a scenario's own day types in the order of their names.
-const DAY_COLOURS: [&str; 8] = [
-    "#56b4e9", "#e69f00", "#d55e00", "#000000", "#009e73", "#cc79a7", "#f0e442", "#999999",
-];
 const MONTHS: [&str; 12] = [
     "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
 ];
-
-fn escape(text: &str) -> String {
-    quick_xml::escape::escape(text).into_owned()
-}
-
-/// A figure's number as people read it: three significant digits, no trailing zeros
-/// (`12 300`, `4.56`, `0.36`), thin-spaced thousands.
-pub fn figure(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    let a = x.abs();
-    let text = if a >= 100.0 || a == 0.0 {
-        format!("{x:.0}")
-    } else if a >= 10.0 {
-        format!("{x:.1}")
-    } else if a >= 1.0 {
-        format!("{x:.2}")
-    } else {
-        let decimals = (2.0 - a.log10().floor()).min(9.0) as usize;
-        format!("{x:.decimals$}")
-    };
-    thousands(&trimmed(&text))
-}
-
-/// `0.360` → `0.36`, `2.0` → `2`, `-0` → `0`.
-fn trimmed(text: &str) -> String {
-    let text = if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        text
-    };
-    if text == "-0" { "0" } else { text }.to_string()
-}
-
-/// A tick's label: as many decimals as its spacing `step` needs (`0`, `0.5`, `12 000`).
-fn tick_label(value: f64, step: f64) -> String {
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
-    thousands(&trimmed(&format!("{value:.decimals$}")))
-}
-
-/// `12300.5` → `12 300.5`.
-fn thousands(text: &str) -> String {
-    let (sign, rest) = text.strip_prefix('-').map_or(("", text), |r| ("-", r));
-    let (int, frac) = rest.split_once('.').map_or((rest, ""), |(i, f)| (i, f));
-    if int.len() <= 4 {
-        return text.to_string();
-    }
-    let mut out = String::new();
-    for (i, c) in int.chars().enumerate() {
-        if i > 0 && (int.len() - i) % 3 == 0 {
-            out.push('\u{202f}');
-        }
-        out.push(c);
-    }
-    if frac.is_empty() {
-        format!("{sign}{out}")
-    } else {
-        format!("{sign}{out}.{frac}")
-    }
-}
-
-/// A tick spacing of 1, 2 or 5 × 10ⁿ giving about five ticks up to `top`.
-fn tick_step(top: f64) -> f64 {
-    let raw = (top / 5.0).max(1e-12);
-    let magnitude = 10f64.powf(raw.log10().floor());
-    [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * magnitude)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * magnitude)
-}
 
 /// One entry of a ranking: its name, its mean yearly energy and, with replications, its P50
 /// and P90.
@@ -133,7 +55,7 @@ pub fn ranking(id: &str, title: &str, rows: &[Ranked<'_>]) -> String {
         let w = r.kwh.max(0.0) * scale;
         let _ = writeln!(
             svg,
-            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}. {}</text><rect x=\"{name_w:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{:.0}\" fill=\"{BAR}\"><title>{} kWh/yr</title></rect>",
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}. {}</text><rect x=\"{name_w:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{:.0}\" fill=\"{BLUE}\"><title>{} kWh/yr</title></rect>",
             name_w - 6.0,
             y + 14.0,
             i + 1,
@@ -181,7 +103,7 @@ pub struct Column {
     pub value: f64,
     pub under: Option<String>,
     pub whisker: Option<(f64, f64)>,
-    pub fill: &'static str,
+    pub fill: Colour,
 }
 
 /// Vertical columns on a value axis from 0, each labelled with its value.
@@ -221,7 +143,7 @@ fn columns(id: &str, title: &str, y_label: &str, cols: &[Column], note: &str) ->
             LEFT + plot_w,
             LEFT - 6.0,
             y(tick) + 4.0,
-            tick_label(tick, step)
+            tick_label(tick, step_decimals(step))
         );
     }
     for (i, c) in cols.iter().enumerate() {
@@ -294,7 +216,7 @@ pub fn day_types(
             value: *kwh,
             under: None,
             whisker: None,
-            fill: BAR,
+            fill: BLUE,
         })
         .collect();
     cols.push(Column {
@@ -302,7 +224,7 @@ pub fn day_types(
         value: year.kwh,
         under: Some("mean".into()),
         whisker: year.p90.zip(year.p50),
-        fill: YEAR_BAR,
+        fill: SKY_BLUE,
     });
     let note = if year.p50.is_some() {
         "The year's whisker: from P90 (exceeded in 90 % of the replications) to P50 (the median)."
@@ -322,7 +244,7 @@ pub fn monthly(kwh_by_month: &[f64; 12], factors: &[f64; 12]) -> String {
             value: *kwh,
             under: Some(format!("× {}", crate::output::num(*f))),
             whisker: None,
-            fill: BAR,
+            fill: BLUE,
         })
         .collect();
     columns(
@@ -364,7 +286,7 @@ pub fn calendar_strip(calendar: &Calendar) -> String {
             .position(|b| *b == day_type)
             .or_else(|| own.iter().position(|k| *k == day_type).map(|i| i + 4))
             .unwrap_or(0);
-        DAY_COLOURS[i % DAY_COLOURS.len()]
+        DAY_TYPES[i % DAY_TYPES.len()]
     };
     let height = TOP + 12.0 * CELL_H + 20.0 + 22.0 * weights.len().div_ceil(4) as f64;
     let mut svg = header("calendar", LEFT + 31.0 * CELL_W + 20.0, height);
@@ -436,22 +358,6 @@ pub fn with_id(svg: &str, id: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn figures_read_without_noise() {
-        assert_eq!(figure(85510.18999999999), "85\u{202f}510");
-        assert_eq!(figure(1234.6), "1235");
-        assert_eq!(figure(12.345), "12.3");
-        assert_eq!(figure(0.003), "0.003");
-        assert_eq!(figure(0.36), "0.36");
-        assert_eq!(figure(-0.0), "0");
-        assert_eq!(tick_label(5.0, 5.0), "5");
-        assert_eq!(tick_label(0.5, 0.5), "0.5");
-        assert_eq!(tick_label(12_000.0, 2000.0), "12\u{202f}000");
-        assert_eq!(tick_label(-0.0, 0.1), "0");
-        assert_eq!(tick_step(10_000.0), 2000.0);
-        assert_eq!(tick_step(0.9), 0.2);
-    }
 
     #[test]
     fn whiskers_sit_on_the_year_alone() {

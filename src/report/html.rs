@@ -4,6 +4,7 @@
 use crate::report::figures::{self, Ranked};
 use crate::report::map::{network_map, MapLane};
 use crate::report::plots::{svg_string, BarFigure, ColumnFigure};
+use crate::report::style::{fixed_or_dash, percent};
 use crate::report::DailyEnergy;
 use crate::scenario::comfort::COMFORT_BANDS;
 use crate::scenario::Scenario;
@@ -22,15 +23,6 @@ struct ClassRow {
     crossings: String,
     energy: String,
     comfort: String,
-}
-
-fn pct(x: f64) -> String {
-    format!("{:.1} %", 100.0 * x)
-}
-
-/// A yearly figure of the tables, "-" where there is none (one replication has no P50/P90).
-fn kwh(x: Option<f64>) -> String {
-    x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into())
 }
 
 /// Renders the report of a run from its year; `ranking` is the design ranking (empty with one
@@ -76,8 +68,8 @@ pub fn render(scenario: &Scenario, year: &Year, ranking: &[Candidate]) -> Result
             sites => sites,
             totals => minijinja::context! {
                 kwh => format!("{:.1}", years.iter().map(|y| y.yearly_kwh_mean).sum::<f64>()),
-                p50 => kwh(year.all_sites_kwh_p50),
-                p90 => kwh(year.all_sites_kwh_p90),
+                p50 => fixed_or_dash(year.all_sites_kwh_p50, 1),
+                p90 => fixed_or_dash(year.all_sites_kwh_p90, 1),
                 vehicles => format!("{:.0}", years.iter().map(|y| y.vehicles_per_year).sum::<f64>()),
             },
             classes => class_rows(year),
@@ -99,9 +91,9 @@ fn ranking_table(ranking: &[Candidate]) -> Vec<minijinja::Value> {
         .map(|(i, c)| {
             minijinja::context! {
                 rank => i + 1, name => c.name, kwh => format!("{:.1}", c.yearly_kwh),
-                p50 => kwh(c.yearly_kwh_p50), p90 => kwh(c.yearly_kwh_p90),
+                p50 => fixed_or_dash(c.yearly_kwh_p50, 1), p90 => fixed_or_dash(c.yearly_kwh_p90, 1),
                 vehicles => format!("{:.0}", c.vehicles_per_year),
-                comfort => pct(c.share_over_comfort),
+                comfort => percent(c.share_over_comfort),
             }
         })
         .collect()
@@ -173,7 +165,7 @@ fn class_rows(year: &Year) -> Vec<ClassRow> {
             name: name.clone(),
             crossings: format!("{:.0}", t.crossings),
             energy: format!("{:.1}", t.energy_j / t.crossings.max(1e-12)),
-            comfort: pct(t.over_comfort / t.crossings.max(1e-12)),
+            comfort: percent(t.over_comfort / t.crossings.max(1e-12)),
         })
         .collect()
 }
@@ -237,10 +229,10 @@ fn site_context(scenario: &Scenario, y: &SiteYear) -> minijinja::Value {
     minijinja::context! {
         site => y.site, name => y.name, chart => chart, days => days,
         kwh => format!("{:.1}", y.yearly_kwh_mean),
-        p50 => kwh(y.yearly_kwh_p50), p90 => kwh(y.yearly_kwh_p90),
+        p50 => fixed_or_dash(y.yearly_kwh_p50, 1), p90 => fixed_or_dash(y.yearly_kwh_p90, 1),
         vehicles => format!("{:.0}", y.vehicles_per_year),
         per_1000 => format!("{:.3}", y.kwh_per_1000_vehicles),
-        comfort => pct(y.share_over_comfort),
+        comfort => percent(y.share_over_comfort),
     }
 }
 
@@ -428,7 +420,7 @@ fn comfort_bands(classes: &BTreeMap<String, crate::year::Tally>) -> Vec<minijinj
     COMFORT_BANDS
         .iter()
         .zip(counts)
-        .map(|(&(_, band), n)| minijinja::context! { band => band, share => pct(n / total.max(1e-12)) })
+        .map(|(&(_, band), n)| minijinja::context! { band => band, share => percent(n / total.max(1e-12)) })
         .collect()
 }
 
@@ -477,16 +469,15 @@ pub fn render_scan(
     map: &str,
     page: &ScanPage<'_>,
 ) -> Result<String> {
-    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "-".into());
     let best = &rows[..page.top.min(rows.len())];
     let unit = scenario.speed_unit;
     let ranking: Vec<_> = best
         .iter()
         .map(|r| minijinja::context! {
             rank => r.rank, lane => r.lane, kwh => format!("{:.2}", r.kwh_per_year),
-            p50 => opt(r.kwh_p50, &|v| format!("{v:.2}")), p90 => opt(r.kwh_p90, &|v| format!("{v:.2}")),
+            p50 => fixed_or_dash(r.kwh_p50, 2), p90 => fixed_or_dash(r.kwh_p90, 2),
             vehicles => format!("{:.0}", r.vehicles_per_year), per_1000 => format!("{:.3}", r.kwh_per_1000_vehicles),
-            comfort => pct(r.share_over_comfort), speed => opt(r.mean_speed_mps, &|v| format!("{:.1}", v / unit.mps())),
+            comfort => percent(r.share_over_comfort), speed => fixed_or_dash(r.mean_speed_mps.map(|v| v / unit.mps()), 1),
         })
         .collect();
     let bars: Vec<(String, f64)> = best

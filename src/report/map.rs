@@ -1,6 +1,7 @@
 //! The scan report's pictures, drawn as plain SVG: the network map (every lane in light grey,
 //! the candidates coloured by yearly energy, the best labelled) and the ranking's bars.
 
+use crate::report::style::{escape, sequential, FONT, INK, SEQUENTIAL};
 use std::fmt::Write;
 
 /// Width of the map (px); its height follows the network's shape, at most [`MAP_MAX_H`].
@@ -12,36 +13,12 @@ const LEGEND_H: f64 = 50.0;
 /// A label's letters (px): their width is estimated as `LABEL_CHAR_W` per character.
 const LABEL_FONT_PX: f64 = 11.0;
 const LABEL_CHAR_W: f64 = 6.6;
-/// The sequential scale, low to high (ColorBrewer YlOrRd, 5 classes).
-const SCALE: [(u8, u8, u8); 5] = [
-    (255, 255, 178),
-    (254, 204, 92),
-    (253, 141, 60),
-    (240, 59, 32),
-    (189, 0, 38),
-];
-
 /// A candidate on the map: its lane shape (network coordinates), its yearly energy and, for
 /// the best, its label.
 pub struct MapLane<'a> {
     pub shape: &'a [(f64, f64)],
     pub kwh_per_year: f64,
     pub label: Option<String>,
-}
-
-/// The colour of `share` (0 to 1) on the sequential scale.
-fn colour(share: f64) -> String {
-    let t = share.clamp(0.0, 1.0) * (SCALE.len() - 1) as f64;
-    let i = (t.floor() as usize).min(SCALE.len() - 2);
-    let f = t - i as f64;
-    let mix = |a: u8, b: u8| (f64::from(a) + f * (f64::from(b) - f64::from(a))).round() as u8;
-    let (a, b) = (SCALE[i], SCALE[i + 1]);
-    format!(
-        "#{:02x}{:02x}{:02x}",
-        mix(a.0, b.0),
-        mix(a.1, b.1),
-        mix(a.2, b.2)
-    )
 }
 
 /// Network coordinates to the picture's (y down).
@@ -145,17 +122,13 @@ fn midpoint(shape: &[(f64, f64)]) -> (f64, f64) {
     shape.first().copied().unwrap_or((0.0, 0.0))
 }
 
-fn escape(text: &str) -> String {
-    quick_xml::escape::escape(text).into_owned()
-}
-
 /// The network map: `lanes` (every lane's shape, network coordinates) in light grey, the
 /// candidates over them coloured by kWh/yr with a legend, the labelled ones labelled.
 pub fn network_map(lanes: &[Vec<(f64, f64)>], candidates: &[MapLane<'_>]) -> String {
     let frame = Frame::fit(lanes);
     let height = frame.height + LEGEND_H;
     let mut svg = format!(
-        "<svg id=\"map\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{MAP_W:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {MAP_W:.0} {height:.0}\" font-family=\"DejaVu Sans, Verdana, sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<g fill=\"none\" stroke=\"#d0d0d0\" stroke-width=\"1.5\" stroke-linecap=\"round\">\n"
+        "<svg id=\"map\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{MAP_W:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {MAP_W:.0} {height:.0}\" font-family=\"{FONT}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<g fill=\"none\" stroke=\"#d0d0d0\" stroke-width=\"1.5\" stroke-linecap=\"round\">\n"
     );
     for shape in lanes {
         let _ = writeln!(svg, "<polyline points=\"{}\"/>", frame.polyline(shape));
@@ -174,11 +147,14 @@ pub fn network_map(lanes: &[Vec<(f64, f64)>], candidates: &[MapLane<'_>]) -> Str
             svg,
             "<polyline points=\"{}\" stroke=\"{}\"><title>{:.3} kWh/yr</title></polyline>",
             frame.polyline(c.shape),
-            colour(share),
+            sequential(share),
             c.kwh_per_year
         );
     }
-    svg.push_str("</g>\n<g font-size=\"11\" fill=\"#111\" stroke=\"white\" stroke-width=\"3\" paint-order=\"stroke\">\n");
+    let _ = writeln!(
+        svg,
+        "</g>\n<g font-size=\"11\" fill=\"{INK}\" stroke=\"white\" stroke-width=\"3\" paint-order=\"stroke\">"
+    );
     let mut placed: Vec<LabelBox> = Vec::new();
     for c in candidates {
         let Some(label) = &c.label else { continue };
@@ -188,7 +164,7 @@ pub fn network_map(lanes: &[Vec<(f64, f64)>], candidates: &[MapLane<'_>]) -> Str
         placed.push(b);
         let _ = writeln!(
             svg,
-            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2.5\" fill=\"#111\" stroke=\"none\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
+            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2.5\" fill=\"{INK}\" stroke=\"none\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
             b.0,
             b.3 - 3.0,
             escape(label)
@@ -202,19 +178,19 @@ pub fn network_map(lanes: &[Vec<(f64, f64)>], candidates: &[MapLane<'_>]) -> Str
 
 /// The colour scale's legend under the map: a gradient from 0 to `top` kWh/yr.
 fn legend(svg: &mut String, y: f64, top: f64) {
-    let stops: String = (0..SCALE.len())
+    let stops: String = (0..SEQUENTIAL.len())
         .map(|i| {
-            let share = i as f64 / (SCALE.len() - 1) as f64;
+            let share = i as f64 / (SEQUENTIAL.len() - 1) as f64;
             format!(
                 "<stop offset=\"{:.0}%\" stop-color=\"{}\"/>",
                 100.0 * share,
-                colour(share)
+                sequential(share)
             )
         })
         .collect();
     let _ = writeln!(
         svg,
-        "<defs><linearGradient id=\"kwh-scale\">{stops}</linearGradient></defs>\n<g font-size=\"12\" fill=\"#111\"><text x=\"{MAP_PAD:.0}\" y=\"{:.1}\">kWh per year</text><rect x=\"{:.0}\" y=\"{:.1}\" width=\"300\" height=\"12\" fill=\"url(#kwh-scale)\" stroke=\"#999\"/><text x=\"{:.0}\" y=\"{:.1}\">0</text><text x=\"{:.0}\" y=\"{:.1}\" text-anchor=\"end\">{top:.1}</text></g>",
+        "<defs><linearGradient id=\"kwh-scale\">{stops}</linearGradient></defs>\n<g font-size=\"12\" fill=\"{INK}\"><text x=\"{MAP_PAD:.0}\" y=\"{:.1}\">kWh per year</text><rect x=\"{:.0}\" y=\"{:.1}\" width=\"300\" height=\"12\" fill=\"url(#kwh-scale)\" stroke=\"#999\"/><text x=\"{:.0}\" y=\"{:.1}\">0</text><text x=\"{:.0}\" y=\"{:.1}\" text-anchor=\"end\">{top:.1}</text></g>",
         y + 20.0,
         MAP_PAD + 110.0,
         y + 10.0,
@@ -233,7 +209,7 @@ pub fn ranking_bars(bars: &[(String, f64)]) -> String {
     let top = bars.iter().map(|b| b.1).fold(0.0, f64::max);
     let height = ROW_H * bars.len() as f64 + 30.0;
     let mut svg = format!(
-        "<svg id=\"site-ranking\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{height:.0}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"12\">\n<text x=\"0\" y=\"14\">kWh per year, best {} candidates</text>\n",
+        "<svg id=\"site-ranking\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{height:.0}\" font-family=\"{FONT}\" font-size=\"12\">\n<text x=\"0\" y=\"14\">kWh per year, best {} candidates</text>\n",
         NAME_W + BAR_W + 90.0,
         bars.len()
     );
@@ -249,7 +225,7 @@ pub fn ranking_bars(bars: &[(String, f64)]) -> String {
             i + 1,
             escape(name),
             ROW_H - 4.0,
-            colour(share),
+            sequential(share),
             NAME_W + w + 4.0,
             y + 13.0
         );
@@ -263,9 +239,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_scale_runs_from_pale_to_dark_and_labels_avoid_each_other() {
-        assert_eq!(colour(0.0), "#ffffb2");
-        assert_eq!(colour(1.0), "#bd0026");
+    fn labels_avoid_each_other() {
         let first = place_label(100.0, 100.0, 60.0, &[]);
         let second = place_label(100.0, 100.0, 60.0, &[first]);
         assert!(!overlaps(first, second));

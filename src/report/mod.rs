@@ -8,6 +8,7 @@ pub mod html;
 pub mod map;
 pub mod parquet;
 pub mod plots;
+pub mod style;
 pub mod summary;
 pub mod table;
 

@@ -6,6 +6,7 @@
 //! `<g class="legend-entry">` carrying its `data-name`, its dashes as `stroke-dasharray`.
 
 use crate::output::write_file;
+use crate::report::style::{escape, tick_label, Colour, BLUE, SERIES};
 use anyhow::{anyhow, bail, Result};
 use bumpyield_core::CrossingSample;
 use image::ImageEncoder;
@@ -18,19 +19,12 @@ use std::path::Path;
 
 mod svg;
 
-/// Okabe & Ito's eight colours for colour-blind readers, dark to light so that the first
-/// series differ most: black, blue, vermilion, bluish green, orange, sky blue, reddish purple,
-/// yellow.
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(0, 0, 0),
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(204, 121, 167),
-    RGBColor(240, 228, 66),
-];
+impl From<Colour> for RGBColor {
+    fn from(Colour(r, g, b): Colour) -> Self {
+        RGBColor(r, g, b)
+    }
+}
+
 /// Dash patterns in pixels (on, off, on, off...), solid first and the faint dotted one late;
 /// each has an even length.
 const DASHES: [&[u32]; 8] = [
@@ -144,40 +138,6 @@ fn png_bytes<F: Figure>(figure: &F) -> Result<Vec<u8>> {
     Ok(png)
 }
 
-/// A tick label: no trailing zeros, no `-0`, thousands separated by spaces (`12 000`,
-/// `0.25`, `-1 500.5`); `decimals` is the most the axis needs.
-pub fn tick_label(value: f64, decimals: usize) -> String {
-    let fixed = format!("{value:.decimals$}");
-    let trimmed = if fixed.contains('.') {
-        fixed.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        fixed.as_str()
-    };
-    let (negative, digits) = match trimmed.strip_prefix('-') {
-        Some(rest) => (true, rest),
-        None => (false, trimmed),
-    };
-    let (whole, fraction) = match digits.split_once('.') {
-        Some((w, f)) => (w, Some(f)),
-        None => (digits, None),
-    };
-    let mut out = String::new();
-    if negative && digits.chars().any(|c| c.is_ascii_digit() && c != '0') {
-        out.push('-');
-    }
-    for (i, digit) in whole.chars().enumerate() {
-        if i > 0 && (whole.len() - i) % 3 == 0 {
-            out.push(' ');
-        }
-        out.push(digit);
-    }
-    if let Some(f) = fraction {
-        out.push('.');
-        out.push_str(f);
-    }
-    out
-}
-
 /// A linear or logarithmic axis over [lo, hi].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Axis {
@@ -284,7 +244,7 @@ enum Marker {
 fn look(k: usize) -> Look {
     let (colour, round) = (k % 8, k / 8);
     Look {
-        colour: PALETTE[colour],
+        colour: SERIES[colour].into(),
         dash: DASHES[(colour + round) % 8],
         marker: MARKERS[(colour + 2 * round) % 8],
     }
@@ -645,7 +605,7 @@ fn legend_width(names: impl Iterator<Item = impl AsRef<str>>) -> i32 {
 fn series_group(name: &str) -> String {
     format!(
         "<g class=\"series\" data-name=\"{0}\"><title>{0}</title>\n",
-        svg::escape(name)
+        escape(name)
     )
 }
 
@@ -680,7 +640,7 @@ fn draw_legend<DB: DrawingBackend>(
         let y = top + 4 + LEGEND_ROW * row as i32 + LEGEND_ROW / 2;
         svg::markup(&format!(
             "<g class=\"legend-entry\" data-name=\"{}\">\n",
-            svg::escape(&s.name)
+            escape(&s.name)
         ));
         draw_line(column, vec![(12, y), (12 + SAMPLE_W, y)], &look)?;
         if markers {
@@ -1037,7 +997,10 @@ impl Figure for BarFigure {
         chart
             .draw_series(self.bars.iter().enumerate().map(|(i, (_, v))| {
                 let x = i as f64;
-                Rectangle::new([(x - 0.35, 0.0), (x + 0.35, *v)], PALETTE[1].filled())
+                Rectangle::new(
+                    [(x - 0.35, 0.0), (x + 0.35, *v)],
+                    RGBColor::from(BLUE).filled(),
+                )
             }))
             .map_err(err)?;
         let base = plot.get_base_pixel();
@@ -1115,7 +1078,10 @@ impl Figure for ColumnFigure {
         chart
             .draw_series(self.columns.iter().map(|&(a, b, h)| {
                 let gap = (b - a) * 0.06;
-                Rectangle::new([(a + gap, 0.0), (b - gap, h)], PALETTE[1].filled())
+                Rectangle::new(
+                    [(a + gap, 0.0), (b - gap, h)],
+                    RGBColor::from(BLUE).filled(),
+                )
             }))
             .map_err(err)?;
         Ok(())

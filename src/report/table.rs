@@ -2,6 +2,7 @@
 //! ranking. Each column is as wide as its widest cell, so a long site id never runs into the
 //! next column.
 
+use crate::report::style::{fixed_or_dash, percent};
 use crate::report::DailyEnergy;
 use crate::scenario::Scenario;
 use crate::year::{Candidate, Year};
@@ -48,11 +49,6 @@ fn cells<const N: usize>(texts: [&str; N]) -> Vec<String> {
     texts.iter().map(|t| (*t).to_string()).collect()
 }
 
-/// A yearly energy, "-" where there is none (one replication has no P50 or P90).
-fn kwh(x: Option<f64>) -> String {
-    x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into())
-}
-
 /// The short table printed by `run`: energy per day type (in Wh for a site that makes less
 /// than 0.1 kWh a day) and per year, per site and for all sites.
 pub fn table(scenario: &Scenario, year: &Year) -> String {
@@ -91,11 +87,11 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
         sites.push(vec![
             y.site.clone(),
             format!("{:.1}", y.yearly_kwh_mean),
-            kwh(y.yearly_kwh_p50),
-            kwh(y.yearly_kwh_p90),
+            fixed_or_dash(y.yearly_kwh_p50, 1),
+            fixed_or_dash(y.yearly_kwh_p90, 1),
             format!("{:.0}", y.vehicles_per_year),
             format!("{:.3}", y.kwh_per_1000_vehicles),
-            format!("{:.1} %", 100.0 * y.share_over_comfort),
+            percent(y.share_over_comfort),
         ]);
     }
     if years.len() > 1 {
@@ -103,11 +99,11 @@ pub fn table(scenario: &Scenario, year: &Year) -> String {
         sites.push(vec![
             all.name,
             format!("{:.1}", all.yearly_kwh),
-            kwh(all.yearly_kwh_p50),
-            kwh(all.yearly_kwh_p90),
+            fixed_or_dash(all.yearly_kwh_p50, 1),
+            fixed_or_dash(all.yearly_kwh_p90, 1),
             format!("{:.0}", all.vehicles_per_year),
             String::new(),
-            format!("{:.1} %", 100.0 * all.share_over_comfort),
+            percent(all.share_over_comfort),
         ]);
     }
     out.push_str(&columns(&sites, &[0]));
@@ -131,10 +127,10 @@ pub fn ranking(scenario: &Scenario, what: &str, ranking: &[Candidate]) -> String
             (i + 1).to_string(),
             c.name.clone(),
             format!("{:.1}", c.yearly_kwh),
-            kwh(c.yearly_kwh_p50),
-            kwh(c.yearly_kwh_p90),
+            fixed_or_dash(c.yearly_kwh_p50, 1),
+            fixed_or_dash(c.yearly_kwh_p90, 1),
             format!("{:.0}", c.vehicles_per_year),
-            format!("{:.1} %", 100.0 * c.share_over_comfort),
+            percent(c.share_over_comfort),
         ]);
     }
     columns(&rows, &[0, 1])

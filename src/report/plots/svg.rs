@@ -1,6 +1,7 @@
 //! The SVG drawing backend: plotters' drawing calls written as SVG elements, with room for the
 //! figure's own markup (series groups, dash patterns) between them, in drawing order.
 
+use crate::report::style::escape;
 use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
@@ -52,15 +53,6 @@ pub fn markup(text: &str) {
             doc.push_str(text);
         }
     });
-}
-
-/// Text escaped for XML content and attributes.
-pub fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-        .replace('\'', "&apos;")
 }
 
 fn colour(c: BackendColor) -> String {
