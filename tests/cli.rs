@@ -380,6 +380,18 @@ fn bad_input_is_refused_with_a_clear_message() {
                 "0",
             ],
         ),
+        (
+            "tolerance past what the solver can hold",
+            &[
+                "crossing",
+                "--vehicle",
+                "class-d",
+                "--speed",
+                "5mph",
+                "--rtol",
+                "1e-300",
+            ],
+        ),
         ("missing speed", &["crossing", "--vehicle", "class-d"]),
         (
             "range without spacing",

@@ -445,6 +445,23 @@ fn merge_refuses_forged_rows_even_with_their_hash_recomputed() {
         "{}",
         merge.stderr
     );
+    // A speed no vehicle crosses a harvester at (the row's speed follows its vehicle).
+    let (merge, _dir) = merge_after(|shard| {
+        let mut bytes = std::fs::read(shard.join("units.bin")).expect("units.bin");
+        let at = bytes
+            .windows(7)
+            .position(|w| w == b"class-c")
+            .expect("a class-c row")
+            + 7;
+        bytes[at..at + 8].copy_from_slice(&1e39f64.to_le_bytes());
+        forge_units(shard, &bytes);
+    });
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    assert!(
+        merge.stderr.contains("a simulated crossing at 1e39 m/s"),
+        "{}",
+        merge.stderr
+    );
 }
 
 #[test]

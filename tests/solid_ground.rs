@@ -1225,3 +1225,26 @@ fn joining_a_sumo_that_is_not_there_says_what_it_waits_for_and_gives_up() {
         "{errors}"
     );
 }
+
+#[test]
+fn a_hung_sumo_under_traci_is_ended_after_hung_after_s_too() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let home = campus_with_hung_sumo(d, "hung_after_s = 2");
+    let toml = std::fs::read_to_string(d.join("scenario.toml")).expect("toml");
+    write(
+        d,
+        "scenario.toml",
+        &toml.replace("source = \"sumo-output\"", "source = \"traci\""),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(d)
+        .env("SUMO_HOME", &home)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("SUMO did nothing for 2 s"), "{stderr}");
+    assert!(!sumo_pids(d).iter().any(|p| still_runs(p)));
+}

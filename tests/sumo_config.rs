@@ -396,7 +396,8 @@ fn sites_whose_harvesters_overlap_are_refused_naming_both() {
     let twin = |pos: f64| {
         format!("\n[[site]]\nid = \"twin\"\nsumo = {{ edge = \"B1C1\", pos = {pos:?} }}\n")
     };
-    for pos in [75.0, 77.5, 71.1] {
+    // End to end (79 m, 71 m) too: netconvert cannot split the edge twice at one point.
+    for pos in [75.0, 77.5, 71.1, 79.0, 71.0] {
         let folder = shipped_with(
             &dir.path().join(format!("{pos}")),
             "street-grid",
@@ -410,13 +411,13 @@ fn sites_whose_harvesters_overlap_are_refused_naming_both() {
             "{stderr}"
         );
     }
-    for pos in [79.0, 71.0] {
+    for pos in [79.1, 70.9] {
         let folder = shipped_with(
             &dir.path().join(format!("{pos}")),
             "street-grid",
             &twin(pos),
         );
-        assert!(loads(&folder), "bumps end to end at {pos} m");
+        assert!(loads(&folder), "bumps 0.1 m apart at {pos} m");
     }
     // Without bumps, a site is its harvester's cover (the thesis design's: 0.3683 m).
     let gate = |pos: f64| {

@@ -193,6 +193,14 @@ impl CrossingRow {
             Source::Counted(_) if self.energy_gen_j != 0.0 || self.tyre_work_j != 0.0 => {
                 Some("a vehicle counted, not simulated, with energies".into())
             }
+            Source::Table | Source::Ode(_)
+                if !(MIN_CROSSING_SPEED_MPS..=MAX_CROSSING_SPEED_MPS).contains(&self.speed_mps) =>
+            {
+                Some(format!(
+                    "a simulated crossing at {:e} m/s, outside the {MIN_CROSSING_SPEED_MPS} to {MAX_CROSSING_SPEED_MPS} m/s the model runs",
+                    self.speed_mps
+                ))
+            }
             _ => None,
         }
     }

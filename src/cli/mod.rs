@@ -304,8 +304,14 @@ struct SolverArgs {
 
 impl SolverArgs {
     fn options(&self) -> Result<CrossingOptions> {
-        if !(self.rtol > 0.0 && self.rtol < 1.0) {
-            bail!("--rtol {}: expected a tolerance between 0 and 1", self.rtol);
+        let accepted = crate::scenario::RTOLS;
+        if !accepted.contains(&self.rtol) {
+            bail!(
+                "--rtol {:e}: expected a tolerance from {:e} to {:e}, as a scenario's `rtol`",
+                self.rtol,
+                accepted.start(),
+                accepted.end()
+            );
         }
         checked_balance_tol(self.balance_tol)?;
         Ok(CrossingOptions {

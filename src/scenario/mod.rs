@@ -223,7 +223,7 @@ pub const RUN_RTOL: f64 = 1e-6;
 /// Accepted `rtol`: looser than 1e-3 the stops chatter (a pickup at 2.2 m/s on campus-lot at
 /// 3e-3); tighter than 1e-12 buys nothing, the energy balance closing to about 1e-8 whatever
 /// the rtol (docs/performance.md, "Energy balance and rtol").
-const RTOLS: std::ops::RangeInclusive<f64> = 1e-12..=1e-3;
+pub const RTOLS: std::ops::RangeInclusive<f64> = 1e-12..=1e-3;
 
 impl Scenario {
     /// `run --with-baseline`: SUMO's runs are compared with a baseline (the scenario's

@@ -332,6 +332,10 @@ fn place_on_network(
 /// `[sumo] bumps`, else its cover, centred on its position) may touch end to end but not
 /// overlap, or SUMO's vehicles would be counted at both. With bumps, netconvert splits the
 /// whole edge, so bumps on one edge are either the same (sites on its other lanes) or apart.
+/// The least road between two bump edges (m): netconvert splits an edge once at a point, and
+/// SUMO's shortest edge is its POSITION_EPS, 0.1 m.
+const BUMP_GAP_M: f64 = 0.1;
+
 fn check_overlaps(
     net: &Network,
     placements: &[SitePlacement],
@@ -355,10 +359,16 @@ fn check_overlaps(
     let what = if bump.is_some() { "bump" } else { "harvester" };
     for pair in spots.windows(2) {
         let ((along, pa, lane_a, a), (along_b, pb, lane_b, b)) = (pair[0], pair[1]);
-        let apart = (length(a) + length(b)) / 2.0;
         let gap = pb - pa;
-        // End to end is apart, to a micrometre.
-        if along != along_b || gap >= apart - 1e-6 {
+        // Harvesters end to end are apart, to a micrometre; bump edges need an edge between
+        // them (netconvert cannot split an edge twice at one point). Sites at one position on
+        // two lanes of an edge share its bump.
+        let apart = match bump {
+            Some(_) => (length(a) + length(b)) / 2.0 + BUMP_GAP_M,
+            None => (length(a) + length(b)) / 2.0,
+        };
+        let shared_bump = bump.is_some() && gap == 0.0 && lane_a != lane_b;
+        if along != along_b || shared_bump || gap >= apart - 1e-6 {
             continue;
         }
         // Named in the scenario's order.
@@ -370,13 +380,14 @@ fn check_overlaps(
         }
         if lane_a == lane_b {
             bail!(
-                "key `site[{second}].sumo`: sites `{id1}` and `{id2}` overlap on lane `{lane_a}`: their {what}s ({} m and {} m long) are centred at {pos1} m and {pos2} m, so a vehicle would be counted at both; put them at least {} m apart (end to end is fine)",
+                "key `site[{second}].sumo`: sites `{id1}` and `{id2}` overlap on lane `{lane_a}`: their {what}s ({} m and {} m long) are centred at {pos1} m and {pos2} m, so a vehicle would be counted at both; put them at least {} m apart{}",
                 metres(length(first)),
                 metres(length(second)),
-                metres(apart)
+                metres(apart),
+                if bump.is_some() { " (a bump edge needs a stretch of road before the next)" } else { " (end to end is fine)" }
             );
         }
-        if bump.is_some() && gap > 0.0 {
+        if bump.is_some() {
             bail!(
                 "key `site[{second}].sumo`: the bumps of sites `{id1}` (at {pos1} m) and `{id2}` (at {pos2} m) overlap on edge `{along}` (lanes `{lane_a}` and `{lane_b}`): a bump is written across the whole edge, so sites on one edge are at the same position or at least {} m apart",
                 metres(apart)
@@ -1074,9 +1085,17 @@ mod tests {
             length_m: 4.0,
             speed_mps: 3.0,
         });
-        // One bump edge for sites on both lanes; bumps and covers end to end.
+        // One bump edge for sites on both lanes; covers end to end, bumps with road between
+        // (netconvert cannot split an edge twice at one point).
         overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 50.0)], bump).expect("one bump");
-        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 54.0)], bump).expect("end to end");
+        overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 54.1)], bump).expect("a gap");
+        let err = overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_0"], 54.0)], bump)
+            .expect_err("bumps end to end")
+            .to_string();
+        assert!(
+            err.contains("put them at least 4.1 m apart (a bump edge needs a stretch of road before the next)"),
+            "{err}"
+        );
         overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_0"], 50.5)], None).expect("covers");
         overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 50.2)], None).expect("two lanes");
         let err = overlaps(&[("a", &["e_0"], 50.0), ("b", &["e_1"], 52.0)], bump)

@@ -126,10 +126,11 @@ impl Connection {
         self.sumo.take()
     }
 
-    /// `Err` once the SUMO child (if the connection owns one) has exited.
+    /// `Err` once the SUMO child (if the connection owns one) has exited, or has done nothing
+    /// for its `hung_after` while this client waits for its answer.
     fn watch(&mut self) -> Result<()> {
         match self.sumo.as_mut() {
-            Some(sumo) => sumo.check_running(),
+            Some(sumo) => sumo.check_running().and_then(|()| sumo.end_if_hung()),
             None => Ok(()),
         }
     }

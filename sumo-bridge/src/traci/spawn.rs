@@ -162,8 +162,9 @@ fn try_port(
     ]);
     let mut sumo = SumoProcess::start(job, work, own_additional, &args, cancel)?;
     let addr: SocketAddr = ([127, 0, 0, 1], port).into();
-    let mut conn = Connection::connect(addr, timeouts, cancel, &mut || sumo.check_running())
-        .map_err(taken_or)?;
+    // A SUMO that loads its network uses CPU time; one that does nothing will never listen.
+    let mut alive = || sumo.check_running().and_then(|()| sumo.end_if_hung());
+    let mut conn = Connection::connect(addr, timeouts, cancel, &mut alive).map_err(taken_or)?;
     conn.own(sumo);
     match conn.version() {
         Ok((api, _)) if api == TRACI_VERSION => {}
