@@ -19,7 +19,8 @@ use crate::scenario::scan::{ScanPosition, DEFAULT_TOP, MAX_TOP};
 use crate::scenario::Scenario;
 use crate::traffic::TrafficPlan;
 use crate::year::Year;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context as _, Result};
+use std::io::Write as _;
 
 /// A scan's candidates: the network, its lanes that pass the filters and the scenario with a
 /// site per candidate, and how many are shown.
@@ -173,8 +174,15 @@ impl Scan<'_> {
         adjust(&mut record);
         set.write("scan.csv", &crate::scan::csv(&rows)?)?;
         let projected = self.network.projected;
-        let shapes = geojson(scenario, &self.candidates, &rows, projected)?;
-        set.write("scan.geojson", &shapes)?;
+        let mut shapes = set.create("scan.geojson")?;
+        geojson(
+            &scenario.name,
+            &self.candidates,
+            &rows,
+            projected,
+            &mut shapes,
+        )?;
+        shapes.flush().context("cannot write scan.geojson")?;
         let text = crate::output::json_text(&record)?;
         set.write("summary.json", text.as_bytes())?;
         if ending.report {

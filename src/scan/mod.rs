@@ -352,30 +352,19 @@ pub fn csv(rows: &[ScanRow]) -> Result<Vec<u8>> {
     w.into_inner().context("cannot finish scan.csv")
 }
 
-/// scan.geojson: a FeatureCollection with each candidate lane's shape as a LineString, its row
-/// as the properties; the collection's own properties say which coordinates these are.
+/// scan.geojson of scenario `scenario` (its name) into `out`: a FeatureCollection with each candidate lane's shape as a
+/// LineString, its row as the properties; the collection's own properties say which
+/// coordinates these are. Written a feature at a time, so that a scan of every lane of a city
+/// never holds the whole collection (as JSON values or as text) in memory.
 pub fn geojson(
-    scenario: &Scenario,
+    scenario: &str,
     candidates: &[Candidate],
     rows: &[ScanRow],
     projected: bool,
-) -> Result<Vec<u8>> {
+    out: &mut dyn std::io::Write,
+) -> Result<()> {
     let shapes: BTreeMap<&str, &Candidate> =
         candidates.iter().map(|c| (c.lane.as_str(), c)).collect();
-    let features = rows
-        .iter()
-        .map(|r| {
-            let shape: Vec<[f64; 2]> = shapes
-                .get(r.lane.as_str())
-                .map(|c| c.shape.iter().map(|&(a, b)| [a, b]).collect())
-                .unwrap_or_default();
-            Ok(serde_json::json!({
-                "type": "Feature",
-                "geometry": { "type": "LineString", "coordinates": shape },
-                "properties": serde_json::to_value(r)?,
-            }))
-        })
-        .collect::<Result<Vec<_>>>()?;
     let coordinates = if projected {
         "WGS84 longitude, latitude (degrees), through the network's <location projParameter>"
     } else {
@@ -384,15 +373,43 @@ pub fn geojson(
     let collection = serde_json::json!({
         "type": "FeatureCollection",
         "properties": {
-            "scenario": scenario.name,
+            "scenario": scenario,
             "coordinates": coordinates,
             "candidates": rows.len(),
         },
-        "features": features,
+        "features": [],
     });
-    let mut text = crate::output::json_text(&collection).context("cannot write scan.geojson")?;
-    text.push('\n');
-    Ok(text.into_bytes())
+    let text = crate::output::json_text(&collection)?;
+    // The features go in place of the empty list, as the pretty printer would nest them.
+    let head = text
+        .strip_suffix("[]\n}")
+        .ok_or_else(|| anyhow!("scan.geojson: the collection does not end with its features"))?;
+    let mut write = |text: &str| {
+        out.write_all(text.as_bytes())
+            .context("cannot write scan.geojson")
+    };
+    write(head)?;
+    write(if rows.is_empty() { "[]" } else { "[\n    " })?;
+    for (i, r) in rows.iter().enumerate() {
+        let shape: Vec<[f64; 2]> = shapes
+            .get(r.lane.as_str())
+            .map(|c| c.shape.iter().map(|&(a, b)| [a, b]).collect())
+            .unwrap_or_default();
+        let feature = serde_json::json!({
+            "type": "Feature",
+            "geometry": { "type": "LineString", "coordinates": shape },
+            "properties": serde_json::to_value(r)?,
+        });
+        if i > 0 {
+            write(",\n    ")?;
+        }
+        write(&crate::output::json_text(&feature)?.replace('\n', "\n    "))?;
+    }
+    write(if rows.is_empty() {
+        "\n}\n"
+    } else {
+        "\n  ]\n}\n"
+    })
 }
 
 #[cfg(test)]
@@ -426,6 +443,74 @@ mod tests {
             position: ScanPosition::Middle,
             top: None,
             defaults: vec![],
+        }
+    }
+
+    /// scan.geojson as one JSON value, written at once: what the streamed file must equal.
+    fn whole_collection(candidates: &[Candidate], rows: &[ScanRow]) -> String {
+        let features: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                let c = candidates.iter().find(|c| c.lane == r.lane).expect("lane");
+                let shape: Vec<[f64; 2]> = c.shape.iter().map(|&(a, b)| [a, b]).collect();
+                serde_json::json!({
+                    "type": "Feature",
+                    "geometry": { "type": "LineString", "coordinates": shape },
+                    "properties": serde_json::to_value(r).expect("row"),
+                })
+            })
+            .collect();
+        let collection = serde_json::json!({
+            "type": "FeatureCollection",
+            "properties": {
+                "scenario": "grid",
+                "coordinates": "network coordinates x, y (m): the network has no projection (projParameter \"!\")",
+                "candidates": rows.len(),
+            },
+            "features": features,
+        });
+        crate::output::json_text(&collection).expect("text") + "\n"
+    }
+
+    #[test]
+    fn geojson_written_a_feature_at_a_time_is_the_whole_collection_byte_for_byte() {
+        let candidate = |lane: &str, y: f64| Candidate {
+            lane: lane.into(),
+            edge: lane.trim_end_matches("_0").into(),
+            pos_m: 50.0,
+            x: 50.0,
+            y,
+            lonlat: None,
+            shape: vec![(0.0, y), (100.0, y + 0.1)],
+        };
+        let candidates = [candidate("A0B0_0", 0.0), candidate("B0A0_0", 3.2)];
+        let row = |rank: usize, c: &Candidate, kwh: f64| ScanRow {
+            rank,
+            edge: c.edge.clone(),
+            lane: c.lane.clone(),
+            pos_m: c.pos_m,
+            x: c.x,
+            y: c.y,
+            lon: None,
+            lat: None,
+            vehicles_per_year: 1825.0,
+            kwh_per_year: kwh,
+            kwh_p50: None,
+            kwh_p90: None,
+            kwh_per_1000_vehicles: kwh / 1.825,
+            share_over_comfort: 0.1,
+            mean_speed_mps: (kwh > 0.0).then_some(7.123_456_789_012_345),
+        };
+        for rows in [
+            vec![row(1, &candidates[1], 2.5), row(2, &candidates[0], 0.0)],
+            vec![],
+        ] {
+            let mut out = Vec::new();
+            geojson("grid", &candidates, &rows, false, &mut out).expect("written");
+            assert_eq!(
+                String::from_utf8(out).expect("text"),
+                whole_collection(&candidates, &rows)
+            );
         }
     }
 
