@@ -468,7 +468,7 @@ fn an_additional_files_output_into_a_missing_folder_or_a_socket_is_refused_at_lo
 #[test]
 fn sumo_refusals_name_the_keys_the_user_wrote() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let pasubio: [(&str, &str, &str, &str); 6] = [
+    let pasubio: [(&str, &str, &str, &str); 7] = [
         (
             "no day types",
             "scenario.toml",
@@ -492,6 +492,12 @@ fn sumo_refusals_name_the_keys_the_user_wrote() {
             "sumo/run.sumocfg",
             "    <input>",
             "    <time>\n        <begin value=\"dawn\"/>\n    </time>\n\n    <input>",
+        ),
+        (
+            "an output to a TCP connection in the configuration",
+            "sumo/run.sumocfg",
+            "<tripinfo-output value=\"tripinfos.xml\"/>",
+            "<tripinfo-output value=\"127.0.0.1:9999\"/>",
         ),
         (
             "an end past the day in the options",

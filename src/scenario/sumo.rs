@@ -604,6 +604,20 @@ fn resolve_demand(
             options.push((o.name.clone(), o.value.clone()));
         }
         for o in c.output_options() {
+            // SUMO takes `host:port` (a colon past the second character) as a TCP connection.
+            if let Some(socket) = o
+                .value
+                .split(',')
+                .find(|f| f.find(':').is_some_and(|c| c > 1))
+            {
+                bail!(
+                    "key `sumo.config`: {}, line {}: <{} value=\"{}\"> names a TCP connection (host:port): a scenario's SUMO connects nowhere; name a file",
+                    shown_path(dir, &c.file),
+                    o.line,
+                    o.name,
+                    socket.trim()
+                );
+            }
             // Into the run's outputs, each file under its own name (SUMO's `--output-prefix`
             // would need the folders it names inside the run's folder).
             let names: Vec<&str> = o
