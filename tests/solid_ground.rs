@@ -1123,6 +1123,19 @@ fn campus_with_hung_sumo(dir: &Path, extra: &str) -> PathBuf {
     home
 }
 
+/// `run` in `dir` with SUMO_HOME at `home`, which must fail its check (exit 1): its standard error.
+fn failed_run_with_sumo_home(dir: &Path, home: &Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
+        .args(["run", ".", "--out", "out", "--threads", "2"])
+        .current_dir(dir)
+        .env("SUMO_HOME", home)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    stderr
+}
+
 /// The PIDs the stand-in SUMOs wrote.
 fn sumo_pids(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("pids")).unwrap_or_default();
@@ -1144,14 +1157,7 @@ fn a_hung_sumo_is_ended_after_hung_after_s_with_a_message() {
     let d = dir.path();
     let home = campus_with_hung_sumo(d, "hung_after_s = 2");
     let started = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
-        .args(["run", ".", "--out", "out", "--threads", "2"])
-        .current_dir(d)
-        .env("SUMO_HOME", &home)
-        .output()
-        .expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let stderr = failed_run_with_sumo_home(d, &home);
     assert!(
         stderr.contains("SUMO did nothing for 2 s (it used no CPU time"),
         "{stderr}"
@@ -1207,14 +1213,7 @@ fn joining_a_sumo_that_is_not_there_says_what_it_waits_for_and_gives_up() {
         d,
         &format!("hung_after_s = 1\njoin = {{ address = \"127.0.0.1:{port}\", order = 2, day_type = \"weekday\", wait_s = 2 }}"),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
-        .args(["run", ".", "--out", "out", "--threads", "2"])
-        .current_dir(d)
-        .env("SUMO_HOME", &home)
-        .output()
-        .expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let stderr = failed_run_with_sumo_home(d, &home);
     assert!(
         stderr.contains(&format!("joining the SUMO at 127.0.0.1:{port} for the weekday traffic as TraCI client 2: waiting up to 2 s")),
         "{stderr}"
@@ -1237,14 +1236,7 @@ fn a_hung_sumo_under_traci_is_ended_after_hung_after_s_too() {
         "scenario.toml",
         &toml.replace("source = \"sumo-output\"", "source = \"traci\""),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpyield"))
-        .args(["run", ".", "--out", "out", "--threads", "2"])
-        .current_dir(d)
-        .env("SUMO_HOME", &home)
-        .output()
-        .expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let stderr = failed_run_with_sumo_home(d, &home);
     assert!(stderr.contains("SUMO did nothing for 2 s"), "{stderr}");
     assert!(!sumo_pids(d).iter().any(|p| still_runs(p)));
 }

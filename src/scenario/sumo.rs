@@ -987,8 +987,17 @@ fn hung_after(raw: &RawSumo, defaults: &mut dyn FnMut(&str, String)) -> Result<D
         defaults("sumo.hung_after_s", format!("{}", HUNG_AFTER.as_secs()));
         return Ok(HUNG_AFTER);
     };
+    wait_s(
+        "sumo.hung_after_s",
+        s,
+        "that SUMO may use no CPU time before it is taken for hung",
+    )
+}
+
+/// A wait of 1 s to a day, given in seconds under `key`: how long `what`.
+fn wait_s(key: &str, s: f64, what: &str) -> Result<Duration> {
     if !(1.0..=crate::units::DAY_S).contains(&s) {
-        bail!("key `sumo.hung_after_s`: expected seconds from 1 to 86400 that SUMO may use no CPU time before it is taken for hung, got {s}");
+        bail!("key `{key}`: expected seconds from 1 to 86400 {what}, got {s}");
     }
     Ok(Duration::from_secs_f64(s))
 }
@@ -1018,8 +1027,11 @@ fn check_join(raw: &RawSumo, demand: &Demand, replications: u32) -> Result<Optio
     }
     let wait = match join.wait_s {
         None => JOIN_WAIT,
-        Some(s) if (1.0..=crate::units::DAY_S).contains(&s) => Duration::from_secs_f64(s),
-        Some(s) => bail!("key `sumo.join.wait_s`: expected seconds from 1 to 86400 to wait for that SUMO to accept the connection and answer, got {s}"),
+        Some(s) => wait_s(
+            "sumo.join.wait_s",
+            s,
+            "to wait for that SUMO to accept the connection and answer",
+        )?,
     };
     Ok(Some(Join {
         addr,

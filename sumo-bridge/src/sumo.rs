@@ -290,6 +290,14 @@ impl SumoProcess {
         }
     }
 
+    /// [`SumoProcess::check_running`], and `Err` too once SUMO has used no CPU time for the
+    /// job's `hung_after` (it is ended then): for waits while SUMO should be at work (loading,
+    /// stepping), not while it waits for a TraCI client's command.
+    pub fn check_working(&mut self) -> Result<()> {
+        self.check_running()?;
+        self.end_if_hung()
+    }
+
     /// Waits for SUMO to end; an error carries its stderr tail. Cancelling ends it at once, and
     /// so does a SUMO that has used no CPU time for the job's `hung_after`.
     pub fn wait(&mut self) -> Result<()> {
@@ -314,9 +322,8 @@ impl SumoProcess {
     }
 
     /// Once SUMO has used no CPU time for the job's `hung_after`: ends it and says
-    /// [`BridgeError::Hung`]. For waits while SUMO should be at work, not for a SUMO that
-    /// waits for a TraCI client's command.
-    pub fn end_if_hung(&mut self) -> Result<()> {
+    /// [`BridgeError::Hung`].
+    fn end_if_hung(&mut self) -> Result<()> {
         if self.ended.is_some() {
             return Ok(());
         }
@@ -466,8 +473,7 @@ impl CrossingSource for LiveOutputSource {
             match listener.accept() {
                 Ok((stream, _)) => break stream,
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    sumo.check_running()?;
-                    sumo.end_if_hung()?;
+                    sumo.check_working()?;
                     if start.elapsed() > OUTPUT_CONNECT_WAIT {
                         return Err(BridgeError::Timeout {
                             from: "SUMO".into(),

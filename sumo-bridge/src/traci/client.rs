@@ -130,7 +130,7 @@ impl Connection {
     /// for its `hung_after` while this client waits for its answer.
     fn watch(&mut self) -> Result<()> {
         match self.sumo.as_mut() {
-            Some(sumo) => sumo.check_running().and_then(|()| sumo.end_if_hung()),
+            Some(sumo) => sumo.check_working(),
             None => Ok(()),
         }
     }

@@ -163,8 +163,8 @@ fn try_port(
     let mut sumo = SumoProcess::start(job, work, own_additional, &args, cancel)?;
     let addr: SocketAddr = ([127, 0, 0, 1], port).into();
     // A SUMO that loads its network uses CPU time; one that does nothing will never listen.
-    let mut alive = || sumo.check_running().and_then(|()| sumo.end_if_hung());
-    let mut conn = Connection::connect(addr, timeouts, cancel, &mut alive).map_err(taken_or)?;
+    let mut conn = Connection::connect(addr, timeouts, cancel, &mut || sumo.check_working())
+        .map_err(taken_or)?;
     conn.own(sumo);
     match conn.version() {
         Ok((api, _)) if api == TRACI_VERSION => {}
